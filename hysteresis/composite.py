@@ -1,0 +1,76 @@
+"""Operators built from others: a parallel sum ``y = Σ_i H_i[u]``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .base import HysteresisOperator, require
+
+__all__ = ["Parallel"]
+
+
+@dataclass(frozen=True)
+class Parallel(HysteresisOperator):
+    """Sum of operators driven by the same input; the memory is the concatenation of theirs."""
+
+    parts: tuple[HysteresisOperator, ...]
+
+    def __post_init__(self) -> None:
+        require(len(self.parts) > 0, "Parallel: need at least one part")
+        require(
+            all(isinstance(p, HysteresisOperator) for p in self.parts),
+            "Parallel: every part must be a HysteresisOperator",
+        )
+
+    @property
+    def rate_independent(self) -> bool:  # type: ignore[override]
+        return all(p.rate_independent for p in self.parts)
+
+    @property
+    def state_size(self) -> int:
+        return sum(p.state_size for p in self.parts)
+
+    def _slices(self) -> list[slice]:
+        out, start = [], 0
+        for p in self.parts:
+            out.append(slice(start, start + p.state_size))
+            start += p.state_size
+        return out
+
+    def initial_state(self, u0: float = 0.0) -> np.ndarray:
+        return (
+            np.concatenate([p.initial_state(u0) for p in self.parts]) if self.parts else np.zeros(0)
+        )
+
+    def output(self, u: float, state: np.ndarray) -> float:
+        return sum(p.output(u, state[s]) for p, s in zip(self.parts, self._slices(), strict=True))
+
+    def advance(self, u: float, state: np.ndarray) -> np.ndarray:
+        return np.concatenate(
+            [p.advance(u, state[s]) for p, s in zip(self.parts, self._slices(), strict=True)]
+        )
+
+    def output_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
+        states = np.asarray(states, dtype=float).reshape(len(u), self.state_size)
+        return sum(
+            p.output_batch(u, states[:, s]) for p, s in zip(self.parts, self._slices(), strict=True)
+        )
+
+    def advance_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
+        states = np.asarray(states, dtype=float).reshape(len(u), self.state_size)
+        return np.concatenate(
+            [
+                p.advance_batch(u, states[:, s])
+                for p, s in zip(self.parts, self._slices(), strict=True)
+            ],
+            axis=1,
+        ).reshape(len(u), self.state_size)
+
+    def describe(self) -> dict[str, float | str]:
+        out: dict[str, float | str] = {"model": "Parallel"}
+        for i, p in enumerate(self.parts):
+            for key, value in p.describe().items():
+                out[f"part{i}.{key}"] = value
+        return out
