@@ -65,6 +65,13 @@ class HysteresisOperator(abc.ABC):
     def advance(self, u: float, state: np.ndarray) -> np.ndarray:
         """Memory after the input moves to ``u`` (returns a new array)."""
 
+    def step_knots(self, u: float, state: np.ndarray) -> np.ndarray | None:
+        """Inputs strictly between the memory's input and ``u``, in the order met, at which a
+        piecewise-linear output changes slope (extra points are harmless), or ``None`` if it is not
+        piecewise linear in the input. :func:`hysteresis.analysis.trace` uses it for exact loops.
+        """
+        return None
+
     # Batched paths: ``u`` has shape (n,), ``states`` shape (n, state_size). Subclasses with a
     # vectorised form override these; the defaults loop over the scalar path.
     def output_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:

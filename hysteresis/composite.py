@@ -52,6 +52,13 @@ class Parallel(HysteresisOperator):
             [p.advance(u, state[s]) for p, s in zip(self.parts, self._slices(), strict=True)]
         )
 
+    def step_knots(self, u: float, state: np.ndarray) -> np.ndarray | None:
+        knots = [p.step_knots(u, state[s]) for p, s in zip(self.parts, self._slices(), strict=True)]
+        if any(k is None for k in knots):
+            return None
+        merged = np.unique(np.concatenate(knots))  # ascending; all lie between start and u
+        return merged if merged.size == 0 or u > merged[-1] else merged[::-1]
+
     def output_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
         states = np.asarray(states, dtype=float).reshape(len(u), self.state_size)
         return sum(

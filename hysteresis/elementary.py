@@ -65,6 +65,9 @@ class Polynomial(HysteresisOperator):
     def advance_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
         return np.zeros((len(np.asarray(u)), 0))
 
+    def step_knots(self, u: float, state: np.ndarray) -> np.ndarray | None:
+        return _EMPTY.copy() if self.p == 0.0 else None
+
     def inverse(self, y: float | np.ndarray) -> float | np.ndarray:
         """Exact inverse of ``k u + p u³``: the single real root of ``p u³ + k u − y = 0``.
 
@@ -117,6 +120,13 @@ class Stop(HysteresisOperator):
     def advance(self, u: float, state: np.ndarray) -> np.ndarray:
         return np.array([u, self.output(u, state)])
 
+    def step_knots(self, u: float, state: np.ndarray) -> np.ndarray | None:
+        """Where the clip engages: ``u⁻ + (±limit − y⁻)/stiffness``."""
+        u0, y0 = float(state[0]), float(state[1])
+        lo, hi = min(u0, u), max(u0, u)
+        cand = [u0 + (c - y0) / self.stiffness for c in (-self.limit, self.limit)]
+        return np.array(sorted((k for k in cand if lo < k < hi), reverse=u < u0))
+
     def output_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
         states = np.asarray(states, dtype=float)
         y = states[:, 1] + self.stiffness * (np.asarray(u, dtype=float) - states[:, 0])
@@ -151,6 +161,15 @@ class Play(HysteresisOperator):
 
     def advance(self, u: float, state: np.ndarray) -> np.ndarray:
         return np.array([self.output(u, state)])
+
+    def step_knots(self, u: float, state: np.ndarray) -> np.ndarray | None:
+        """Where the output starts to follow the input: ``y⁻ + r`` (rising) or ``y⁻ − r``."""
+        y0 = float(state[0])
+        if y0 + self.radius < u:
+            return np.array([y0 + self.radius])
+        if y0 - self.radius > u:
+            return np.array([y0 - self.radius])
+        return _EMPTY.copy()
 
     def output_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
         u = np.asarray(u, dtype=float)

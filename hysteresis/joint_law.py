@@ -55,8 +55,13 @@ class JointTorqueLaw:
     def hysteretic(
         cls, k: float, p: float, c: float, D: float = 0.0, k_stick: float | None = None
     ) -> JointTorqueLaw:
-        """Eq. (39) with a sticking Coulomb term; ``k_stick`` defaults to ``100 k``."""
-        k_stick = 100.0 * k if k_stick is None else k_stick
+        """Eq. (39) with a sticking Coulomb term; ``k_stick`` defaults to ``1000 k``.
+
+        ``1000 k`` keeps the pre-sliding band (``2c/k_stick``) well below the torsion and
+        reproduces MuJoCo's constraint-based ``frictionloss`` stick/slip switching times to
+        about a millisecond (``tests/test_plant_references.py``).
+        """
+        k_stick = 1000.0 * k if k_stick is None else k_stick
         return cls(Parallel((Polynomial(k, p), Stop(k_stick, c))), D)
 
     @property
