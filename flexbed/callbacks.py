@@ -1,0 +1,46 @@
+"""Process-global MuJoCo callbacks, installed for one model and always restored.
+
+MuJoCo's callbacks are global: the last one set wins, and setting a Python callback while a
+model compiles fails. :func:`installed_passive` therefore installs only after compilation, lets
+the previous callback handle every other model, and restores it on exit, even on error.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+
+import mujoco
+
+__all__ = ["installed_passive"]
+
+PassiveFn = Callable[[mujoco.MjModel, mujoco.MjData], None]
+
+
+@contextmanager
+def installed_passive(model: mujoco.MjModel, fn: PassiveFn) -> Iterator[None]:
+    """Run ``fn(m, d)`` as ``mjcb_passive`` for ``model`` within the ``with`` block."""
+    previous = mujoco.get_mjcb_passive()
+
+    def dispatch(m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        if m is model:
+            fn(m, d)
+        elif previous is not None:
+            previous(m, d)
+
+    mujoco.set_mjcb_passive(dispatch)
+    try:
+        yield
+    finally:
+        mujoco.set_mjcb_passive(previous)
+
+
+@contextmanager
+def captured_warnings(sink: list[str]) -> Iterator[None]:
+    """Collect MuJoCo's warning texts into ``sink`` instead of printing them."""
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(lambda msg: sink.append(str(msg).strip()))
+    try:
+        yield
+    finally:
+        mujoco.set_mju_user_warning(previous)

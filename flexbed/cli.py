@@ -1,0 +1,130 @@
+"""The ``flexbed`` command line.
+
+Exit status: 0 success; 1 the simulation failed (diverged, or an error inside the loop);
+2 bad input (unknown scenario, malformed override, invalid parameter, unwritable ``--out``);
+130 interrupted. Errors print one line on stderr, without a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from . import scenarios
+from .errors import DivergenceError, FlexbedError, InvalidParameterError
+from .overrides import parse_assignments
+
+__all__ = ["main"]
+
+DEFAULT_SCENARIO = "joint.pd"
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="flexbed", description="MuJoCo testbed for flexible robot joints with hysteresis."
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    sub.add_parser("list", help="list the registered scenarios")
+    run = sub.add_parser("run", help="run a scenario headless and write its run directory")
+    run.add_argument("name", nargs="?", default=DEFAULT_SCENARIO, help="scenario name (see list)")
+    run.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario parameter (repeatable); unknown keys are errors",
+    )
+    run.add_argument("--duration", type=float, help="simulated time [s]")
+    run.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    run.add_argument("--out", help="run directory (default runs/<name>-<time>)")
+    show = sub.add_parser("params", help="print a scenario's parameters and defaults")
+    show.add_argument("name")
+    return parser
+
+
+class _Progress:
+    """A tqdm bar on a terminal, shown only once a run has lasted a second."""
+
+    def __init__(self) -> None:
+        self._bar = None
+
+    def __call__(self, t: float, total: float) -> None:
+        if self._bar is None:
+            from tqdm import tqdm
+
+            self._bar = tqdm(
+                total=round(total, 6),
+                unit="sim-s",
+                delay=1.0,
+                leave=False,
+                disable=not sys.stderr.isatty(),
+                bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]",
+            )
+        self._bar.update(round(t, 6) - self._bar.n)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+
+
+def _cmd_list() -> int:
+    width = max(len(n) for n in scenarios.names())
+    for name in scenarios.names():
+        print(f"{name:<{width}}  {scenarios.get(name).description}")
+    return 0
+
+
+def _cmd_params(name: str) -> int:
+    import dataclasses
+
+    defaults = scenarios.get(name).defaults
+    for f in dataclasses.fields(defaults):
+        print(f"{f.name} = {getattr(defaults, f.name)!r}")
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from .runner import run_scenario
+
+    overrides = parse_assignments(args.overrides)
+    progress = _Progress()
+    try:
+        result = run_scenario(
+            args.name,
+            overrides,
+            seed=args.seed,
+            out_dir=args.out,
+            duration=args.duration,
+            progress=progress,
+        )
+    finally:
+        progress.close()
+    print(f"wrote {result.out_dir} (metrics.json, run.json, trace.rrd)")
+    for key, value in (result.metrics or {}).items():
+        print(f"  {key} = {value:.6g}" if isinstance(value, float) else f"  {key} = {value}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "list":
+            return _cmd_list()
+        if args.command == "params":
+            return _cmd_params(args.name)
+        return _cmd_run(args)
+    except DivergenceError as exc:
+        print(f"flexbed: error: {exc} (trace kept up to t={exc.time:.6g} s)", file=sys.stderr)
+        return 1
+    except (FlexbedError, InvalidParameterError) as exc:
+        print(f"flexbed: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("flexbed: interrupted; the trace up to this point is saved", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,200 @@
+"""A compiled MuJoCo model whose compliant joints get their torque from hysteresis laws.
+
+For each compliant hinge j with torsion coordinate ``x_j`` the passive force is
+
+    qfrc_passive[x_j] −= τ_j,   τ_j = law_j.torque(x_j, ẋ_j, m_j)
+
+where ``m_j`` is the law's committed memory, stored in ``mjData.userdata``. The callback is a
+pure function of (qpos, qvel, userdata): multi-stage integrators (RK4 calls it four times a
+step) evaluate trial states without advancing the memory. After each accepted step
+:meth:`Plant.commit` sets ``m_j ← law_j.advance(x_j(t+dt), m_j)``, once.
+
+Because the memory lives in ``userdata``, ``mj_getState/mj_setState(mjSTATE_INTEGRATION)``
+snapshot and restore the whole plant, and ``mj_copyData`` copies it.
+
+Step order (one accepted step, see :meth:`Plant.step`): the caller has set ``ctrl`` from the
+sensors at ``t``; the plant integrates to ``t + dt``, commits the memory at the new torsion and
+recomputes position/velocity sensors and passive forces at ``t + dt``. For Euler and the
+implicit integrators this is ``mj_step2`` then ``mj_step1`` (one forward pass per step); RK4
+uses ``mj_step`` then ``mj_step1``. Acceleration-stage sensors (``actuatorfrc``) then hold the
+value applied over the last interval.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from hysteresis import JointTorqueLaw
+
+from .callbacks import captured_warnings, installed_passive
+from .errors import DivergenceError, InvalidParameterError
+
+__all__ = ["CompliantJoint", "Plant"]
+
+_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+_BAD_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+)
+
+
+@dataclass(frozen=True)
+class CompliantJoint:
+    """A hinge of the model whose coordinate is a torsion, and the law that loads it."""
+
+    joint: str
+    law: JointTorqueLaw
+
+
+@dataclass(frozen=True)
+class _Bound:
+    qadr: int
+    dadr: int
+    mem: slice
+    law: JointTorqueLaw
+
+
+class Plant:
+    """Model, data and the compliant joints' laws and memory layout.
+
+    The plant does not install its callback by itself: use :meth:`callback_installed` (a
+    context manager) around any stepping, so that the process-global ``mjcb_passive`` never
+    leaks to another model or run.
+    """
+
+    def __init__(self, model: mujoco.MjModel, joints: Sequence[CompliantJoint]) -> None:
+        bound, start = [], 0
+        for cj in joints:
+            jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, cj.joint)
+            if jid < 0:
+                raise InvalidParameterError(f"compliant joint '{cj.joint}' is not in the model")
+            if model.jnt_type[jid] != mujoco.mjtJoint.mjJNT_HINGE:
+                raise InvalidParameterError(f"compliant joint '{cj.joint}' must be a hinge")
+            size = cj.law.state_size
+            bound.append(
+                _Bound(
+                    int(model.jnt_qposadr[jid]),
+                    int(model.jnt_dofadr[jid]),
+                    slice(start, start + size),
+                    cj.law,
+                )
+            )
+            start += size
+        if start > model.nuserdata:
+            raise InvalidParameterError(
+                f"the laws need {start} userdata slots but the model has nuserdata="
+                f"{model.nuserdata}; raise <size nuserdata> in the MJCF"
+            )
+        # NaN must reach the divergence check instead of being hidden by an automatic reset.
+        model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.joints = tuple(joints)
+        self._bound = tuple(bound)
+        self.memory_size = start
+        self._rk4 = model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+        self._qpos = self.data.qpos
+        self._qvel = self.data.qvel
+        self._qfrc = self.data.qfrc_passive
+        self._userdata = self.data.userdata
+        self._warning = self.data.warning
+        self.warnings: list[str] = []
+        self.reset()
+
+    # -- the callback --------------------------------------------------------------------------
+    def passive(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        """``mjcb_passive`` body: add −τ_j to each torsion dof (pure in the memory)."""
+        qpos, qvel, qfrc, mem = self._qpos, self._qvel, self._qfrc, self._userdata
+        for b in self._bound:
+            qfrc[b.dadr] -= b.law.torque(qpos[b.qadr], qvel[b.dadr], mem[b.mem])
+
+    @contextmanager
+    def callback_installed(self) -> Iterator[None]:
+        """Install :meth:`passive` for this model only, and capture MuJoCo's warnings into
+        :attr:`warnings`; both are restored on exit."""
+        with installed_passive(self.model, self.passive), captured_warnings(self.warnings):
+            yield
+
+    # -- memory --------------------------------------------------------------------------------
+    def commit(self) -> None:
+        """Advance every law's memory to the current torsion (once per accepted step)."""
+        qpos, mem = self._qpos, self._userdata
+        for b in self._bound:
+            if b.mem.stop > b.mem.start:
+                mem[b.mem] = b.law.advance(qpos[b.qadr], mem[b.mem])
+
+    def joint_torques(self) -> np.ndarray:
+        """τ_j at the current (qpos, qvel, memory), without touching mjData."""
+        return np.array(
+            [
+                b.law.torque(self._qpos[b.qadr], self._qvel[b.dadr], self._userdata[b.mem])
+                for b in self._bound
+            ]
+        )
+
+    def memory(self, j: int = 0) -> np.ndarray:
+        """Copy of joint ``j``'s committed memory."""
+        return self._userdata[self._bound[j].mem].copy()
+
+    # -- stepping ------------------------------------------------------------------------------
+    def reset(self, keyframe: str | None = None, qpos: np.ndarray | None = None) -> None:
+        """Reset data (to a named keyframe, then ``qpos`` if given); virgin memory at the
+        initial torsion; velocities zero unless the keyframe sets them."""
+        m, d = self.model, self.data
+        if keyframe is None:
+            mujoco.mj_resetData(m, d)
+        else:
+            kid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, keyframe)
+            if kid < 0:
+                raise InvalidParameterError(f"keyframe '{keyframe}' is not in the model")
+            mujoco.mj_resetDataKeyframe(m, d, kid)
+        if qpos is not None:
+            d.qpos[:] = qpos
+        for b in self._bound:
+            self._userdata[b.mem] = b.law.initial_state(float(self._qpos[b.qadr]))
+
+    def forward(self) -> None:
+        """Recompute every derived quantity at the current state (callback must be installed)."""
+        mujoco.mj_forward(self.model, self.data)
+
+    def step(self) -> None:
+        """One accepted step from t to t + dt with the current ``ctrl`` (see module doc).
+
+        Requires :meth:`forward` (or a previous :meth:`step`) at the current state, and the
+        callback installed. Raises :class:`DivergenceError` on NaN/Inf or an unstable state.
+        """
+        m, d = self.model, self.data
+        t0 = d.time
+        if self._rk4:
+            mujoco.mj_step(m, d)
+        else:
+            mujoco.mj_step2(m, d)
+        self.commit()
+        mujoco.mj_step1(m, d)
+        w = self._warning
+        if w[_BAD_WARNINGS[0]].number or w[_BAD_WARNINGS[1]].number or w[_BAD_WARNINGS[2]].number:
+            what = self.warnings[0].split(". ")[0] if self.warnings else "bad state"
+            raise DivergenceError(
+                f"simulation diverged in the step from t={t0:.6g} s ({what}): "
+                "reduce dt, switch to integrator=implicitfast or rk4, or lower the gains",
+                time=float(t0),
+                step=round(t0 / m.opt.timestep),
+            )
+
+    # -- snapshots -----------------------------------------------------------------------------
+    def snapshot(self) -> np.ndarray:
+        """Full integration state (qpos, qvel, act, ctrl, warmstart, userdata = memory, …)."""
+        state = np.empty(mujoco.mj_stateSize(self.model, _STATE))
+        mujoco.mj_getState(self.model, self.data, state, _STATE)
+        return state
+
+    def restore(self, state: np.ndarray) -> None:
+        """Restore a :meth:`snapshot` and recompute derived quantities (callback installed)."""
+        mujoco.mj_setState(self.model, self.data, state, _STATE)
+        mujoco.mj_forward(self.model, self.data)

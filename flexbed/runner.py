@@ -1,0 +1,181 @@
+"""Run a registered scenario headless and write its run directory.
+
+A run directory holds:
+
+* ``run.json`` – scenario, resolved parameters, seed, versions, status (``ok``, ``diverged``,
+  ``interrupted``, ``failed``) and, if it stopped early, where (``stopped_at_time``);
+* ``metrics.json`` – a flat JSON object of named numbers (``null`` where undefined),
+  written for a completed run;
+* ``trace.rrd`` – every recorded signal (see :mod:`flexbed.trace`); always a valid, closed
+  recording, also when the run stops part-way.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import platform
+import subprocess
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from . import __version__, scenarios
+from .errors import DivergenceError, FlexbedError
+from .overrides import apply_overrides
+from .recording import Trajectory
+from .scenarios import Metrics
+
+__all__ = ["RunResult", "resolve", "run_scenario", "versions"]
+
+
+class OutputDirError(FlexbedError, OSError):
+    """The output directory cannot be created or written."""
+
+
+@dataclass(frozen=True)
+class RunResult:
+    out_dir: Path
+    status: str
+    metrics: Metrics | None
+    trajectory: Trajectory
+    error: str | None = None
+
+
+def versions() -> dict[str, str]:
+    import rerun
+
+    out = {
+        "flexbed": __version__,
+        "mujoco": mujoco.__version__,
+        "rerun-sdk": rerun.__version__,
+        "numpy": np.__version__,
+        "python": platform.python_version(),
+    }
+    try:
+        rev = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"],
+            cwd=Path(__file__).resolve().parent,
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=False,
+        )
+        if rev.returncode == 0:
+            out["git"] = rev.stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return out
+
+
+def resolve(name: str, overrides: Mapping[str, str] | None = None, duration: float | None = None):
+    """The scenario and its validated parameters after overrides (and ``--duration``)."""
+    scenario = scenarios.get(name)
+    params = apply_overrides(scenario.defaults, dict(overrides or {}))
+    if duration is not None:
+        params = dataclasses.replace(params, duration=duration)
+    return scenario, params
+
+
+def _prepare_out_dir(out_dir: Path) -> None:
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        probe = out_dir / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise OutputDirError(
+            f"cannot write to output directory {out_dir}: {exc.strerror or exc}; "
+            "choose another --out"
+        ) from None
+
+
+def _json_number(v: Any) -> Any:
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def run_scenario(
+    name: str,
+    overrides: Mapping[str, str] | None = None,
+    *,
+    seed: int = 0,
+    out_dir: str | Path | None = None,
+    duration: float | None = None,
+    progress: Callable[[float, float], None] | None = None,
+    recording: Any = None,
+    chunk_size: int = 10_000,
+) -> RunResult:
+    """Run ``name`` with ``overrides``; write ``out_dir`` (default ``runs/<name>-<time>``).
+
+    Raises :class:`FlexbedError` subclasses for bad input before anything runs. A run that
+    fails part-way (divergence, Ctrl-C, an exception from a callback) still closes a valid
+    trace, records its status in ``run.json``, and re-raises.
+    """
+    from .trace import TraceWriter
+
+    scenario, params = resolve(name, overrides, duration)
+    out = (
+        Path(out_dir)
+        if out_dir is not None
+        else Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    )
+    _prepare_out_dir(out)
+    setup = scenario.build(params, seed)
+    loop = setup.loop
+    plant = setup.plant
+    dt = plant.model.opt.timestep
+    n_steps = max(1, round(setup.duration / dt))
+    info: dict[str, Any] = {
+        "scenario": name,
+        "description": scenario.description,
+        "parameters": dataclasses.asdict(params),
+        "laws": [cj.law.describe() for cj in plant.joints],
+        "controller": type(loop.controller).__name__,
+        "seed": seed,
+        "steps": n_steps,
+        "dt": dt,
+        "versions": versions(),
+    }
+    writer = TraceWriter(
+        out / "trace.rrd" if recording is None else None,
+        loop.channel_groups(),
+        info,
+        recording=recording,
+    )
+    recorder = loop.new_recorder(chunk_size=chunk_size, sink=writer.send)
+    status, error, metrics = "ok", None, None
+    tick = None if progress is None else (lambda k: progress(k * dt, n_steps * dt))
+    try:
+        with plant.callback_installed():
+            loop.start()
+            loop.run(n_steps, recorder, tick)
+    except DivergenceError as exc:
+        status, error = "diverged", str(exc)
+        raise
+    except KeyboardInterrupt:
+        status, error = "interrupted", "interrupted by the user (Ctrl-C)"
+        raise
+    except Exception as exc:
+        status, error = "failed", f"{type(exc).__name__}: {exc}"
+        raise
+    finally:
+        traj = recorder.trajectory()
+        info["status"] = status
+        if error is not None:
+            info["error"] = error
+            info["stopped_at_time"] = float(traj.time[-1]) if len(traj) else 0.0
+            info["stopped_at_step"] = int(traj.step[-1]) if len(traj) else 0
+        writer.log_static("run/status", json.dumps({"status": status, "error": error}))
+        writer.close()
+        (out / "run.json").write_text(json.dumps(info, indent=2, default=str) + "\n")
+    metrics = {k: _json_number(v) for k, v in setup.metrics(traj).items()}
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    return RunResult(out, status, metrics, traj, error)

@@ -1,0 +1,24 @@
+"""The scenario registry: every scenario flexbed can run, by name."""
+
+from __future__ import annotations
+
+from ..errors import UnknownScenarioError
+from . import joint
+from .base import Metrics, Scenario, Setup
+
+__all__ = ["REGISTRY", "Metrics", "Scenario", "Setup", "get", "names"]
+
+REGISTRY: dict[str, Scenario] = {s.name: s for s in (*joint.SCENARIOS,)}
+
+
+def names() -> list[str]:
+    return sorted(REGISTRY)
+
+
+def get(name: str) -> Scenario:
+    try:
+        return REGISTRY[name]
+    except KeyError:
+        raise UnknownScenarioError(
+            f"unknown scenario '{name}'; run 'flexbed list' to see them: {', '.join(names())}"
+        ) from None

@@ -1,0 +1,43 @@
+"""What a scenario is: named, described, parametrised by a frozen dataclass, built into a loop."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from ..plant import Plant
+from ..recording import Trajectory
+from ..simulation import ClosedLoop
+
+__all__ = ["Metrics", "Scenario", "Setup"]
+
+Metrics = dict[str, float | None]
+
+
+@dataclass(frozen=True)
+class Setup:
+    """A built scenario: the closed loop (plant reset to its initial state) and how to score it.
+
+    ``extra_groups`` are derived channels (name → function of the trajectory) that the runner
+    adds to the trace after the run.
+    """
+
+    loop: ClosedLoop
+    duration: float
+    metrics: Callable[[Trajectory], Metrics]
+
+    @property
+    def plant(self) -> Plant:
+        return self.loop.plant
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A registered scenario. ``build(params, seed)`` compiles the model and wires the loop."""
+
+    name: str
+    description: str
+    defaults: Any
+    build: Callable[[Any, int], Setup]
+    tags: tuple[str, ...] = ()

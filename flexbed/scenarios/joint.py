@@ -1,0 +1,150 @@
+"""Single flexible-joint scenarios: open-loop excitation and plain PD regulation.
+
+Shared physical parameters follow the VTS paper's numerical example (Table I): J = 1, H = 2,
+D = 5, k = 10⁴, p = 10⁴, c = 10³, with the hysteretic law (39) whose Coulomb term sticks
+through a stop element of pre-sliding stiffness ``k_stick``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from controllers import MotorPD, SineTorque
+from hysteresis import JointTorqueLaw, require
+
+from ..models import FlexibleJointParams, Integrator, build_flexible_joint
+from ..plant import CompliantJoint, Plant
+from ..recording import Trajectory
+from ..simulation import ClosedLoop
+from .base import Metrics, Scenario, Setup
+
+__all__ = ["SCENARIOS", "JointPlantParams", "joint_metrics", "make_law", "make_plant"]
+
+Law = Literal["linear", "cubic", "hysteretic"]
+
+
+@dataclass(frozen=True)
+class JointPlantParams:
+    """One flexible joint and its torsion–torque law (see :mod:`hysteresis.joint_law`)."""
+
+    J: float = 1.0
+    H: float = 2.0
+    B: float = 0.0
+    D: float = 5.0
+    law: Law = "hysteretic"
+    k: float = 1e4
+    p: float = 1e4
+    c: float = 1e3
+    k_stick: float = 1e7
+    g: float = 0.0
+    theta0: float = 0.0
+    dt: float = 1e-4
+    integrator: Integrator = "rk4"
+    duration: float = 2.0
+
+    def __post_init__(self) -> None:
+        require(
+            math.isfinite(self.duration) and self.duration > 0,
+            f"need duration > 0 s, got duration={self.duration}",
+        )
+        require(math.isfinite(self.theta0), f"need a finite theta0, got {self.theta0}")
+        make_law(self)  # validates k, p, c, D, k_stick
+        FlexibleJointParams(self.J, self.H, self.B, self.g, self.dt, self.integrator)
+
+
+def make_law(params: JointPlantParams) -> JointTorqueLaw:
+    if params.law == "linear":
+        return JointTorqueLaw.linear(params.k, params.D)
+    if params.law == "cubic":
+        return JointTorqueLaw.cubic(params.k, params.p, params.D)
+    return JointTorqueLaw.hysteretic(params.k, params.p, params.c, params.D, params.k_stick)
+
+
+def make_plant(params: JointPlantParams) -> Plant:
+    """Compiled plant at rest with θ = q = ``theta0`` (zero torsion, virgin memory)."""
+    model = build_flexible_joint(
+        FlexibleJointParams(params.J, params.H, params.B, params.g, params.dt, params.integrator)
+    )
+    plant = Plant(model, [CompliantJoint("torsion", make_law(params))])
+    plant.reset(qpos=np.array([params.theta0, 0.0]))
+    return plant
+
+
+def _settling_time(t: np.ndarray, err: np.ndarray, band: float) -> float | None:
+    """First time after which |err| stays below ``band`` (None if it never does)."""
+    outside = np.flatnonzero(np.abs(err) >= band)
+    if len(outside) == 0:
+        return float(t[0])
+    last = outside[-1]
+    return None if last == len(t) - 1 else float(t[last + 1])
+
+
+def joint_metrics(traj: Trajectory, q_ref: float = 0.0) -> Metrics:
+    q = traj.channel("plant/sensors", "link_angle")
+    theta = traj.channel("plant/sensors", "motor_angle")
+    x = traj.channel("plant/sensors", "torsion")
+    tau = traj.channel("plant/joint_torque", "torsion")
+    return {
+        "q_final": float(q[-1]),
+        "theta_final": float(theta[-1]),
+        "x_final": float(x[-1]),
+        "peak_abs_x": float(np.max(np.abs(x))),
+        "peak_abs_tau": float(np.max(np.abs(tau))),
+        "settling_time_q": _settling_time(traj.time, q - q_ref, 1e-3),
+    }
+
+
+@dataclass(frozen=True)
+class SineParams(JointPlantParams):
+    """Open-loop motor torque ``u = amplitude · sin(2π frequency t)``."""
+
+    amplitude: float = 3000.0
+    frequency: float = 2.0
+    duration: float = 2.0
+
+
+def build_sine(params: SineParams, seed: int) -> Setup:
+    plant = make_plant(params)
+    ctl = SineTorque((params.amplitude,), (params.frequency,))
+    return Setup(ClosedLoop(plant, ctl), params.duration, joint_metrics)
+
+
+@dataclass(frozen=True)
+class PDParams(JointPlantParams):
+    """Plain PD on the motor angle from θ(0) = q(0) = theta0 to theta_ref, feed-forward u_ff."""
+
+    theta0: float = -1.0
+    kp: float = 1e4
+    kd: float = 200.0
+    theta_ref: float = 0.0
+    u_ff: float = 0.0
+
+
+def build_pd(params: PDParams, seed: int) -> Setup:
+    plant = make_plant(params)
+    ctl = MotorPD(params.kp, params.kd, params.theta_ref, params.u_ff)
+    return Setup(
+        ClosedLoop(plant, ctl), params.duration, lambda tr: joint_metrics(tr, params.theta_ref)
+    )
+
+
+SCENARIOS = (
+    Scenario(
+        "joint.sine",
+        "open-loop sine torque on one flexible joint with hysteresis (torque-torsion loop)",
+        SineParams(),
+        build_sine,
+        ("foundation",),
+    ),
+    Scenario(
+        "joint.pd",
+        "plain motor-side PD regulation of one flexible joint with hysteresis, from rest at -1 rad",
+        PDParams(),
+        build_pd,
+        ("foundation",),
+    ),
+)

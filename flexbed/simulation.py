@@ -1,0 +1,179 @@
+"""The closed loop: sense → control → actuate → integrate → commit, in one place.
+
+Row ``k`` of the record holds the plant at ``t_k`` (sensors, joint coordinates, joint torques,
+hysteresis memory) and the command the controller computed from those sensors, which is then
+held over ``[t_k, t_k + control_every·dt)``. A run of ``n`` steps has ``n + 1`` rows; the last
+row is the state reached and the command that would follow it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from controllers import Controller
+
+from .errors import InvalidParameterError
+from .plant import Plant
+from .recording import Recorder
+
+__all__ = ["ClosedLoop", "LoopResult"]
+
+
+def _names(model: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> list[str]:
+    return [mujoco.mj_id2name(model, obj, i) or f"{obj.name[6:].lower()}{i}" for i in range(count)]
+
+
+@dataclass(frozen=True)
+class LoopResult:
+    steps: int
+    time: float
+
+
+class ClosedLoop:
+    """A plant, a controller, and the wiring between them by sensor and actuator name."""
+
+    def __init__(self, plant: Plant, controller: Controller, control_every: int = 1) -> None:
+        m = plant.model
+        if control_every < 1:
+            raise InvalidParameterError(f"need control_every >= 1, got {control_every}")
+        gather: list[int] = []
+        for name in controller.sensors:
+            sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, name)
+            if sid < 0:
+                raise InvalidParameterError(
+                    f"controller reads sensor '{name}', which the model lacks; sensors: "
+                    + ", ".join(_names(m, mujoco.mjtObj.mjOBJ_SENSOR, m.nsensor))
+                )
+            adr, dim = int(m.sensor_adr[sid]), int(m.sensor_dim[sid])
+            gather.extend(range(adr, adr + dim))
+        act: list[int] = []
+        for name in controller.actuators:
+            aid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+            if aid < 0:
+                raise InvalidParameterError(
+                    f"controller writes actuator '{name}', which the model lacks; actuators: "
+                    + ", ".join(_names(m, mujoco.mjtObj.mjOBJ_ACTUATOR, m.nu))
+                )
+            act.append(aid)
+        self.plant = plant
+        self.controller = controller
+        self.control_every = control_every
+        self._gather = np.array(gather, dtype=np.intp)
+        self._act = np.array(act, dtype=np.intp)
+        self._tau_idx = np.array(
+            [
+                m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, cj.joint)]
+                for cj in plant.joints
+            ],
+            dtype=np.intp,
+        )
+        self._state: np.ndarray | None = None
+        self._u = np.zeros(len(act))
+        self._w = np.zeros(len(controller.internal_names))
+        self._k = 0
+
+    # -- what is recorded ----------------------------------------------------------------------
+    def channel_groups(self) -> dict[str, tuple[str, ...]]:
+        m = self.plant.model
+        sensor_names: list[str] = []
+        for i in range(m.nsensor):
+            name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_SENSOR, i) or f"sensor{i}"
+            dim = int(m.sensor_dim[i])
+            sensor_names.extend([name] if dim == 1 else [f"{name}[{j}]" for j in range(dim)])
+        joints = _names(m, mujoco.mjtObj.mjOBJ_JOINT, m.njnt)
+        groups = {
+            "plant/sensors": tuple(sensor_names),
+            "plant/qpos": tuple(joints),
+            "plant/qvel": tuple(joints),
+            "plant/joint_torque": tuple(cj.joint for cj in self.plant.joints),
+            "controller/command": tuple(self.controller.actuators),
+        }
+        mem = [f"{cj.joint}[{i}]" for cj in self.plant.joints for i in range(cj.law.state_size)]
+        if mem:
+            groups["hysteresis/memory"] = tuple(mem)
+        if self.controller.internal_names:
+            groups["controller/internals"] = tuple(self.controller.internal_names)
+        return groups
+
+    def new_recorder(self, **kwargs) -> Recorder:
+        return Recorder(self.channel_groups(), **kwargs)
+
+    # -- snapshots ------------------------------------------------------------------------------
+    def snapshot(self) -> tuple:
+        """Plant integration state plus controller state, enough to continue bit-identically."""
+        return (self.plant.snapshot(), self._state, self._u.copy(), self._w.copy(), self._k)
+
+    def restore(self, snap: tuple) -> None:
+        plant_state, self._state, u, w, self._k = snap
+        self._u, self._w = u.copy(), w.copy()
+        self.plant.restore(plant_state)
+
+    # -- running -------------------------------------------------------------------------------
+    def start(self) -> None:
+        """Compute derived quantities at the current state and initialise the controller."""
+        self.plant.forward()
+        y0 = self.plant.data.sensordata[self._gather]
+        self._state = self.controller.initial_state(y0)
+        self._u = self.plant.data.ctrl[self._act].copy()
+        self._w = np.zeros(len(self.controller.internal_names))
+        self._k = round(self.plant.data.time / self.plant.model.opt.timestep)
+
+    def run(
+        self,
+        n_steps: int,
+        recorder: Recorder | None = None,
+        progress: Callable[[int], None] | None = None,
+    ) -> LoopResult:
+        """Advance ``n_steps`` physics steps from the current state (call :meth:`start` first).
+
+        Must run with the plant's callback installed. On :class:`DivergenceError` (or any
+        exception from the plant) the rows up to the failing step are already recorded.
+        """
+        if self._state is None:
+            raise RuntimeError("ClosedLoop.run before ClosedLoop.start")
+        plant, ctl = self.plant, self.controller
+        d = plant.data
+        sensordata, ctrl, gather, act = d.sensordata, d.ctrl, self._gather, self._act
+        tau_idx = self._tau_idx
+        mem_n = plant.memory_size
+        has_int = bool(ctl.internal_names)
+        every = self.control_every
+        state, u, w = self._state, self._u, self._w
+        k0 = self._k
+        k = 0
+        try:
+            for k in range(n_steps + 1):
+                new_state = state
+                if (k0 + k) % every == 0:
+                    u, new_state, w = ctl.step(d.time, sensordata[gather], state)
+                if recorder is not None:
+                    i = recorder.row()
+                    recorder.buffer("plant/sensors")[i] = sensordata
+                    recorder.buffer("plant/qpos")[i] = d.qpos
+                    recorder.buffer("plant/qvel")[i] = d.qvel
+                    recorder.buffer("plant/joint_torque")[i] = -d.qfrc_passive[tau_idx]
+                    recorder.buffer("controller/command")[i] = u
+                    if mem_n:
+                        recorder.buffer("hysteresis/memory")[i] = d.userdata[:mem_n]
+                    if has_int:
+                        recorder.buffer("controller/internals")[i] = w
+                    recorder.commit_row(d.time, k0 + k)
+                if k == n_steps:
+                    break
+                # The last row's command is recorded but not applied: a later run continues
+                # from the same controller state and recomputes it identically.
+                ctrl[act] = u
+                state, self._u, self._w = new_state, u, w
+                plant.step()
+                if progress is not None and k % 1000 == 0:
+                    progress(k)
+        finally:
+            self._state = state
+            self._k = k0 + k
+            if recorder is not None:
+                recorder.flush()
+        return LoopResult(steps=k, time=float(d.time))

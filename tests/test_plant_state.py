@@ -1,0 +1,129 @@
+"""Plant guarantees: pure callback, snapshot/restore, no callback leak, no warnings."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+from helpers import run_open_loop
+
+from controllers import SineTorque
+from flexbed.plant import CompliantJoint, Plant
+from flexbed.scenarios.joint import JointPlantParams, make_plant
+from flexbed.simulation import ClosedLoop
+from hysteresis import JointTorqueLaw
+from mjcf import MODELS_DIR
+
+TORQUE = SineTorque((3000.0,), (2.0,))
+
+
+@pytest.mark.parametrize("integrator", ["euler", "implicitfast", "rk4"])
+def test_snapshot_restore_continues_bit_identically(integrator):
+    plant = make_plant(JointPlantParams(integrator=integrator))
+    loop = ClosedLoop(plant, TORQUE)
+    with plant.callback_installed():
+        loop.start()
+        loop.run(3000)
+        snap = loop.snapshot()
+        assert np.any(plant.memory() != 0.0)  # the memory is part of what is restored
+        first = loop.new_recorder()
+        loop.run(4000, first)
+        loop.restore(snap)
+        second = loop.new_recorder()
+        loop.run(4000, second)
+    a, b = first.trajectory(), second.trajectory()
+    for group in a.groups:
+        np.testing.assert_array_equal(a.values[group], b.values[group])
+    np.testing.assert_array_equal(a.time, b.time)
+
+
+def test_restoring_physics_without_memory_would_drift():
+    """Control experiment for the test above: the memory matters to the trajectory."""
+    plant = make_plant(JointPlantParams())
+    loop = ClosedLoop(plant, TORQUE)
+    with plant.callback_installed():
+        loop.start()
+        loop.run(3000)
+        snap = loop.snapshot()
+        first = loop.new_recorder()
+        loop.run(4000, first)
+        loop.restore(snap)
+        plant.data.userdata[1] = -plant.data.userdata[1]  # wrong slider force, valid otherwise
+        mujoco.mj_forward(plant.model, plant.data)
+        second = loop.new_recorder()
+        loop.run(4000, second)
+    dx = first.trajectory().values["plant/qpos"] - second.trajectory().values["plant/qpos"]
+    assert np.abs(dx).max() > 1e-4
+
+
+def test_callback_is_pure_and_memory_advances_once_per_step():
+    law = JointTorqueLaw.hysteretic(1e4, 1e4, 1e3, 5.0, 1e7)
+    model = make_plant(JointPlantParams(integrator="rk4")).model
+    calls, commits = [], []
+
+    class Counting(Plant):
+        def passive(self, m, d):
+            calls.append(d.userdata[: self.memory_size].copy())
+            super().passive(m, d)
+
+        def commit(self):
+            commits.append(1)
+            super().commit()
+
+    plant = Counting(model, [CompliantJoint("torsion", law)])
+    loop = ClosedLoop(plant, TORQUE)
+    with plant.callback_installed():
+        loop.start()
+        calls.clear()
+        loop.run(100)
+    assert len(commits) == 100
+    assert len(calls) == 5 * 100  # 4 RK4 stages + the sensor/force pass at t + dt
+    # Within one step, all stages see the same committed memory.
+    for k in range(100):
+        stages = calls[5 * k : 5 * k + 4]
+        for s in stages[1:]:
+            np.testing.assert_array_equal(s, stages[0])
+
+
+def test_callback_is_restored_and_does_not_leak():
+    assert mujoco.get_mjcb_passive() is None
+    plant = make_plant(JointPlantParams())
+    with pytest.raises(RuntimeError), plant.callback_installed():
+        assert mujoco.get_mjcb_passive() is not None
+        raise RuntimeError("boom")
+    assert mujoco.get_mjcb_passive() is None
+    # A second model stepped afterwards sees no hysteresis torque.
+    other = make_plant(JointPlantParams())
+    other.data.qpos[1] = 0.1
+    mujoco.mj_forward(other.model, other.data)
+    assert other.data.qfrc_passive[1] == 0.0
+
+
+def test_nested_models_dispatch_to_their_own_callback():
+    a = make_plant(JointPlantParams(law="linear", k=1e4, D=0.0))
+    b = make_plant(JointPlantParams(law="linear", k=2e4, D=0.0))
+    with a.callback_installed(), b.callback_installed():
+        for p in (a, b):
+            p.data.qpos[1] = 0.01
+            mujoco.mj_forward(p.model, p.data)
+    assert a.data.qfrc_passive[1] == pytest.approx(-100.0)
+    assert b.data.qfrc_passive[1] == pytest.approx(-200.0)
+
+
+def test_same_seed_same_trajectory():
+    runs = [run_open_loop(make_plant(JointPlantParams()), TORQUE, 0.3) for _ in range(2)]
+    np.testing.assert_array_equal(runs[0].values["plant/qpos"], runs[1].values["plant/qpos"])
+
+
+@pytest.mark.parametrize(
+    "scene", sorted(MODELS_DIR.glob("*/scene.xml")), ids=lambda p: p.parent.name
+)
+def test_every_model_compiles_and_runs_without_warnings(scene):
+    model = mujoco.MjModel.from_xml_path(str(scene))
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(0)
+    for _ in range(round(1.0 / model.opt.timestep)):
+        data.ctrl[:] = rng.uniform(-1.0, 1.0, model.nu)
+        mujoco.mj_step(model, data)
+    assert all(w.number == 0 for w in data.warning), [w.number for w in data.warning]
+    assert np.all(np.isfinite(data.qpos))
