@@ -12,7 +12,7 @@ from contextlib import contextmanager
 
 import mujoco
 
-__all__ = ["installed_passive"]
+__all__ = ["captured_warnings", "installed_act_bias", "installed_passive"]
 
 PassiveFn = Callable[[mujoco.MjModel, mujoco.MjData], None]
 
@@ -33,6 +33,25 @@ def installed_passive(model: mujoco.MjModel, fn: PassiveFn) -> Iterator[None]:
         yield
     finally:
         mujoco.set_mjcb_passive(previous)
+
+
+@contextmanager
+def installed_act_bias(
+    model: mujoco.MjModel, fn: Callable[[mujoco.MjModel, mujoco.MjData, int], float]
+) -> Iterator[None]:
+    """Run ``fn(m, d, id)`` as ``mjcb_act_bias`` for ``model`` within the ``with`` block."""
+    previous = mujoco.get_mjcb_act_bias()
+
+    def dispatch(m: mujoco.MjModel, d: mujoco.MjData, i: int) -> float:
+        if m is model:
+            return fn(m, d, i)
+        return previous(m, d, i) if previous is not None else 0.0
+
+    mujoco.set_mjcb_act_bias(dispatch)
+    try:
+        yield
+    finally:
+        mujoco.set_mjcb_act_bias(previous)
 
 
 @contextmanager

@@ -23,18 +23,18 @@ value applied over the last interval.
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from hysteresis import JointTorqueLaw
+from hysteresis import HysteresisOperator, JointTorqueLaw
 
-from .callbacks import captured_warnings, installed_passive
+from .callbacks import captured_warnings, installed_act_bias, installed_passive
 from .errors import DivergenceError, InvalidParameterError
 
-__all__ = ["CompliantJoint", "Plant"]
+__all__ = ["CompliantJoint", "HystereticActuator", "Plant"]
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 _BAD_WARNINGS = (
@@ -53,6 +53,26 @@ class CompliantJoint:
 
 
 @dataclass(frozen=True)
+class HystereticActuator:
+    """An actuator whose delivered force is ``u = operator[v]`` of its command ``v = ctrl``.
+
+    The MJCF actuator must have ``gainprm="0"`` and ``biastype="user"``: MuJoCo then asks
+    ``mjcb_act_bias`` for its force, which the plant answers purely from the committed
+    memory; ``actuatorfrc`` sensors report the delivered ``u``.
+    """
+
+    actuator: str
+    operator: HysteresisOperator
+
+
+@dataclass(frozen=True)
+class _BoundActuator:
+    aid: int
+    mem: slice
+    op: HysteresisOperator
+
+
+@dataclass(frozen=True)
 class _Bound:
     qadr: int
     dadr: int
@@ -68,7 +88,12 @@ class Plant:
     leaks to another model or run.
     """
 
-    def __init__(self, model: mujoco.MjModel, joints: Sequence[CompliantJoint]) -> None:
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        joints: Sequence[CompliantJoint],
+        actuators: Sequence[HystereticActuator] = (),
+    ) -> None:
         bound, start = [], 0
         for cj in joints:
             jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, cj.joint)
@@ -86,6 +111,23 @@ class Plant:
                 )
             )
             start += size
+        bound_act = []
+        for ha in actuators:
+            aid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, ha.actuator)
+            if aid < 0:
+                raise InvalidParameterError(
+                    f"hysteretic actuator '{ha.actuator}' is not in the model"
+                )
+            if model.actuator_biastype[aid] != mujoco.mjtBias.mjBIAS_USER or np.any(
+                model.actuator_gainprm[aid] != 0
+            ):
+                raise InvalidParameterError(
+                    f"hysteretic actuator '{ha.actuator}' needs gainprm=\"0\" and "
+                    'biastype="user" in the MJCF'
+                )
+            size = ha.operator.state_size
+            bound_act.append(_BoundActuator(aid, slice(start, start + size), ha.operator))
+            start += size
         if start > model.nuserdata:
             raise InvalidParameterError(
                 f"the laws need {start} userdata slots but the model has nuserdata="
@@ -96,13 +138,16 @@ class Plant:
         self.model = model
         self.data = mujoco.MjData(model)
         self.joints = tuple(joints)
+        self.actuators = tuple(actuators)
         self._bound = tuple(bound)
+        self._bound_act = {b.aid: b for b in bound_act}
         self.memory_size = start
         self._rk4 = model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
         self._qpos = self.data.qpos
         self._qvel = self.data.qvel
         self._qfrc = self.data.qfrc_passive
         self._userdata = self.data.userdata
+        self._ctrl = self.data.ctrl
         self._warning = self.data.warning
         self.warnings: list[str] = []
         self.reset()
@@ -114,20 +159,33 @@ class Plant:
         for b in self._bound:
             qfrc[b.dadr] -= b.law.torque(qpos[b.qadr], qvel[b.dadr], mem[b.mem])
 
+    def actuator_bias(self, m: mujoco.MjModel, d: mujoco.MjData, aid: int) -> float:
+        """``mjcb_act_bias`` body: delivered ``u = operator.output(ctrl, memory)`` (pure)."""
+        b = self._bound_act[aid]
+        return b.op.output(self._ctrl[aid], self._userdata[b.mem])
+
     @contextmanager
     def callback_installed(self) -> Iterator[None]:
-        """Install :meth:`passive` for this model only, and capture MuJoCo's warnings into
-        :attr:`warnings`; both are restored on exit."""
-        with installed_passive(self.model, self.passive), captured_warnings(self.warnings):
+        """Install :meth:`passive` (and :meth:`actuator_bias` if any actuator is hysteretic)
+        for this model only, and capture MuJoCo's warnings into :attr:`warnings`; all are
+        restored on exit."""
+        with ExitStack() as stack:
+            stack.enter_context(installed_passive(self.model, self.passive))
+            if self._bound_act:
+                stack.enter_context(installed_act_bias(self.model, self.actuator_bias))
+            stack.enter_context(captured_warnings(self.warnings))
             yield
 
     # -- memory --------------------------------------------------------------------------------
     def commit(self) -> None:
-        """Advance every law's memory to the current torsion (once per accepted step)."""
-        qpos, mem = self._qpos, self._userdata
+        """Advance every memory once per accepted step: joint laws to the current torsion,
+        actuator operators to the command held over the step."""
+        qpos, mem, ctrl = self._qpos, self._userdata, self._ctrl
         for b in self._bound:
             if b.mem.stop > b.mem.start:
                 mem[b.mem] = b.law.advance(qpos[b.qadr], mem[b.mem])
+        for a in self._bound_act.values():
+            mem[a.mem] = a.op.advance(ctrl[a.aid], mem[a.mem])
 
     def joint_torques(self) -> np.ndarray:
         """τ_j at the current (qpos, qvel, memory), without touching mjData."""
@@ -158,6 +216,8 @@ class Plant:
             d.qpos[:] = qpos
         for b in self._bound:
             self._userdata[b.mem] = b.law.initial_state(float(self._qpos[b.qadr]))
+        for a in self._bound_act.values():
+            self._userdata[a.mem] = a.op.initial_state(float(self._ctrl[a.aid]))
 
     def forward(self) -> None:
         """Recompute every derived quantity at the current state (callback must be installed)."""

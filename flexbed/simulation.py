@@ -93,6 +93,11 @@ class ClosedLoop:
             "controller/command": tuple(self.controller.actuators),
         }
         mem = [f"{cj.joint}[{i}]" for cj in self.plant.joints for i in range(cj.law.state_size)]
+        mem += [
+            f"{ha.actuator}[{i}]"
+            for ha in self.plant.actuators
+            for i in range(ha.operator.state_size)
+        ]
         if mem:
             groups["hysteresis/memory"] = tuple(mem)
         if self.controller.internal_names:
