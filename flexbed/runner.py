@@ -151,23 +151,10 @@ def run_scenario(
         recording=recording,
     )
     recorder = loop.new_recorder(chunk_size=chunk_size, sink=writer.send)
-    status, error, metrics = "ok", None, None
+    status, error = "ok", None
     tick = None if progress is None else (lambda k: progress(k * dt, n_steps * dt))
-    try:
-        with plant.callback_installed():
-            loop.start()
-            loop.run(n_steps, recorder, tick)
-    except DivergenceError as exc:
-        status, error = "diverged", str(exc)
-        raise
-    except KeyboardInterrupt:
-        status, error = "interrupted", "interrupted by the user (Ctrl-C)"
-        raise
-    except Exception as exc:
-        status, error = "failed", f"{type(exc).__name__}: {exc}"
-        raise
-    finally:
-        traj = recorder.trajectory()
+
+    def finish(traj: Trajectory) -> None:
         info["status"] = status
         if error is not None:
             info["error"] = error
@@ -176,6 +163,25 @@ def run_scenario(
         writer.log_static("run/status", json.dumps({"status": status, "error": error}))
         writer.close()
         (out / "run.json").write_text(json.dumps(info, indent=2, default=str) + "\n")
+
+    try:
+        with plant.callback_installed():
+            loop.start()
+            loop.run(n_steps, recorder, tick)
+    except BaseException as exc:
+        if isinstance(exc, DivergenceError):
+            status, error = "diverged", str(exc)
+        elif isinstance(exc, KeyboardInterrupt):
+            status, error = "interrupted", "interrupted by the user (Ctrl-C)"
+        else:
+            status, error = "failed", f"{type(exc).__name__}: {exc}"
+        finish(recorder.trajectory())
+        raise
+    traj = recorder.trajectory()
     metrics = {k: _json_number(v) for k, v in setup.metrics(traj).items()}
+    figures = setup.figures(traj, out) if setup.figures is not None else []
+    for path in figures:
+        writer.log_image(f"figures/{Path(path).stem}", Path(path))
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    finish(traj)
     return RunResult(out, status, metrics, traj, error)

@@ -73,6 +73,10 @@ class TraceWriter:
     def log_static(self, entity: str, text: str) -> None:
         self.rec.log(entity, rr.TextDocument(text, media_type="text/plain"), static=True)
 
+    def log_image(self, entity: str, png: Path) -> None:
+        """Embed a static PNG figure."""
+        self.rec.log(entity, rr.EncodedImage(path=png), static=True)
+
     def close(self) -> None:
         """Flush and finalise the file; safe to call twice."""
         if not self._closed:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from ..plant import Plant
@@ -19,13 +20,14 @@ Metrics = dict[str, float | None]
 class Setup:
     """A built scenario: the closed loop (plant reset to its initial state) and how to score it.
 
-    ``extra_groups`` are derived channels (name → function of the trajectory) that the runner
-    adds to the trace after the run.
+    ``figures(trajectory, out_dir)`` (optional) writes PNG figures into the run directory and
+    returns their paths; the runner also embeds them in the trace under ``figures/<stem>``.
     """
 
     loop: ClosedLoop
     duration: float
     metrics: Callable[[Trajectory], Metrics]
+    figures: Callable[[Trajectory, Path], list[Path]] | None = None
 
     @property
     def plant(self) -> Plant:
