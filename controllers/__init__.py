@@ -4,5 +4,14 @@ measurements they declare and return actuator commands (see :mod:`controllers.ba
 from .base import Controller, ControlStep
 from .open_loop import SineTorque
 from .pd import MotorPD
+from .vts import TorsionInverse, VTSController, VTSObserver
 
-__all__ = ["ControlStep", "Controller", "MotorPD", "SineTorque"]
+__all__ = [
+    "ControlStep",
+    "Controller",
+    "MotorPD",
+    "SineTorque",
+    "TorsionInverse",
+    "VTSController",
+    "VTSObserver",
+]

@@ -17,7 +17,7 @@ from .overrides import parse_assignments
 
 __all__ = ["main"]
 
-DEFAULT_SCENARIO = "joint.pd"
+DEFAULT_SCENARIO = "vts.hyst_grav"
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 from ..errors import UnknownScenarioError
-from . import joint
+from . import joint, vts
 from .base import Metrics, Scenario, Setup
 
 __all__ = ["REGISTRY", "Metrics", "Scenario", "Setup", "get", "names"]
 
-REGISTRY: dict[str, Scenario] = {s.name: s for s in (*joint.SCENARIOS,)}
+REGISTRY: dict[str, Scenario] = {s.name: s for s in (*joint.SCENARIOS, *vts.SCENARIOS)}
 
 
 def names() -> list[str]:
