@@ -49,7 +49,8 @@ def trace(
     """Input–output path of ``op`` driven through the samples ``u`` (monotone between samples).
 
     Breakpoints of each step are inserted when ``op.step_knots`` provides them (then the path
-    is exact as a polyline); otherwise each step is split into ``subdivisions`` equal parts.
+    is exact as a polyline); otherwise each step is split into ``subdivisions`` equal parts,
+    walked in sequence (the same path for a rate-independent operator).
     Returns ``(u_path, y_path)``; the first point is the start of the memory.
     """
     u = np.asarray(u, dtype=float)
@@ -59,8 +60,12 @@ def trace(
     for target in u[1:]:
         target = float(target)
         knots = op.step_knots(target, s)
-        if knots is None:
-            knots = np.linspace(us[-1], target, subdivisions + 1)[1:-1]
+        if knots is None:  # walk the sub-points: same path, cost linear in the step length
+            for k in np.linspace(us[-1], target, subdivisions + 1)[1:]:
+                us.append(float(k))
+                ys.append(op.output(float(k), s))
+                s = op.advance(float(k), s)
+            continue
         for k in sorted(knots, key=lambda k: -abs(k - target)):
             us.append(float(k))
             ys.append(op.output(float(k), s))
@@ -139,13 +144,18 @@ def passivity_test(
     t: np.ndarray,
     gamma: float,
     storage: str = "output",
+    uniform_in_rate: bool = False,
     tol: float = 1e-9,
 ) -> PassivityResult:
     """Check eq. (25) along a sampled trajectory ``(t, x, τ)``; derivatives by ``np.gradient``.
 
     ``storage="output"``: ``V̇ = γ τ τ̇ − τ ẋ`` (eqs. 22, 24, 25). ``storage="input"``:
-    ``V̇ = x ẋ/γ − τ ẋ`` (the form the paper uses for eq. 28–31). ``tol`` is relative to
-    ``max|τ x|``.
+    ``V̇ = x ẋ/γ − τ ẋ`` (the form the paper uses for eqs. 28–31).
+
+    ``V̇`` scales with the speed, ``τ x`` does not. With ``uniform_in_rate=True`` the inequality
+    must hold for every time scaling of the (rate-independent) path, i.e. ``τ x ≥ 0`` and
+    ``V̇ ≤ 0``; margin ``min(τ x, −V̇)``. That is how the paper reaches (30)–(31) from (29).
+    ``tol`` is relative to ``max|τ x|``.
     """
     x, tau, t = (np.asarray(a, dtype=float) for a in (x, tau, t))
     xdot = np.gradient(x, t)
@@ -155,6 +165,6 @@ def passivity_test(
         vdot = x * xdot / gamma - tau * xdot
     else:
         raise ValueError(f"passivity_test: storage must be 'output' or 'input', got {storage!r}")
-    margin = tau * x - vdot
+    margin = np.minimum(tau * x, -vdot) if uniform_in_rate else tau * x - vdot
     scale = max(1.0, float(np.max(np.abs(tau * x))))
     return PassivityResult(margin, margin >= -tol * scale)
