@@ -130,13 +130,30 @@ class BoucWen(HysteresisOperator):
     def _y(self, u: np.ndarray | float, z: np.ndarray | float) -> np.ndarray | float:
         return self.ratio * self.k * u + (1.0 - self.ratio) * self.k * z
 
+    def _z_scalar(self, u: float, state: np.ndarray) -> float:
+        z0, du = float(state[1]), float(u) - float(state[0])
+        if du == 0.0:
+            return z0
+        if self.n != 1.0:
+            return float(self._z_after(np.array([z0]), np.array([du]))[0])
+        # n = 1, same formulas as _zeta_exact in scalar arithmetic
+        s = 1.0 if du > 0 else -1.0
+        zeta, d = s * z0, abs(du)
+        A, bg, lam = self.A, self.beta + self.gamma, self.beta - self.gamma
+        if zeta < 0:
+            d0 = math.log1p(-zeta * lam / A) / lam if lam > 0 else -zeta / A
+            if d < d0:
+                z_neg = A / lam + (zeta - A / lam) * math.exp(-lam * d) if lam > 0 else zeta + A * d
+                return s * min(z_neg, 0.0)
+            zeta, d = 0.0, d - d0
+        z_inf = A / bg
+        return s * (z_inf + (zeta - z_inf) * math.exp(-bg * d))
+
     def output(self, u: float, state: np.ndarray) -> float:
-        z = self._z_after(np.array([state[1]]), np.array([u - state[0]]))[0]
-        return float(self._y(u, z))
+        return float(self._y(u, self._z_scalar(u, state)))
 
     def advance(self, u: float, state: np.ndarray) -> np.ndarray:
-        z = self._z_after(np.array([state[1]]), np.array([u - state[0]]))[0]
-        return np.array([float(u), float(z)])
+        return np.array([float(u), self._z_scalar(u, state)])
 
     def output_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
         u = np.asarray(u, dtype=float)
