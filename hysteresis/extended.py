@@ -57,7 +57,7 @@ import numpy as np
 
 from .base import HysteresisOperator, require
 
-__all__ = ["ExtendedHysteresis", "Segment", "SegmentLine"]
+__all__ = ["FALLING_BOUNDARY", "RISING_BOUNDARY", "ExtendedHysteresis", "Segment", "SegmentLine"]
 
 
 class Segment(enum.IntEnum):
