@@ -171,3 +171,13 @@ def test_maxwell_slip_from_breakaway_and_validation() -> None:
         MaxwellSlip((1.0, 0.0), (0.1, 0.1))
     with pytest.raises(InvalidParameterError, match=r"need f_0 >= 0, got f_0=-1.0"):
         MaxwellSlip((1.0,), (-1.0,))
+
+
+@SETTINGS
+@given(invertible(), st.lists(values, min_size=2, max_size=30))
+def test_play_states_stay_admissible(op: PI, u: list[float]) -> None:
+    """Every play output stays within its band: |z_i − u| ≤ r_i."""
+    s = op.initial_state(u[0])
+    for ui in u:
+        s = op.advance(ui, s)
+        assert np.all(np.abs(s - ui) <= np.array(op.radii) + 1e-12)
