@@ -39,6 +39,46 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--duration", type=float, help="simulated time [s]")
     run.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     run.add_argument("--out", help="run directory (default runs/<name>-<time>)")
+    viewer = run.add_argument_group("Rerun (the .rrd file is always written)")
+    viewer.add_argument("--spawn", action="store_true", help="also stream to a new local viewer")
+    viewer.add_argument("--connect", metavar="URL", help="also stream to a viewer at URL")
+    viewer.add_argument("--serve", action="store_true", help="also serve the stream over gRPC")
+
+    rep = sub.add_parser(
+        "replay", help="feed a trace's sensors through the current controller and compare"
+    )
+    rep.add_argument("trace", help="a trace.rrd written by flexbed run")
+    rep.add_argument("--check", action="store_true", help="exit 1 if any channel deviates")
+    rep.add_argument("--resimulate", action="store_true", help="re-run the whole closed loop")
+    rep.add_argument("--atol", type=float, default=1e-9, help="absolute tolerance (1e-9)")
+    rep.add_argument("--rtol", type=float, default=1e-9, help="relative tolerance (1e-9)")
+    rep.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="replay with a changed parameter",
+    )
+    rep.add_argument("--out", help="run directory for --resimulate (default: a temporary one)")
+
+    diff = sub.add_parser("diff", help="per-channel comparison of two traces")
+    diff.add_argument("a")
+    diff.add_argument("b")
+    diff.add_argument("--atol", type=float, default=1e-9)
+    diff.add_argument("--rtol", type=float, default=1e-9)
+    diff.add_argument("--check", action="store_true", help="exit 1 if any channel deviates")
+
+    stab = sub.add_parser("stability", help="VTS stability analysis (eqs. 35-38, Popov plots)")
+    stab.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override an analysis parameter, e.g. H=0.5",
+    )
+    stab.add_argument("--out", default="runs/stability", help="output directory")
     show = sub.add_parser("params", help="print a scenario's parameters and defaults")
     show.add_argument("name")
     return parser
@@ -107,6 +147,49 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from .replay import format_report, replay_controller, resimulate
+
+    overrides = parse_assignments(args.overrides)
+    if args.resimulate:
+        deviations, meta, out = resimulate(args.trace, overrides, args.atol, args.rtol, args.out)
+        print(f"re-simulated {meta['scenario']} into {out}")
+    else:
+        deviations, meta = replay_controller(args.trace, overrides, args.atol, args.rtol)
+        print(f"replayed {meta['scenario']} through the current controller")
+    print(format_report(deviations))
+    return 1 if args.check and not all(d.ok for d in deviations) else 0
+
+
+def _cmd_diff(args: argparse.Namespace) -> int:
+    from .replay import compare, format_report
+    from .trace import read_trace
+
+    _, a = read_trace(args.a)
+    _, b = read_trace(args.b)
+    deviations, unmatched = compare(a, b, args.atol, args.rtol)
+    print(format_report(deviations))
+    for item in unmatched:
+        print(f"unmatched: {item}")
+    failed = unmatched or not all(d.ok for d in deviations)
+    return 1 if args.check and failed else 0
+
+
+def _cmd_stability(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .stability import run_stability
+
+    out = Path(args.out)
+    report = run_stability(parse_assignments(args.overrides), out)
+    print(f"wrote {out / 'stability.json'}")
+    summary = report.get("summary") if isinstance(report, dict) else None
+    if summary:
+        for key, value in summary.items():
+            print(f"  {key} = {value}")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
@@ -114,6 +197,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_list()
         if args.command == "params":
             return _cmd_params(args.name)
+        if args.command == "replay":
+            return _cmd_replay(args)
+        if args.command == "diff":
+            return _cmd_diff(args)
+        if args.command == "stability":
+            return _cmd_stability(args)
         return _cmd_run(args)
     except DivergenceError as exc:
         print(f"flexbed: error: {exc} (trace kept up to t={exc.time:.6g} s)", file=sys.stderr)

@@ -13,7 +13,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Chunk", "Recorder", "Trajectory"]
+__all__ = ["Chunk", "Loop2D", "Recorder", "Trajectory"]
+
+
+@dataclass(frozen=True)
+class Loop2D:
+    """A loop or phase portrait: channel ``y`` against channel ``x``, each ``(group, name)``."""
+
+    name: str
+    x: tuple[str, str]
+    y: tuple[str, str]
 
 
 @dataclass(frozen=True)
@@ -44,13 +53,22 @@ class Trajectory:
         return len(self.time)
 
 
+Derivation = tuple[tuple[str, ...], Callable[[Mapping[str, np.ndarray]], np.ndarray]]
+
+
 @dataclass
 class Recorder:
-    """Row-by-row recorder with chunked hand-off to ``sink``."""
+    """Row-by-row recorder with chunked hand-off to ``sink``.
+
+    ``derived`` maps a group name to ``(names, fn)``: at each flush ``fn(chunk values)`` gives
+    that group's ``(rows, len(names))`` values, computed once per chunk instead of per step
+    (e.g. the hysteresis segment from the recorded memory).
+    """
 
     groups: dict[str, tuple[str, ...]]
     chunk_size: int = 10_000
     sink: Callable[[Chunk], None] | None = None
+    derived: dict[str, Derivation] = field(default_factory=dict)
     _time: np.ndarray = field(init=False, repr=False)
     _step: np.ndarray = field(init=False, repr=False)
     _buf: dict[str, np.ndarray] = field(init=False, repr=False)
@@ -60,6 +78,11 @@ class Recorder:
     def __post_init__(self) -> None:
         self.groups = {g: tuple(n) for g, n in self.groups.items()}
         self._new_buffers()
+
+    @property
+    def all_groups(self) -> dict[str, tuple[str, ...]]:
+        """Recorded and derived groups with their channel names."""
+        return {**self.groups, **{g: names for g, (names, _) in self.derived.items()}}
 
     def _new_buffers(self) -> None:
         n = self.chunk_size
@@ -95,11 +118,10 @@ class Recorder:
         n = self._fill
         if n == 0:
             return
-        chunk = Chunk(
-            self._time[:n].copy(),
-            self._step[:n].copy(),
-            {g: b[:n].copy() for g, b in self._buf.items()},
-        )
+        values = {g: b[:n].copy() for g, b in self._buf.items()}
+        for g, (names, fn) in self.derived.items():
+            values[g] = np.asarray(fn(values), dtype=float).reshape(n, len(names))
+        chunk = Chunk(self._time[:n].copy(), self._step[:n].copy(), values)
         self._done.append(chunk)
         if self.sink is not None:
             self.sink(chunk)
@@ -108,12 +130,13 @@ class Recorder:
     def trajectory(self) -> Trajectory:
         """Everything recorded so far (flushes the current chunk)."""
         self.flush()
+        groups = self.all_groups
         if not self._done:
-            empty = {g: np.empty((0, len(n))) for g, n in self.groups.items()}
-            return Trajectory(np.empty(0), np.empty(0, dtype=np.int64), dict(self.groups), empty)
+            empty = {g: np.empty((0, len(n))) for g, n in groups.items()}
+            return Trajectory(np.empty(0), np.empty(0, dtype=np.int64), groups, empty)
         return Trajectory(
             np.concatenate([c.time for c in self._done]),
             np.concatenate([c.step for c in self._done]),
-            dict(self.groups),
-            {g: np.concatenate([c.values[g] for c in self._done]) for g in self.groups},
+            groups,
+            {g: np.concatenate([c.values[g] for c in self._done]) for g in groups},
         )

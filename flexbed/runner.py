@@ -112,6 +112,7 @@ def run_scenario(
     progress: Callable[[float, float], None] | None = None,
     recording: Any = None,
     chunk_size: int = 10_000,
+    viewer: Any = None,
 ) -> RunResult:
     """Run ``name`` with ``overrides``; write ``out_dir`` (default ``runs/<name>-<time>``).
 
@@ -144,17 +145,22 @@ def run_scenario(
         "dt": dt,
         "versions": versions(),
     }
+    recorder = loop.new_recorder(chunk_size=chunk_size)
     writer = TraceWriter(
         out / "trace.rrd" if recording is None else None,
-        loop.channel_groups(),
+        recorder.all_groups,
         info,
         recording=recording,
+        model=plant.model,
+        loops=setup.loops,
+        viewer=viewer,
     )
-    recorder = loop.new_recorder(chunk_size=chunk_size, sink=writer.send)
+    recorder.sink = writer.send
     status, error = "ok", None
     tick = None if progress is None else (lambda k: progress(k * dt, n_steps * dt))
 
     def finish(traj: Trajectory) -> None:
+        writer.log_loops(traj)
         info["status"] = status
         if error is not None:
             info["error"] = error

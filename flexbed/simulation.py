@@ -18,7 +18,7 @@ from controllers import Controller
 
 from .errors import InvalidParameterError
 from .plant import Plant
-from .recording import Recorder
+from .recording import Derivation, Recorder
 
 __all__ = ["ClosedLoop", "LoopResult"]
 
@@ -91,6 +91,11 @@ class ClosedLoop:
             "plant/qvel": tuple(joints),
             "plant/joint_torque": tuple(cj.joint for cj in self.plant.joints),
             "controller/command": tuple(self.controller.actuators),
+            "plant/body_pose": tuple(
+                f"{b}.{c}"
+                for b in self.moving_bodies()
+                for c in ("x", "y", "z", "qw", "qx", "qy", "qz")
+            ),
         }
         mem = [f"{cj.joint}[{i}]" for cj in self.plant.joints for i in range(cj.law.state_size)]
         mem += [
@@ -104,8 +109,36 @@ class ClosedLoop:
             groups["controller/internals"] = tuple(self.controller.internal_names)
         return groups
 
+    def moving_bodies(self) -> tuple[str, ...]:
+        m = self.plant.model
+        return tuple(
+            mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}"
+            for b in range(1, m.nbody)
+        )
+
+    def derived_groups(self) -> dict[str, Derivation]:
+        """Per-chunk derived channels: the segment of every segmented hysteresis operator."""
+        out: dict[str, Derivation] = {}
+        names = self.channel_groups().get("hysteresis/memory", ())
+        seg_names, fns = [], []
+        owners = [(cj.joint, cj.law.torsion_map) for cj in self.plant.joints]
+        owners += [(ha.actuator, ha.operator) for ha in self.plant.actuators]
+        for owner, op in owners:
+            if hasattr(op, "segments") and op.state_size:
+                cols = [names.index(f"{owner}[{i}]") for i in range(op.state_size)]
+                seg_names.append(owner)
+                fns.append((op, cols))
+        if seg_names:
+
+            def segments(values, fns=tuple(fns)) -> np.ndarray:
+                mem = values["hysteresis/memory"]
+                return np.column_stack([op.segments(mem[:, cols]) for op, cols in fns])
+
+            out["hysteresis/segment"] = (tuple(seg_names), segments)
+        return out
+
     def new_recorder(self, **kwargs) -> Recorder:
-        return Recorder(self.channel_groups(), **kwargs)
+        return Recorder(self.channel_groups(), derived=self.derived_groups(), **kwargs)
 
     # -- snapshots ------------------------------------------------------------------------------
     def snapshot(self) -> tuple:
@@ -147,6 +180,8 @@ class ClosedLoop:
         mem_n = plant.memory_size
         has_int = bool(ctl.internal_names)
         every = self.control_every
+        xpos, xquat = d.xpos[1:], d.xquat[1:]
+        n_bodies = plant.model.nbody - 1
         state, u, w = self._state, self._u, self._w
         k0 = self._k
         k = 0
@@ -162,6 +197,10 @@ class ClosedLoop:
                     recorder.buffer("plant/qvel")[i] = d.qvel
                     recorder.buffer("plant/joint_torque")[i] = -d.qfrc_passive[tau_idx]
                     recorder.buffer("controller/command")[i] = u
+                    pose = recorder.buffer("plant/body_pose")[i]
+                    pose.shape = (n_bodies, 7)
+                    pose[:, :3] = xpos
+                    pose[:, 3:] = xquat
                     if mem_n:
                         recorder.buffer("hysteresis/memory")[i] = d.userdata[:mem_n]
                     if has_int:

@@ -15,15 +15,18 @@ nanoseconds, rounded from the float time) and ``step`` (the physics step index).
 from __future__ import annotations
 
 import json
+import warnings
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import rerun as rr
 
-from .recording import Chunk
+from .errors import FlexbedError
+from .recording import Chunk, Loop2D
 
-__all__ = ["TraceWriter", "sim_time_ns"]
+__all__ = ["Loop2D", "TraceReadError", "TraceWriter", "Viewer", "read_trace", "sim_time_ns"]
 
 APPLICATION_ID = "flexbed"
 
@@ -33,8 +36,49 @@ def sim_time_ns(time_s: np.ndarray) -> np.ndarray:
     return np.round(np.asarray(time_s) * 1e9).astype(np.int64).astype("timedelta64[ns]")
 
 
+@dataclass(frozen=True)
+class Viewer:
+    """Extra live sinks besides the ``.rrd`` file, as Rerun users know them.
+
+    spawn: start a local viewer and stream to it; connect: stream to a viewer/server at this
+    URL (``rerun+http://host:port/proxy``); serve: host a gRPC server a viewer can connect to.
+    """
+
+    spawn: bool = False
+    connect: str | None = None
+    serve: bool = False
+
+
+POSE_GROUP = "plant/body_pose"
+TIME_ENTITY = "plant/time"
+
+
+def _geom_archetype(model, g: int):
+    """A Rerun shape for MuJoCo geom ``g`` in its body frame, or None for unsupported types."""
+    import mujoco
+
+    size, rgba = model.geom_size[g], model.geom_rgba[g]
+    kind = model.geom_type[g]
+    color = [np.clip(rgba, 0, 1).tolist()]
+    if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+        return rr.Capsules3D(
+            lengths=[2 * size[1]], radii=[size[0]], translations=[[0, 0, -size[1]]], colors=color
+        )
+    if kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        return rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], colors=color)
+    if kind == mujoco.mjtGeom.mjGEOM_BOX:
+        return rr.Boxes3D(half_sizes=[size], colors=color)
+    if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+        return rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=color)
+    return None
+
+
+def _xyzw(wxyz: np.ndarray) -> np.ndarray:
+    return np.asarray(wxyz)[..., [1, 2, 3, 0]]
+
+
 class TraceWriter:
-    """Streams a run's chunks into an ``.rrd`` file (or another Rerun sink)."""
+    """Streams a run's chunks into an ``.rrd`` file (and optional live viewers)."""
 
     def __init__(
         self,
@@ -42,32 +86,130 @@ class TraceWriter:
         groups: dict[str, tuple[str, ...]],
         metadata: dict[str, Any],
         recording: rr.RecordingStream | None = None,
+        model: Any = None,
+        loops: tuple[Loop2D, ...] = (),
+        viewer: Viewer | None = None,
     ) -> None:
         self.rec = recording or rr.RecordingStream(APPLICATION_ID, send_properties=False)
-        if path is not None:
-            self.rec.save(Path(path))
         self.groups = groups
+        self.loops = loops
+        blueprint = self.blueprint()
+        sinks: list[Any] = []
+        if path is not None:
+            sinks.append(rr.FileSink(str(path)))
+        viewer = viewer or Viewer()
+        if viewer.spawn:
+            self.rec.spawn(connect=False)
+            sinks.append(rr.GrpcSink())
+        if viewer.connect:
+            sinks.append(rr.GrpcSink(viewer.connect))
+        if viewer.serve:
+            sinks.append(rr.GrpcServerSink())
+        if sinks:
+            self.rec.set_sinks(*sinks, default_blueprint=blueprint)
         self.rec.log(
             "run/metadata",
             rr.TextDocument(
-                json.dumps(metadata, indent=2, sort_keys=True, default=str), media_type="text/plain"
+                json.dumps(metadata, indent=2, sort_keys=True, default=str),
+                media_type="text/plain",
             ),
             static=True,
         )
+        self.rec.log(TIME_ENTITY, rr.SeriesLines(names=["t"]), static=True)
         for entity, names in groups.items():
-            self.rec.log(entity, rr.SeriesLines(names=list(names)), static=True)
+            if entity != POSE_GROUP:
+                self.rec.log(entity, rr.SeriesLines(names=list(names)), static=True)
+        self._bodies: tuple[str, ...] = ()
+        if model is not None and POSE_GROUP in groups:
+            self._log_geometry(model)
         self._closed = False
+
+    def blueprint(self):
+        import rerun.blueprint as rrb
+
+        series = [
+            rrb.TimeSeriesView(origin=f"/{g}", name=g)
+            for g in self.groups
+            if g not in (POSE_GROUP,)
+        ]
+        loops = [rrb.Spatial2DView(origin=f"/loops/{lp.name}", name=lp.name) for lp in self.loops]
+        left = [rrb.Spatial3DView(origin="/world", name="bodies")]
+        if loops:
+            left.append(rrb.Tabs(*loops))
+        return rrb.Blueprint(
+            rrb.Horizontal(rrb.Vertical(*left), rrb.Grid(*series), column_shares=[2, 3]),
+            collapse_panels=True,
+        )
+
+    def _log_geometry(self, model) -> None:
+        import mujoco
+
+        self._bodies = tuple(
+            mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}"
+            for b in range(1, model.nbody)
+        )
+        self.rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        for g in range(model.ngeom):
+            shape = _geom_archetype(model, g)
+            if shape is None:
+                continue
+            b = int(model.geom_bodyid[g])
+            body = "world" if b == 0 else f"world/{self._bodies[b - 1]}"
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}"
+            entity = f"{body}/{name}"
+            self.rec.log(
+                entity,
+                rr.Transform3D(translation=model.geom_pos[g], quaternion=_xyzw(model.geom_quat[g])),
+                static=True,
+            )
+            self.rec.log(entity, shape, static=True)
 
     def send(self, chunk: Chunk) -> None:
         indexes = [
             rr.TimeColumn("sim_time", duration=sim_time_ns(chunk.time)),
             rr.TimeColumn("step", sequence=chunk.step),
         ]
+        # The float time itself, so that replay feeds controllers the exact t_k.
+        self.rec.send_columns(
+            TIME_ENTITY, indexes=indexes, columns=rr.Scalars.columns(scalars=chunk.time)
+        )
         for entity, values in chunk.values.items():
             if values.shape[1] == 0:
                 continue
+            if entity == POSE_GROUP:
+                for i, body in enumerate(self._bodies):
+                    pose = values[:, 7 * i : 7 * i + 7]
+                    self.rec.send_columns(
+                        f"world/{body}",
+                        indexes=indexes,
+                        columns=rr.Transform3D.columns(
+                            translation=pose[:, :3], quaternion=_xyzw(pose[:, 3:])
+                        ),
+                    )
+                continue
             self.rec.send_columns(
                 entity, indexes=indexes, columns=rr.Scalars.columns(scalars=values)
+            )
+
+    def log_loops(self, traj) -> None:
+        """Each :class:`Loop2D` as a static strip, axes scaled to ±1 (Rerun's 2D y points
+        down, so y is negated); the scales are in the entity's text ``scale``."""
+        for lp in self.loops:
+            if len(traj) < 2:
+                continue
+            x = traj.channel(*lp.x)
+            y = traj.channel(*lp.y)
+            sx = float(np.max(np.abs(x))) or 1.0
+            sy = float(np.max(np.abs(y))) or 1.0
+            strip = np.column_stack([x / sx, -y / sy])
+            entity = f"loops/{lp.name}"
+            self.rec.log(entity, rr.LineStrips2D([strip], radii=[0.003]), static=True)
+            self.rec.log(
+                f"{entity}/scale",
+                rr.TextDocument(
+                    f"x = {lp.x[1]} / {sx:.6g}, y = {lp.y[1]} / {sy:.6g}", media_type="text/plain"
+                ),
+                static=True,
             )
 
     def log_static(self, entity: str, text: str) -> None:
@@ -85,7 +227,7 @@ class TraceWriter:
             self.rec.disconnect()
 
 
-class TraceReadError(Exception):
+class TraceReadError(FlexbedError):
     """The file is not a readable flexbed recording."""
 
 
@@ -104,9 +246,12 @@ def read_trace(
     if not path.is_file():
         raise TraceReadError(f"no such trace file: {path}")
     try:
-        chunks = RrdReader(path).stream().to_chunks()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # "no footer" on truncated files: we raise below
+            chunks = RrdReader(path).stream().to_chunks()
     except Exception as exc:  # the reader raises several exception types on bad input
-        raise TraceReadError(f"{path} is not a readable Rerun recording ({exc})") from None
+        reason = str(exc).split(": ")[-1]
+        raise TraceReadError(f"{path} is truncated or not a Rerun recording ({reason})") from None
     metadata: dict[str, Any] | None = None
     names: dict[str, tuple[str, ...]] = {}
     parts: dict[str, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}

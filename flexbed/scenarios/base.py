@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ..plant import Plant
-from ..recording import Trajectory
+from ..recording import Loop2D, Trajectory
 from ..simulation import ClosedLoop
 
 __all__ = ["Metrics", "Scenario", "Setup"]
@@ -20,6 +20,7 @@ Metrics = dict[str, float | None]
 class Setup:
     """A built scenario: the closed loop (plant reset to its initial state) and how to score it.
 
+    ``loops`` are drawn in the trace as 2D line strips (hysteresis loops, phase portraits).
     ``figures(trajectory, out_dir)`` (optional) writes PNG figures into the run directory and
     returns their paths; the runner also embeds them in the trace under ``figures/<stem>``.
     """
@@ -28,6 +29,7 @@ class Setup:
     duration: float
     metrics: Callable[[Trajectory], Metrics]
     figures: Callable[[Trajectory, Path], list[Path]] | None = None
+    loops: tuple[Loop2D, ...] = ()
 
     @property
     def plant(self) -> Plant:

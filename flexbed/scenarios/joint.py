@@ -18,11 +18,18 @@ from hysteresis import JointTorqueLaw, require
 
 from ..models import FlexibleJointParams, Integrator, build_flexible_joint
 from ..plant import CompliantJoint, Plant
-from ..recording import Trajectory
+from ..recording import Loop2D, Trajectory
 from ..simulation import ClosedLoop
 from .base import Metrics, Scenario, Setup
 
-__all__ = ["SCENARIOS", "JointPlantParams", "joint_metrics", "make_law", "make_plant"]
+__all__ = [
+    "JOINT_LOOPS",
+    "SCENARIOS",
+    "JointPlantParams",
+    "joint_metrics",
+    "make_law",
+    "make_plant",
+]
 
 Law = Literal["linear", "cubic", "hysteretic"]
 
@@ -74,6 +81,12 @@ def make_plant(params: JointPlantParams) -> Plant:
     return plant
 
 
+JOINT_LOOPS = (
+    Loop2D("torque_torsion", ("plant/sensors", "torsion"), ("plant/joint_torque", "torsion")),
+    Loop2D("torsion_phase", ("plant/sensors", "torsion"), ("plant/sensors", "torsion_velocity")),
+)
+
+
 def _settling_time(t: np.ndarray, err: np.ndarray, band: float) -> float | None:
     """First time after which |err| stays below ``band`` (None if it never does)."""
     outside = np.flatnonzero(np.abs(err) >= band)
@@ -110,7 +123,7 @@ class SineParams(JointPlantParams):
 def build_sine(params: SineParams, seed: int) -> Setup:
     plant = make_plant(params)
     ctl = SineTorque((params.amplitude,), (params.frequency,))
-    return Setup(ClosedLoop(plant, ctl), params.duration, joint_metrics)
+    return Setup(ClosedLoop(plant, ctl), params.duration, joint_metrics, loops=JOINT_LOOPS)
 
 
 @dataclass(frozen=True)
@@ -128,7 +141,10 @@ def build_pd(params: PDParams, seed: int) -> Setup:
     plant = make_plant(params)
     ctl = MotorPD(params.kp, params.kd, params.theta_ref, params.u_ff)
     return Setup(
-        ClosedLoop(plant, ctl), params.duration, lambda tr: joint_metrics(tr, params.theta_ref)
+        ClosedLoop(plant, ctl),
+        params.duration,
+        lambda tr: joint_metrics(tr, params.theta_ref),
+        loops=JOINT_LOOPS,
     )
 
 

@@ -17,7 +17,7 @@ from hysteresis import require
 from ..recording import Trajectory
 from ..simulation import ClosedLoop
 from .base import Metrics, Scenario, Setup
-from .joint import JointPlantParams, joint_metrics, make_plant
+from .joint import JOINT_LOOPS, JointPlantParams, joint_metrics, make_plant
 
 __all__ = ["SCENARIOS", "VTSParams"]
 
@@ -112,7 +112,7 @@ def vts_figures(traj: Trajectory, out_dir: Path) -> list[Path]:
 def build_vts(params: VTSParams, seed: int) -> Setup:
     plant = make_plant(params)
     loop = ClosedLoop(plant, make_controller(params), params.control_every)
-    return Setup(loop, params.duration, vts_metrics, vts_figures)
+    return Setup(loop, params.duration, vts_metrics, vts_figures, loops=JOINT_LOOPS)
 
 
 _BASE = VTSParams()
