@@ -413,13 +413,17 @@ class LoopResult:
         return _jsonable(asdict(self) | {"sigma_plot": self.sigma_plot})
 
 
+def _admissible(lo: float, hi: float) -> tuple[float, float] | None:
+    """The open σ-interval (max(σ_lo, 0), σ_hi), or None if empty."""
+    lo = lo if lo > 0 else 0.0
+    return (lo, hi) if lo < hi else None
+
+
 def popov_loop(lp: _Loop, loop: LoopName, k2: float) -> LoopResult:
     """σ-range for k2, k2_max (bisection on 1/k2, rtol 1e-10), circle bound, min Re F."""
     eps = 0.0 if math.isinf(k2) else 1.0 / k2
-    lo, hi = _sigma_bounds(lp, eps)
-    sigma_range = (max(lo, 0.0), hi) if max(lo, 0.0) < hi else None
-    lo0, hi0 = _sigma_bounds(lp, 0.0)
-    sigma_range_inf = (max(lo0, 0.0), hi0) if max(lo0, 0.0) < hi0 else None
+    sigma_range = _admissible(*_sigma_bounds(lp, eps))
+    sigma_range_inf = _admissible(*_sigma_bounds(lp, 0.0))
 
     sigma_star: float | None
     if sigma_range_inf is not None:
@@ -623,17 +627,19 @@ def analyze(params: StabilityParams) -> StabilityResult:
 def rhp_sweep(params: StabilityParams) -> dict[str, Any]:
     """The claim "the Popov plot of G(s)·s lies always in the right half-plane", over H.
 
-    For n_sweep values H ∈ [H_min, H_max]: min_ω Re[jω G(jω)] and where, the δ-loop k2_max and
-    σ-range for k2_delta; plus the H where min Re crosses zero (brentq, xtol 1e-10), if any.
+    For n_sweep values H ∈ [H_min, H_max]: max Re λ(A), min_ω Re[jω G(jω)] and where, the δ-loop
+    k2_max and σ-range for k2_delta; plus the H where min Re crosses zero (brentq, xtol 1e-10).
     """
     Hs = np.linspace(params.H_min, params.H_max, params.n_sweep)
     rows = []
     for H in Hs:
-        _, ls, _ = _loops(replace(params, H=float(H)))
+        pH = replace(params, H=float(H))
+        _, ls, _ = _loops(pH)
         res = popov_loop(ls, "sG", params.k2_delta)
         rows.append(
             {
                 "H": float(H),
+                "max_real_eigenvalue": float(np.max(np.linalg.eigvals(build_A(pH)).real)),
                 "min_re_sG": res.min_re,
                 "w_min_re": res.w_min_re,
                 "rhp": res.rhp,
@@ -653,6 +659,7 @@ def rhp_sweep(params: StabilityParams) -> dict[str, Any]:
         {
             "claim": "Popov plot of G(s)·s lies always in the right half-plane",
             "holds_for_all_H": all(r["rhp"] for r in rows),
+            "hurwitz_for_all_H": all(r["max_real_eigenvalue"] < 0 for r in rows),
             "H_critical": crossings,
             "rows": rows,
         }
