@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from ..errors import UnknownScenarioError
-from . import joint, vts
+from . import joint, smc, vts
 from .base import Metrics, Scenario, Setup
 
 __all__ = ["REGISTRY", "Metrics", "Scenario", "Setup", "get", "names"]
 
-REGISTRY: dict[str, Scenario] = {s.name: s for s in (*joint.SCENARIOS, *vts.SCENARIOS)}
+REGISTRY: dict[str, Scenario] = {
+    s.name: s for s in (*joint.SCENARIOS, *smc.SCENARIOS, *vts.SCENARIOS)
+}
 
 
 def names() -> list[str]:

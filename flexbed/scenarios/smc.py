@@ -1,0 +1,522 @@
+"""SMC paper, Section 5: one-link robot driven through an uncertain extended hysteresis.
+
+Plant (eq. 11): ``ẋ1 = x2``, ``ẋ2 = −a1 x2 + a2 φ(x) − a3 sin x1 + u``, ``u = f(v)``, with
+nominal ``â1 = 1/T``, ``â2 = m a``, ``â3 = m g a`` (T = 1 s, m = 1 kg, a = 3.5 m) and the MJCF
+model ``mjcf/one_link`` (unit inertia, joint damping a1, gravity lever a3; the term ``a2 φ`` is
+a generalized force added in ``mjcb_passive``, see :class:`ForcedPlant`). The actuator delivers
+``u = f(v)`` through :class:`~flexbed.plant.HystereticActuator`.
+
+Controllers (:mod:`controllers.smc`): ``theorem31`` (default), ``lemma31``, ``classic`` (ignores
+the hysteresis), ``backlash`` and ``deadzone`` (special cases, with ``hysteresis=backlash`` /
+``deadzone``). The controller always uses the nominal parameters and the stated bounds; the
+plant and actuator are perturbed by ``perturbation``: ``nominal``, ``random`` (uniform within
+±delta_a on the a_i, ±delta_c on the c_j, ±delta_m on the m_j, drawn from ``seed``), or a named
+worst-case corner ``<actuator>_<plant>`` with actuator corner ``wide`` (|c| ×1.35, m ×0.85),
+``narrow`` (|c| ×0.65, m ×1.15), ``up``/``down`` (every line shifted up/down, side slopes
+×0.85/×1.15, top/bottom slopes ×1.15/×0.85) and plant corner ``aplus``/``aminus`` (a_i ×1.25
+/×0.75).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import mujoco
+import numpy as np
+
+from controllers.smc import (
+    BacklashSMC,
+    ClassicSMC,
+    DeadZoneSMC,
+    Domain,
+    HysteresisBounds,
+    Lemma31SMC,
+    OneLinkModel,
+    Outer,
+    PhiKind,
+    SlidingController,
+    Theorem31SMC,
+    phi,
+)
+from hysteresis import ExtendedHysteresis, Segment, require
+from mjcf import model_path
+
+from ..errors import InvalidParameterError
+from ..models import INTEGRATORS, Integrator
+from ..plant import CompliantJoint, HystereticActuator, Plant
+from ..recording import Trajectory
+from ..simulation import ClosedLoop
+from .base import Metrics, Scenario, Setup
+
+__all__ = [
+    "CORNERS",
+    "SCENARIOS",
+    "ForcedPlant",
+    "GeneralizedForce",
+    "SMCParams",
+    "build_one_link",
+    "build_smc",
+    "smc_metrics",
+]
+
+ControllerKind = Literal["theorem31", "lemma31", "classic", "backlash", "deadzone"]
+Family = Literal["extended", "backlash", "deadzone"]
+Perturbation = Literal[
+    "nominal",
+    "random",
+    "wide_aplus",
+    "wide_aminus",
+    "narrow_aplus",
+    "narrow_aminus",
+    "up_aplus",
+    "up_aminus",
+    "down_aplus",
+    "down_aminus",
+]
+
+#: Actuator corners: ±1 per parameter (factor 1 ± δ); m_s, m_i follow m_r, m_l when free.
+HYST_CORNERS: dict[str, dict[str, float]] = {
+    "wide": {"m_t": -1, "m_b": -1, "m_r": -1, "m_l": -1, "c_t": 1, "c_b": 1, "c_r": 1, "c_l": 1},
+    "narrow": {"m_t": 1, "m_b": 1, "m_r": 1, "m_l": 1, "c_t": -1, "c_b": -1, "c_r": -1, "c_l": -1},
+    "up": {"m_t": 1, "m_b": 1, "m_r": -1, "m_l": -1, "c_t": 1, "c_b": -1, "c_r": -1, "c_l": 1},
+    "down": {"m_t": -1, "m_b": -1, "m_r": 1, "m_l": 1, "c_t": -1, "c_b": 1, "c_r": 1, "c_l": -1},
+}
+PLANT_CORNERS: dict[str, float] = {"aplus": 1.0, "aminus": -1.0}
+CORNERS: tuple[str, ...] = tuple(f"{h}_{a}" for h in HYST_CORNERS for a in PLANT_CORNERS)
+
+_SPECIAL = {"backlash": "backlash", "deadzone": "deadzone"}
+
+
+# ----------------------------------------------------------------------------- plant
+@dataclass(frozen=True)
+class GeneralizedForce:
+    """A generalized force ``gain · fn(q, q̇)`` on hinge ``joint`` (pure in the state)."""
+
+    joint: str
+    gain: float
+    fn: Callable[[float, float], float]
+
+
+class ForcedPlant(Plant):
+    """A :class:`Plant` whose ``mjcb_passive`` also adds state-dependent generalized forces.
+
+    This is the path for model terms that have no physical element in MJCF: the force is added
+    to ``qfrc_passive`` in the same pure callback as the joint laws, so every integrator stage
+    sees it at its own trial state (RK4 evaluates it four times a step).
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        joints: Sequence[CompliantJoint] = (),
+        actuators: Sequence[HystereticActuator] = (),
+        forces: Sequence[GeneralizedForce] = (),
+    ) -> None:
+        bound = []
+        for gf in forces:
+            jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, gf.joint)
+            if jid < 0 or model.jnt_type[jid] != mujoco.mjtJoint.mjJNT_HINGE:
+                raise InvalidParameterError(f"generalized force on '{gf.joint}': no such hinge")
+            bound.append((int(model.jnt_qposadr[jid]), int(model.jnt_dofadr[jid]), gf.gain, gf.fn))
+        self.forces = tuple(forces)
+        self._forces = tuple(bound)
+        super().__init__(model, joints, actuators)
+
+    def passive(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        super().passive(m, d)
+        qpos, qvel, qfrc = self._qpos, self._qvel, self._qfrc
+        for qadr, dadr, gain, fn in self._forces:
+            qfrc[dadr] += gain * fn(qpos[qadr], qvel[dadr])
+
+
+def build_one_link(
+    a1: float, a3: float, g: float, lever: float, dt: float, integrator: Integrator
+) -> mujoco.MjModel:
+    """``mjcf/one_link`` with damping ``a1`` and a point-mass lever ``M g l = a3`` at
+    ``l = lever`` below the axis, body inertia ``1 − M l²`` (total inertia exactly 1)."""
+    mass = a3 / (g * lever)
+    inertia = 1.0 - mass * lever**2
+    require(
+        inertia > 0,
+        f"one_link: lever l={lever} m too long for a3={a3:.6g} (needs M l² = a3 l/g < 1)",
+    )
+    spec = mujoco.MjSpec.from_file(str(model_path("one_link")))
+    body = spec.body("link")
+    body.mass = mass
+    body.ipos = [0.0, 0.0, -lever]
+    body.inertia = [inertia] * 3
+    spec.joint("hinge").damping[0] = a1
+    spec.geom("rod").fromto = [0.0, 0.0, 0.0, 0.0, 0.0, -lever]
+    spec.geom("bob").pos = [0.0, 0.0, -lever]
+    spec.site("tip").pos = [0.0, 0.0, -lever]
+    spec.option.gravity = [0.0, 0.0, -g]
+    spec.option.timestep = dt
+    spec.option.integrator = INTEGRATORS[integrator]
+    return spec.compile()
+
+
+# ----------------------------------------------------------------------------- parameters
+@dataclass(frozen=True)
+class SMCParams:
+    """Section 5 of the SMC paper; every field is a ``--set`` override.
+
+    Controller: ``controller``, ``lambda_`` (surface slope λ), ``epsilon`` (boundary layer; 0 =
+    none), ``eta`` (reaching margin), ``kappa`` (smallest Θ), ``domain`` (where a line may be
+    used: ``segment`` = literal eq. 11, ``bound`` = where it bounds the characteristic).
+    Plant: ``T, m, a, g`` (nominal a_i), ``plant_term`` (φ), ``lever`` (MJCF realisation),
+    ``x10, x20``. Actuator: ``hysteresis`` family, its slopes/intercepts, ``outer`` (m_s = m_r,
+    m_i = m_l tied or perturbed freely), ``backlash_u_max`` (|c_t| = |c_b| for backlash).
+    Uncertainty: ``delta_a, delta_m, delta_c`` and ``perturbation``.
+    """
+
+    controller: ControllerKind = "theorem31"
+    lambda_: float = 7.0
+    epsilon: float = 0.05
+    eta: float = 0.2
+    kappa: float = 1.0
+    domain: Domain = "segment"
+    plant_term: PhiKind = "x1cos"
+    perturbation: Perturbation = "nominal"
+    hysteresis: Family = "extended"
+    outer: Outer = "tied"
+    T: float = 1.0
+    m: float = 1.0
+    a: float = 3.5
+    g: float = 9.81
+    lever: float = 0.2
+    m_r: float = 5.0
+    m_l: float = 8.0
+    m_t: float = 0.7
+    m_b: float = 0.5
+    c_t: float = 1.0
+    c_r: float = 1.0
+    c_b: float = -1.0
+    c_l: float = -1.0
+    backlash_u_max: float = 1000.0
+    delta_a: float = 0.25
+    delta_m: float = 0.15
+    delta_c: float = 0.35
+    x10: float = 1.0
+    x20: float = 0.0
+    dt: float = 1e-3
+    integrator: Integrator = "rk4"
+    control_every: int = 1
+    duration: float = 5.0
+
+    def __post_init__(self) -> None:
+        require(
+            math.isfinite(self.duration) and self.duration > 0,
+            f"need duration > 0 s, got duration={self.duration}",
+        )
+        for key in ("T", "m", "a", "g", "lever"):
+            value = getattr(self, key)
+            require(math.isfinite(value) and value > 0, f"need {key} > 0, got {key}={value}")
+        require(
+            math.isfinite(self.dt) and 0 < self.dt <= 0.01,
+            f"need a time step 0 < dt <= 0.01 s, got dt={self.dt}",
+        )
+        require(self.control_every >= 1, f"need control_every >= 1, got {self.control_every}")
+        require(math.isfinite(self.x10) and math.isfinite(self.x20), "need a finite initial state")
+        require(
+            math.isfinite(self.backlash_u_max) and self.backlash_u_max > 0,
+            f"need backlash_u_max > 0, got {self.backlash_u_max}",
+        )
+        require(
+            math.isfinite(self.delta_a) and 0 <= self.delta_a < 1,
+            f"need 0 <= delta_a < 1, got delta_a={self.delta_a}",
+        )
+        special = _SPECIAL.get(self.controller)
+        require(
+            special is None or self.hysteresis == special,
+            f"controller={self.controller} needs hysteresis={special}, got {self.hysteresis}",
+        )
+        bounds = make_bounds(self)  # validates the hysteresis and the uncertainty box
+        a3_max = (1 + self.delta_a) * self.m * self.g * self.a
+        require(
+            a3_max * self.lever / self.g < 1,
+            f"lever={self.lever} m too long: the heaviest a3={a3_max:.6g} needs "
+            f"M l² = a3 l/g < 1 (use lever < {self.g / a3_max:.4g})",
+        )
+        make_controller(self, bounds)
+
+    @property
+    def nominal_a(self) -> tuple[float, float, float]:
+        """``(â1, â2, â3) = (1/T, m a, m g a)``."""
+        return 1.0 / self.T, self.m * self.a, self.m * self.g * self.a
+
+
+def nominal_hysteresis(params: SMCParams) -> ExtendedHysteresis:
+    if params.hysteresis == "backlash":
+        return ExtendedHysteresis.backlash(
+            params.m_r, params.c_r, params.c_l, u_max=params.backlash_u_max
+        )
+    if params.hysteresis == "deadzone":
+        return ExtendedHysteresis.dead_zone(params.m_r, params.m_l, params.c_r, params.c_l)
+    return ExtendedHysteresis(
+        m_r=params.m_r,
+        m_l=params.m_l,
+        m_t=params.m_t,
+        m_b=params.m_b,
+        c_t=params.c_t,
+        c_r=params.c_r,
+        c_b=params.c_b,
+        c_l=params.c_l,
+    )
+
+
+def make_bounds(params: SMCParams) -> HysteresisBounds:
+    return HysteresisBounds(
+        nominal_hysteresis(params), params.delta_m, params.delta_c, params.outer
+    )
+
+
+def make_controller(params: SMCParams, bounds: HysteresisBounds) -> SlidingController:
+    a1, a2, a3 = params.nominal_a
+    model = OneLinkModel(a1, a2, a3, params.plant_term, params.delta_a)
+    common = dict(
+        model=model,
+        lam=params.lambda_,
+        epsilon=params.epsilon,
+        eta=params.eta,
+        kappa=params.kappa,
+    )
+    if params.controller == "theorem31":
+        return Theorem31SMC(**common, bounds=bounds, domain=params.domain)
+    if params.controller == "lemma31":
+        return Lemma31SMC(**common, bounds=bounds, domain=params.domain)
+    if params.controller == "classic":
+        return ClassicSMC(**common)
+    h = bounds.nominal
+    r, l_ = bounds.line(Segment.RIGHT), bounds.line(Segment.LEFT)
+    if params.controller == "backlash":
+        return BacklashSMC(
+            **common, slope=h.m_r, c_r=h.c_r, c_l=h.c_l, rho_m=r.rho_m, rho_cr=r.rho_c,
+            rho_cl=l_.rho_c,
+        )  # fmt: skip
+    return DeadZoneSMC(
+        **common, m_r=h.m_r, m_l=h.m_l, c_r=h.c_r, c_l=h.c_l, rho_mr=r.rho_m, rho_ml=l_.rho_m,
+        rho_cr=r.rho_c, rho_cl=l_.rho_c,
+    )  # fmt: skip
+
+
+def draw_perturbation(
+    params: SMCParams, bounds: HysteresisBounds, seed: int
+) -> tuple[tuple[float, float, float], dict[str, float]]:
+    """Factors ``(f_a1, f_a2, f_a3)`` and hysteresis factors for ``params.perturbation``."""
+    names = bounds.perturbed_names
+    if params.perturbation == "nominal":
+        return (1.0, 1.0, 1.0), {}
+    if params.perturbation == "random":
+        rng = np.random.default_rng(seed)
+        fa = 1.0 + params.delta_a * rng.uniform(-1.0, 1.0, 3)
+        fh = 1.0 + np.array([bounds.delta(n) for n in names]) * rng.uniform(-1, 1, len(names))
+        return (float(fa[0]), float(fa[1]), float(fa[2])), dict(
+            zip(names, map(float, fh), strict=True)
+        )
+    hyst, plant = params.perturbation.split("_")
+    signs = dict(HYST_CORNERS[hyst])
+    signs["m_s"], signs["m_i"] = signs["m_r"], signs["m_l"]
+    fa = 1.0 + PLANT_CORNERS[plant] * params.delta_a
+    return (fa, fa, fa), {n: 1.0 + signs[n] * bounds.delta(n) for n in names}
+
+
+# ----------------------------------------------------------------------------- metrics
+OUTER = (int(Segment.OUTER_S), int(Segment.OUTER_I))
+EDGES = (int(Segment.BOTTOM), int(Segment.RIGHT), int(Segment.TOP), int(Segment.LEFT))
+
+
+def _time_to_band(t: np.ndarray, x: np.ndarray, band: float) -> float | None:
+    """First time after which ``|x| < band`` for good (None if the last sample is outside)."""
+    outside = np.flatnonzero(np.abs(x) >= band)
+    if len(outside) == 0:
+        return float(t[0])
+    last = outside[-1]
+    return None if last == len(t) - 1 else float(t[last + 1])
+
+
+def reached_segments(traj: Trajectory, actual: ExtendedHysteresis) -> np.ndarray:
+    """Segment of the actuator's operating point after each applied command (rows 1..n)."""
+    mem = traj.values["hysteresis/memory"]
+    names = traj.groups["hysteresis/memory"]
+    iv, iu = names.index("actuator[0]"), names.index("actuator[1]")
+    return actual.segments(np.column_stack([mem[1:, iv], mem[1:, iu]]))
+
+
+def smc_metrics(traj: Trajectory, actual: ExtendedHysteresis) -> Metrics:
+    """Final state, band entry, chattering and where the actuator operated (see module doc)."""
+    t = traj.time
+    x1 = traj.channel("plant/sensors", "angle")
+    x2 = traj.channel("plant/sensors", "velocity")
+    u = traj.channel("plant/sensors", "u")[1:]  # row k: applied over [t_{k-1}, t_k]
+    v = traj.channel("controller/command", "actuator")[:-1]  # applied commands
+    aim = traj.channel("controller/internals", "aim")[:-1].astype(int)
+    sigma = traj.channel("controller/internals", "sigma")[:-1]
+    s = traj.channel("controller/internals", "s")
+    reached = reached_segments(traj, actual)
+    n = len(v)
+    definite = (np.abs(sigma) >= 1.0) & (aim >= 0)
+    last = t[1:] >= t[-1] - 1.0 - 1e-12
+    sv = np.sign(v)
+    return {
+        "x1_final": float(x1[-1]),
+        "x2_final": float(x2[-1]),
+        "s_final": float(s[-1]),
+        "time_to_band": _time_to_band(t, x1, 1e-2),
+        "x1_abs_max_last_1s": float(np.max(np.abs(x1[1:][last]))),
+        "v_sign_changes_per_step": float(np.count_nonzero(sv[1:] != sv[:-1]) / max(1, n - 1)),
+        "v_reversals_per_step": float(
+            np.count_nonzero(np.diff(np.sign(np.diff(v))) != 0) / max(1, n - 2)
+        ),
+        "u_peak_to_peak_last_1s": float(np.ptp(u[last])),
+        "v_peak_to_peak_last_1s": float(np.ptp(v[last])),
+        "u_abs_max": float(np.max(np.abs(u))),
+        "fraction_interior": float(np.mean(reached == int(Segment.INTERIOR))),
+        "fraction_quad_edge": float(np.mean(np.isin(reached, EDGES))),
+        "fraction_outer": float(np.mean(np.isin(reached, OUTER))),
+        "fraction_in_layer": float(np.mean(np.abs(sigma) < 1.0)),
+        "fraction_target_hit": (
+            float(np.mean(reached[definite] == aim[definite])) if definite.any() else None
+        ),
+    }
+
+
+# ----------------------------------------------------------------------------- figures
+_SEG_COLORS = {
+    Segment.INTERIOR: "tab:red",
+    Segment.BOTTOM: "tab:blue",
+    Segment.RIGHT: "tab:cyan",
+    Segment.TOP: "tab:orange",
+    Segment.LEFT: "tab:brown",
+    Segment.OUTER_S: "tab:green",
+    Segment.OUTER_I: "tab:purple",
+}
+
+
+def smc_figure(
+    traj: Trajectory, out_dir: Path, actual: ExtendedHysteresis, nominal: ExtendedHysteresis,
+    title: str,
+) -> list[Path]:  # fmt: skip
+    """Fig. 3 layout: (a) states, (b) command v, (c) delivered u, (d) the (v, u) points used."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = traj.time
+    v = traj.channel("controller/command", "actuator")
+    u = traj.channel("plant/sensors", "u")
+    mem = traj.values["hysteresis/memory"]
+    reached = reached_segments(traj, actual)
+    fig = plt.figure(figsize=(11, 8), constrained_layout=True)
+    grid = fig.add_gridspec(3, 2)
+    ax = fig.add_subplot(grid[0, 0])
+    ax.plot(t, traj.channel("plant/sensors", "angle"), label="x1 [rad]")
+    ax.plot(t, traj.channel("plant/sensors", "velocity"), label="x2 [rad/s]")
+    ax.set_title("(a) states")
+    ax.legend(loc="upper right")
+    ax.grid(alpha=0.3)
+    ax = fig.add_subplot(grid[1, 0])
+    ax.plot(t[:-1], v[:-1], lw=0.6)
+    ax.set_title("(b) command v")
+    ax.grid(alpha=0.3)
+    ax = fig.add_subplot(grid[2, 0])
+    ax.plot(t[1:], u[1:], lw=0.6, color="tab:green")
+    ax.set_title("(c) delivered u = f(v)")
+    ax.set_xlabel("t [s]")
+    ax.grid(alpha=0.3)
+    ax = fig.add_subplot(grid[:, 1])
+    vv = mem[1:, 0]
+    lo, hi = min(vv.min(), nominal.corners["P4"][0]) - 0.3, max(vv.max(), nominal.corners["P3"][0])
+    for h, style, label in ((nominal, "--", "nominal"), (actual, "-", "actual")):
+        pv, pu = h.boundary_polyline(min(lo, h.corners["P4"][0]), max(hi + 0.3, h.corners["P3"][0]))
+        ax.plot(pv, pu, style, color="0.5", lw=1, label=f"{label} characteristic")
+    for seg, color in _SEG_COLORS.items():
+        sel = reached == int(seg)
+        if sel.any():
+            ax.plot(
+                vv[sel], mem[1:, 1][sel], ".", ms=3, color=color,
+                label=f"{seg.name.lower()} ({sel.mean():.0%})",
+            )  # fmt: skip
+    ax.set_title("(d) operating points (v, u) of the actuator")
+    ax.set_xlabel("v")
+    ax.set_ylabel("u")
+    ax.legend(loc="upper left", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.suptitle(title)
+    path = Path(out_dir) / "smc_overview.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return [path]
+
+
+# ----------------------------------------------------------------------------- build
+def make_plant(
+    params: SMCParams, factors_a: tuple[float, float, float], actual: ExtendedHysteresis
+) -> ForcedPlant:
+    """The perturbed plant at ``(x10, x20)`` with virgin actuator memory at v = 0."""
+    a1, a2, a3 = (f * a for f, a in zip(factors_a, params.nominal_a, strict=True))
+    model = build_one_link(a1, a3, params.g, params.lever, params.dt, params.integrator)
+    kind = params.plant_term
+    force = GeneralizedForce("hinge", a2, lambda q, qd: phi(kind, q, qd))
+    plant = ForcedPlant(model, (), [HystereticActuator("actuator", actual)], [force])
+    plant.reset(qpos=np.array([params.x10]))
+    plant.data.qvel[0] = params.x20
+    return plant
+
+
+def build_smc(params: SMCParams, seed: int) -> Setup:
+    bounds = make_bounds(params)
+    factors_a, factors_h = draw_perturbation(params, bounds, seed)
+    actual = bounds.perturb(factors_h)
+    plant = make_plant(params, factors_a, actual)
+    ctl = make_controller(params, bounds)
+    loop = ClosedLoop(plant, ctl, params.control_every)
+    a_actual = [f * a for f, a in zip(factors_a, params.nominal_a, strict=True)]
+
+    def metrics(traj: Trajectory) -> Metrics:
+        out = smc_metrics(traj, actual)
+        for i, value in enumerate(a_actual, start=1):
+            out[f"actual_a{i}"] = value
+        for key in ("m_t", "m_b", "m_r", "m_l", "m_s", "m_i", "c_t", "c_b", "c_r", "c_l"):
+            out[f"actual_{key}"] = float(getattr(actual, key))
+        return out
+
+    title = (
+        f"{params.controller}, λ={params.lambda_:g}, ε={params.epsilon:g}, "
+        f"{params.hysteresis}/{params.perturbation}, φ={params.plant_term}, domain={params.domain}"
+    )
+    return Setup(
+        loop,
+        params.duration,
+        metrics,
+        lambda tr, out: smc_figure(tr, out, actual, bounds.nominal, title),
+    )
+
+
+SCENARIOS = (
+    Scenario(
+        "smc.fig3",
+        "SMC paper Fig. 3: Theorem 3.1 on the one-link robot, λ = 7, boundary layer ε = 0.05",
+        SMCParams(),
+        build_smc,
+        ("smc",),
+    ),
+    Scenario(
+        "smc.fig4_bl",
+        "SMC paper Fig. 4: Theorem 3.1, λ = 5, with boundary layer ε = 0.05",
+        SMCParams(lambda_=5.0, epsilon=0.05),
+        build_smc,
+        ("smc",),
+    ),
+    Scenario(
+        "smc.fig4_nobl",
+        "SMC paper Fig. 4: Theorem 3.1, λ = 5, no boundary layer (pure switching)",
+        SMCParams(lambda_=5.0, epsilon=0.0),
+        build_smc,
+        ("smc",),
+    ),
+)
