@@ -203,7 +203,7 @@ def frequency_response(A: Array, b: Array, cF: Array, dF: float, w: Array) -> ND
 # --------------------------------------------------------------------------- Popov machinery
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _Loop:
     """A loop F(s) = c_Fᵀ(sI − A)⁻¹b + d_F with its grid data and asymptotic coefficients."""
 
@@ -470,7 +470,7 @@ def popov_loop(lp: _Loop, loop: LoopName, k2: float) -> LoopResult:
     )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class StabilityResult:
     """Everything the report states for one parameter set (arrays are read-only copies)."""
 
