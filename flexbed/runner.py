@@ -32,7 +32,7 @@ from .overrides import apply_overrides
 from .recording import Trajectory
 from .scenarios import Metrics
 
-__all__ = ["RunResult", "resolve", "run_scenario", "versions"]
+__all__ = ["Evaluation", "RunResult", "evaluate", "resolve", "run_scenario", "versions"]
 
 
 class OutputDirError(FlexbedError, OSError):
@@ -191,3 +191,48 @@ def run_scenario(
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     finish(traj)
     return RunResult(out, status, metrics, traj, error)
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Outcome of a run without files: ``status`` is ``ok``, ``diverged`` or ``failed``."""
+
+    status: str
+    metrics: Metrics
+    error: str | None
+    parameters: dict[str, Any]
+
+
+def evaluate(
+    name: str,
+    overrides: Mapping[str, str] | None = None,
+    *,
+    seed: int = 0,
+    duration: float | None = None,
+) -> Evaluation:
+    """Run ``name`` in memory (no trace, no files) and score it; for campaigns.
+
+    Bad input raises as in :func:`run_scenario`; a simulation that diverges or raises inside
+    the loop is reported in the result instead, with the metrics of the part that ran.
+    """
+    scenario, params = resolve(name, overrides, duration)
+    setup = scenario.build(params, seed)
+    loop, plant = setup.loop, setup.plant
+    n_steps = max(1, round(setup.duration / plant.model.opt.timestep))
+    recorder = loop.new_recorder()
+    status, error = "ok", None
+    try:
+        with plant.callback_installed():
+            loop.start()
+            loop.run(n_steps, recorder)
+    except DivergenceError as exc:
+        status, error = "diverged", str(exc)
+    except Exception as exc:
+        status, error = "failed", f"{type(exc).__name__}: {exc}"
+    traj = recorder.trajectory()
+    try:
+        metrics = {k: _json_number(v) for k, v in setup.metrics(traj).items()} if len(traj) else {}
+    except Exception as exc:  # metrics of a partial run may be undefined
+        metrics = {}
+        error = error or f"metrics failed: {type(exc).__name__}: {exc}"
+    return Evaluation(status, metrics, error, dataclasses.asdict(params))

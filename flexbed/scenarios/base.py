@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -11,7 +11,7 @@ from ..plant import Plant
 from ..recording import Loop2D, Trajectory
 from ..simulation import ClosedLoop
 
-__all__ = ["Metrics", "Scenario", "Setup"]
+__all__ = ["Metrics", "Scenario", "Setup", "Uncertainty"]
 
 Metrics = dict[str, float | None]
 
@@ -37,6 +37,17 @@ class Setup:
 
 
 @dataclass(frozen=True)
+class Uncertainty:
+    """The set a Monte-Carlo campaign draws from: ``sample(seed)`` gives the overrides of one
+    random draw (the run's own ``seed`` is also set to that seed, for scenarios that draw their
+    perturbations internally); ``corners`` are named worst cases as overrides."""
+
+    sample: Callable[[int], dict[str, str]]
+    corners: dict[str, dict[str, str]] = field(default_factory=dict)
+    description: str = ""
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A registered scenario. ``build(params, seed)`` compiles the model and wires the loop."""
 
@@ -45,3 +56,4 @@ class Scenario:
     defaults: Any
     build: Callable[[Any, int], Setup]
     tags: tuple[str, ...] = ()
+    uncertainty: Uncertainty | None = None

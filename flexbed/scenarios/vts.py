@@ -11,12 +11,14 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Literal
 
+import numpy as np
+
 from controllers import TorsionInverse, VTSController, VTSObserver
 from hysteresis import require
 
 from ..recording import Trajectory
 from ..simulation import ClosedLoop
-from .base import Metrics, Scenario, Setup
+from .base import Metrics, Scenario, Setup, Uncertainty
 from .joint import JOINT_LOOPS, JointPlantParams, joint_metrics, make_plant
 
 __all__ = ["SCENARIOS", "VTSParams"]
@@ -123,6 +125,20 @@ _CASES = {
     "vts.hyst_grav": ("hysteretic", 2000.0, "hysteresis (39), gravity g = 2000"),
 }
 
+H_MIN, H_MAX = 0.5, 2.0
+
+
+def _sample_inertia(seed: int) -> dict[str, str]:
+    """Link inertia uniform in [Hmin, Hmax] (the paper's bound on H(q))."""
+    return {"H": repr(float(np.random.default_rng(seed).uniform(H_MIN, H_MAX)))}
+
+
+INERTIA_UNCERTAINTY = Uncertainty(
+    _sample_inertia,
+    {"Hmin": {"H": repr(H_MIN)}, "Hmax": {"H": repr(H_MAX)}},
+    "link inertia H uniform in [0.5, 2] (Table I's Hmin, Hmax)",
+)
+
 SCENARIOS = tuple(
     Scenario(
         name,
@@ -130,6 +146,7 @@ SCENARIOS = tuple(
         replace(_BASE, law=law, g=g),
         build_vts,
         ("paper", "vts"),
+        INERTIA_UNCERTAINTY,
     )
     for name, (law, g, text) in _CASES.items()
 )
