@@ -182,11 +182,22 @@ def _cmd_stability(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     report = run_stability(parse_assignments(args.overrides), out)
-    print(f"wrote {out / 'stability.json'}")
-    summary = report.get("summary") if isinstance(report, dict) else None
-    if summary:
-        for key, value in summary.items():
-            print(f"  {key} = {value}")
+    print(f"wrote {out / 'stability.json'} and the Popov plots")
+    for label in ("result", "H_min", "H_max"):
+        r = report[label]
+        H = float(r["params"]["H"])
+        g, d = r["gamma_loop_G"], r["delta_loop_sG"]
+        print(
+            f"  {label:<6} H={H:<5g} Hurwitz={r['hurwitz']} "
+            f"max Re(eig)={float(r['max_real_eigenvalue']):.4g}"
+            f"  G·γ: k2_max={float(g['k2_max']):.4g} circle={float(g['circle_k2']):.4g}"
+            f"  G·s·δ: in RHP={d['rhp']} k2_max={float(d['k2_max']):.4g}"
+        )
+    rhp = report["sG_right_half_plane"]
+    print(
+        f"  G(s)·s in the right half-plane for all H in [Hmin, Hmax]: {rhp['holds_for_all_H']}"
+        f" (critical H: {', '.join(f'{h:.4f}' for h in rhp['H_critical']) or 'none'})"
+    )
     return 0
 
 
