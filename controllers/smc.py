@@ -524,14 +524,22 @@ class Lemma31SMC(Theorem31SMC):
 
 @dataclass(frozen=True)
 class ClassicSMC(SlidingController):
-    """Baseline that ignores the hysteresis (assumes ``u = v``):
-    ``v = (−w − κ ρ̄ sat(s/ε))/r``."""
+    """Baseline that ignores the hysteresis, assuming a linear actuator ``u = gain·v``:
+    ``v = (−w − κ ρ̄ sat(s/ε)) / (r gain)``."""
+
+    gain: float = 1.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        require(math.isfinite(self.gain) and self.gain > 0, "ClassicSMC: need gain > 0")
 
     def rise(self, w: float, r: float, rho: float) -> Choice:
-        return ((-w + self.kappa * rho) / r, NO_SEGMENT, self.kappa, -w / r, rho / r)
+        k = r * self.gain
+        return ((-w + self.kappa * rho) / k, NO_SEGMENT, self.kappa, -w / k, rho / k)
 
     def fall(self, w: float, r: float, rho: float) -> Choice:
-        return ((-w - self.kappa * rho) / r, NO_SEGMENT, self.kappa, -w / r, rho / r)
+        k = r * self.gain
+        return ((-w - self.kappa * rho) / k, NO_SEGMENT, self.kappa, -w / k, rho / k)
 
 
 @dataclass(frozen=True)

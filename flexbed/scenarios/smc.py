@@ -48,9 +48,9 @@ from mjcf import model_path
 from ..errors import InvalidParameterError
 from ..models import INTEGRATORS, Integrator
 from ..plant import CompliantJoint, HystereticActuator, Plant
-from ..recording import Trajectory
+from ..recording import Loop2D, Trajectory
 from ..simulation import ClosedLoop
-from .base import Metrics, Scenario, Setup
+from .base import Metrics, Scenario, Setup, Uncertainty
 
 __all__ = [
     "CORNERS",
@@ -168,8 +168,10 @@ class SMCParams:
     none), ``eta`` (reaching margin), ``kappa`` (smallest Θ), ``domain`` (where a line may be
     used: ``segment`` = literal eq. 11, ``bound`` = where it bounds the characteristic).
     Plant: ``T, m, a, g`` (nominal a_i), ``plant_term`` (φ), ``lever`` (MJCF realisation),
-    ``x10, x20``. Actuator: ``hysteresis`` family, its slopes/intercepts, ``outer`` (m_s = m_r,
-    m_i = m_l tied or perturbed freely), ``backlash_u_max`` (|c_t| = |c_b| for backlash).
+    ``x10, x20``. ``classic_gain``: the actuator gain the ``classic`` baseline assumes
+    (``u = classic_gain·v``; 1 = the actuator ignored). Actuator: ``hysteresis`` family, its
+    slopes/intercepts, ``outer`` (m_s = m_r, m_i = m_l tied or perturbed freely),
+    ``backlash_u_max`` (|c_t| = |c_b| for backlash).
     Uncertainty: ``delta_a, delta_m, delta_c`` and ``perturbation``.
     """
 
@@ -197,6 +199,7 @@ class SMCParams:
     c_b: float = -1.0
     c_l: float = -1.0
     backlash_u_max: float = 1000.0
+    classic_gain: float = 1.0
     delta_a: float = 0.25
     delta_m: float = 0.15
     delta_c: float = 0.35
@@ -224,6 +227,10 @@ class SMCParams:
         require(
             math.isfinite(self.backlash_u_max) and self.backlash_u_max > 0,
             f"need backlash_u_max > 0, got {self.backlash_u_max}",
+        )
+        require(
+            math.isfinite(self.classic_gain) and self.classic_gain > 0,
+            f"need classic_gain > 0, got {self.classic_gain}",
         )
         require(
             math.isfinite(self.delta_a) and 0 <= self.delta_a < 1,
@@ -289,7 +296,7 @@ def make_controller(params: SMCParams, bounds: HysteresisBounds) -> SlidingContr
     if params.controller == "lemma31":
         return Lemma31SMC(**common, bounds=bounds, domain=params.domain)
     if params.controller == "classic":
-        return ClassicSMC(**common)
+        return ClassicSMC(**common, gain=params.classic_gain)
     h = bounds.nominal
     r, l_ = bounds.line(Segment.RIGHT), bounds.line(Segment.LEFT)
     if params.controller == "backlash":
@@ -494,7 +501,25 @@ def build_smc(params: SMCParams, seed: int) -> Setup:
         params.duration,
         metrics,
         lambda tr, out: smc_figure(tr, out, actual, bounds.nominal, title),
+        loops=SMC_LOOPS,
     )
+
+
+SMC_LOOPS = (
+    Loop2D(
+        "actuator_characteristic",
+        ("hysteresis/memory", "actuator[0]"),
+        ("hysteresis/memory", "actuator[1]"),
+    ),
+    Loop2D("phase_portrait", ("plant/sensors", "angle"), ("plant/sensors", "velocity")),
+)
+
+SMC_UNCERTAINTY = Uncertainty(
+    lambda seed: {"perturbation": "random"},
+    {name: {"perturbation": name} for name in CORNERS},
+    "a_i ±25 %, c_j ±35 %, m_j ±15 % (uniform, drawn from the run's seed); corners: "
+    "actuator wide/narrow/up/down × plant aplus/aminus",
+)
 
 
 SCENARIOS = (
@@ -504,6 +529,7 @@ SCENARIOS = (
         SMCParams(),
         build_smc,
         ("smc",),
+        SMC_UNCERTAINTY,
     ),
     Scenario(
         "smc.fig4_bl",
@@ -511,6 +537,7 @@ SCENARIOS = (
         SMCParams(lambda_=5.0, epsilon=0.05),
         build_smc,
         ("smc",),
+        SMC_UNCERTAINTY,
     ),
     Scenario(
         "smc.fig4_nobl",
@@ -518,5 +545,6 @@ SCENARIOS = (
         SMCParams(lambda_=5.0, epsilon=0.0),
         build_smc,
         ("smc",),
+        SMC_UNCERTAINTY,
     ),
 )
