@@ -180,12 +180,17 @@ class HysteresisBounds:
     independently. Worst-case corner abscissae ``v_k^min``, ``v_k^max`` and the outer lines'
     intercept bounds are taken over the box's vertices (each is a linear-fractional function of
     every single parameter, hence monotone in it, so the extremes are at vertices).
+
+    ``structure="backlash"`` keeps the backlash structure under perturbation: one slope
+    ``m_r = m_l = m_s = m_i`` and the intercepts ``c_r, c_l`` are uncertain; the flat lines
+    ``u = ±c_t`` (placed outside the operating range) are not.
     """
 
     nominal: ExtendedHysteresis = field(default_factory=ExtendedHysteresis)
     delta_m: float = 0.15
     delta_c: float = 0.35
     outer: Outer = "tied"
+    structure: Literal["extended", "backlash"] = "extended"
 
     def __post_init__(self) -> None:
         name = "HysteresisBounds"
@@ -197,6 +202,16 @@ class HysteresisBounds:
             )
         require(self.outer in ("tied", "free"), f"{name}: outer must be tied or free")
         h = self.nominal
+        require(
+            self.structure in ("extended", "backlash"),
+            f"{name}: structure must be extended or backlash, got {self.structure!r}",
+        )
+        if self.structure == "backlash":
+            require(
+                h.m_t == h.m_b == 0 and h.m_l == h.m_r == h.m_s == h.m_i and h.c_b == -h.c_t,
+                f"{name}: structure='backlash' needs a backlash nominal (m_t = m_b = 0, one "
+                "slope, c_b = −c_t)",
+            )
         if self.outer == "tied":
             require(
                 h.m_s == h.m_r and h.m_i == h.m_l,
@@ -265,6 +280,8 @@ class HysteresisBounds:
     @property
     def perturbed_names(self) -> tuple[str, ...]:
         """Parameters the box perturbs (``m_s``, ``m_i`` only when ``outer="free"``)."""
+        if self.structure == "backlash":
+            return ("m_r", "c_r", "c_l")
         extra = ("m_s", "m_i") if self.outer == "free" else ()
         return (*M_PARAMS, *extra, *C_PARAMS)
 
@@ -284,6 +301,11 @@ class HysteresisBounds:
                 f"perturb: factor {key}={fac} outside [1 − {d}, 1 + {d}]",
             )
             changes[key] = getattr(h, key) * fac
+        if self.structure == "backlash":
+            return ExtendedHysteresis.backlash(
+                changes.get("m_r", h.m_r), changes.get("c_r", h.c_r), changes.get("c_l", h.c_l),
+                u_max=h.c_t,
+            )  # fmt: skip
         if self.outer == "tied":
             changes["m_s"] = None
             changes["m_i"] = None

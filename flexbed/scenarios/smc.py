@@ -276,8 +276,9 @@ def nominal_hysteresis(params: SMCParams) -> ExtendedHysteresis:
 
 
 def make_bounds(params: SMCParams) -> HysteresisBounds:
+    structure = "backlash" if params.hysteresis == "backlash" else "extended"
     return HysteresisBounds(
-        nominal_hysteresis(params), params.delta_m, params.delta_c, params.outer
+        nominal_hysteresis(params), params.delta_m, params.delta_c, params.outer, structure
     )
 
 
