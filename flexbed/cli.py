@@ -81,6 +81,32 @@ def _parser() -> argparse.ArgumentParser:
     stab.add_argument("--out", default="runs/stability", help="output directory")
     show = sub.add_parser("params", help="print a scenario's parameters and defaults")
     show.add_argument("name")
+
+    camp = sub.add_parser(
+        "campaign", help="Monte-Carlo campaign over a scenario's uncertainty set (resumable)"
+    )
+    camp.add_argument("name", help="scenario with an uncertainty set (e.g. vts.hyst_grav)")
+    camp.add_argument("--samples", type=int, required=True, help="number of random draws")
+    camp.add_argument("--workers", type=int, help="parallel workers (default: all CPUs)")
+    camp.add_argument("--backend", choices=("local", "ray"), default="local")
+    camp.add_argument("--address", help="Ray cluster address (with --backend ray)")
+    camp.add_argument(
+        "--corners",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="also run the named corners once each (default on)",
+    )
+    camp.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario parameter in every sample (repeatable)",
+    )
+    camp.add_argument("--duration", type=float, help="simulated time per sample [s]")
+    camp.add_argument("--seed", type=int, default=0, help="campaign seed (default 0)")
+    camp.add_argument("--out", required=True, help="campaign directory (rerun to resume)")
     return parser
 
 
@@ -201,6 +227,33 @@ def _cmd_stability(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    from .campaign import CampaignSpec, run_campaign
+
+    overrides = parse_assignments(args.overrides)
+    spec = CampaignSpec(
+        args.name, args.samples, args.seed, args.corners, tuple(overrides.items()), args.duration
+    )
+    try:
+        result = run_campaign(
+            spec, args.out, workers=args.workers, backend=args.backend, address=args.address,
+            progress=True,
+        )  # fmt: skip
+    except KeyboardInterrupt:
+        print(
+            f"flexbed: interrupted; finished samples are saved in {args.out}; "
+            "rerun the same command to resume",
+            file=sys.stderr,
+        )
+        return 130
+    s = result.summary
+    counts = ", ".join(f"{n} {k}" for k, n in s["status_counts"].items())
+    print(f"wrote {result.out_dir} (results.csv, results.jsonl, summary.json, plots/)")
+    print(f"  {s['samples_done']} samples ({s['corners']} corners, {s['random']} random): {counts}")
+    print(f"  success {s['success']}/{s['samples_done']} ({100 * (s['success_rate'] or 0):.1f} %)")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
@@ -214,6 +267,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_diff(args)
         if args.command == "stability":
             return _cmd_stability(args)
+        if args.command == "campaign":
+            return _cmd_campaign(args)
         return _cmd_run(args)
     except DivergenceError as exc:
         print(f"flexbed: error: {exc} (trace kept up to t={exc.time:.6g} s)", file=sys.stderr)

@@ -1,0 +1,589 @@
+"""Monte-Carlo campaigns over a scenario's uncertainty set, on a process pool or on Ray.
+
+A campaign runs the scenario's named corners (once each) and ``samples`` random draws. Random
+draw ``i`` gets the seed ``SeedSequence(seed).spawn(samples)[i].generate_state(1)[0]``; its
+overrides are ``uncertainty.sample(that seed)`` and the run's own seed is that seed too. Corners
+run with ``seed``. A sample's result depends only on the campaign arguments and its id, never on
+the worker count, the backend or the completion order.
+
+The output directory holds:
+
+* ``campaign.json`` – the arguments (:class:`CampaignSpec`), resolved base parameters, versions;
+* ``results.jsonl`` – one JSON object per finished sample, appended and fsynced row by row in
+  completion order (the resume log);
+* ``results.csv`` – the same rows sorted by sample id, floats written exactly (``repr``);
+* ``summary.json`` – counts, success rate, per-metric quantiles and extremes with their seeds;
+* ``plots/`` – a PNG histogram per metric and ``plots/overview.png``.
+
+Restarting with the same arguments reads ``results.jsonl``, checks ``campaign.json`` and runs
+only the missing samples. A sample that diverges or raises is recorded with its error.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import csv
+import dataclasses
+import json
+import math
+import multiprocessing
+import os
+import shlex
+import signal
+import sys
+import time
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from . import scenarios
+from .errors import FlexbedError
+from .scenarios import Metrics, Scenario
+
+__all__ = [
+    "CampaignError",
+    "CampaignResult",
+    "CampaignSpec",
+    "Sample",
+    "plan_samples",
+    "run_campaign",
+    "sample_seeds",
+]
+
+FORMAT = 1
+QUANTILES = (0.0, 0.05, 0.5, 0.95, 1.0)
+SUCCESS_RULE = (
+    "status ok and the scenario's success criterion holds; without a criterion, status ok "
+    "and every metric a finite number or null (null: undefined, e.g. never settled)"
+)
+Backend = Literal["local", "ray"]
+Row = dict[str, Any]
+
+
+class CampaignError(FlexbedError, ValueError):
+    """Bad campaign arguments, or an output directory holding a different campaign."""
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    """Everything that determines a campaign's results (workers and backend do not)."""
+
+    scenario: str
+    samples: int
+    seed: int = 0
+    corners: bool = True
+    overrides: tuple[tuple[str, str], ...] = ()
+    duration: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.samples < 1:
+            raise CampaignError(f"need --samples >= 1, got {self.samples}")
+        if self.duration is not None and not (math.isfinite(self.duration) and self.duration > 0):
+            raise CampaignError(f"need --duration > 0, got {self.duration}")
+        object.__setattr__(self, "overrides", tuple(sorted(dict(self.overrides).items())))
+
+    def to_json(self) -> dict[str, Any]:
+        out = dataclasses.asdict(self)
+        out["overrides"] = dict(self.overrides)
+        return out
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One run of a campaign: ``id`` (corners first), ``kind``, ``name``, seed and overrides."""
+
+    id: int
+    kind: Literal["corner", "random"]
+    name: str
+    seed: int
+    overrides: Mapping[str, str]
+
+
+@dataclass(frozen=True)
+class CampaignResult:
+    out_dir: Path
+    rows: list[Row]
+    summary: dict[str, Any]
+    complete: bool
+
+
+def _scenario_with_uncertainty(name: str) -> Scenario:
+    scenario = scenarios.get(name)
+    if scenario.uncertainty is None:
+        with_set = [n for n in scenarios.names() if scenarios.get(n).uncertainty is not None]
+        raise CampaignError(
+            f"scenario '{name}' has no uncertainty set to sample; "
+            f"scenarios with one: {', '.join(with_set) or 'none'}"
+        )
+    return scenario
+
+
+def sample_seeds(seed: int, n: int) -> list[int]:
+    """One int seed per random draw, spawned from ``SeedSequence(seed)``."""
+    return [int(child.generate_state(1)[0]) for child in np.random.SeedSequence(seed).spawn(n)]
+
+
+def plan_samples(spec: CampaignSpec) -> list[Sample]:
+    """The campaign's samples in id order: the corners (if on), then the random draws."""
+    unc = _scenario_with_uncertainty(spec.scenario).uncertainty
+    assert unc is not None
+    out: list[Sample] = []
+    if spec.corners:
+        for name, overrides in unc.corners.items():
+            out.append(Sample(len(out), "corner", name, spec.seed, dict(overrides)))
+    for i, s in enumerate(sample_seeds(spec.seed, spec.samples)):
+        out.append(Sample(len(out), "random", f"random-{i}", s, dict(unc.sample(s))))
+    return out
+
+
+def success_criterion(scenario: Scenario) -> Callable[[Metrics], bool] | None:
+    """The scenario's own success test, if it defines one (``success`` on it or its set)."""
+    crit = getattr(scenario, "success", None) or getattr(scenario.uncertainty, "success", None)
+    return crit if callable(crit) else None
+
+
+def _finite_or_null(v: Any) -> bool:
+    return v is None or (isinstance(v, (int, float)) and math.isfinite(v))
+
+
+# ----------------------------------------------------------------------------- workers
+def _worker_init() -> None:
+    """Leave Ctrl-C to the parent (it cancels and saves); import the simulation stack once."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    from . import runner  # noqa: F401
+
+
+def run_sample(
+    scenario: str,
+    base: Mapping[str, str],
+    sample: Sample,
+    duration: float | None,
+) -> Row:
+    """Run one sample in this process and return its result row (never raises on failure)."""
+    from .runner import evaluate
+
+    t0 = time.perf_counter()
+    try:
+        ev = evaluate(scenario, {**base, **sample.overrides}, seed=sample.seed, duration=duration)
+        status, error, metrics = ev.status, ev.error, ev.metrics
+    except Exception as exc:  # a drawn value the scenario rejects, or a build error
+        status, error, metrics = "failed", f"{type(exc).__name__}: {exc}", {}
+    return {
+        "sample": sample.id,
+        "kind": sample.kind,
+        "name": sample.name,
+        "seed": sample.seed,
+        "overrides": dict(sample.overrides),
+        "status": status,
+        "error": error,
+        "metrics": metrics,
+        "wall_s": time.perf_counter() - t0,
+    }
+
+
+def _died_row(scenario: str, sample: Sample, why: str) -> Row:
+    return {
+        "sample": sample.id,
+        "kind": sample.kind,
+        "name": sample.name,
+        "seed": sample.seed,
+        "overrides": dict(sample.overrides),
+        "status": "failed",
+        "error": f"worker process died running {scenario} ({why})",
+        "metrics": {},
+        "wall_s": None,
+    }
+
+
+Task = Callable[[str, Mapping[str, str], Sample, "float | None"], Row]
+
+
+def _run_local(spec: CampaignSpec, todo: list[Sample], workers: int, task: Task) -> Iterator[Row]:
+    """Rows as samples finish on a spawn-context process pool (one sample per process at once).
+
+    A worker that dies breaks the pool: the samples then in flight are re-run one at a time in
+    a fresh single-worker pool, so the one that kills its process is recorded as failed.
+    """
+    ctx = multiprocessing.get_context("spawn")
+    base = dict(spec.overrides)
+    queue = list(reversed(todo))
+    window = 2 * workers
+    while queue:
+        suspects: list[Sample] = []
+        pool = cf.ProcessPoolExecutor(workers, mp_context=ctx, initializer=_worker_init)
+        try:
+            inflight: dict[cf.Future[Row], Sample] = {}
+            while queue or inflight:
+                while queue and len(inflight) < window:
+                    s = queue.pop()
+                    inflight[pool.submit(task, spec.scenario, base, s, spec.duration)] = s
+                done, _ = cf.wait(inflight, return_when=cf.FIRST_COMPLETED)
+                for fut in done:
+                    s = inflight.pop(fut)
+                    try:
+                        yield fut.result()
+                    except cf.process.BrokenProcessPool:
+                        suspects.append(s)
+                if suspects:
+                    suspects += list(inflight.values())
+                    break
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+        for s in sorted(suspects, key=lambda s: s.id):
+            with cf.ProcessPoolExecutor(1, mp_context=ctx, initializer=_worker_init) as solo:
+                try:
+                    yield solo.submit(task, spec.scenario, base, s, spec.duration).result()
+                except cf.process.BrokenProcessPool as exc:
+                    yield _died_row(spec.scenario, s, str(exc) or "pool broken")
+
+
+def _run_ray(
+    spec: CampaignSpec, todo: list[Sample], workers: int | None, address: str | None, task: Task
+) -> Iterator[Row]:
+    """Rows as samples finish on Ray (a local instance, or the cluster at ``address``)."""
+    try:
+        import ray
+    except ImportError:
+        raise CampaignError(
+            "the ray backend needs ray: pip install 'flexbed[ray]' (or use --backend local)"
+        ) from None
+    started = not ray.is_initialized()
+    if started:
+        try:
+            ray.init(address=address, include_dashboard=False, log_to_driver=False)
+        except (ConnectionError, ValueError, RuntimeError) as exc:
+            raise CampaignError(f"cannot connect to Ray at {address or 'local'}: {exc}") from None
+    try:
+        remote = ray.remote(num_cpus=1, max_retries=0)(task)
+        window = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+        base = dict(spec.overrides)
+        queue = list(reversed(todo))
+        inflight: dict[Any, Sample] = {}
+        while queue or inflight:
+            while queue and len(inflight) < window:
+                s = queue.pop()
+                inflight[remote.remote(spec.scenario, base, s, spec.duration)] = s
+            ready, _ = ray.wait(list(inflight), num_returns=1)
+            for ref in ready:
+                s = inflight.pop(ref)
+                try:
+                    yield ray.get(ref)
+                except ray.exceptions.RayError as exc:  # worker crash, OOM kill, node loss
+                    yield _died_row(spec.scenario, s, type(exc).__name__)
+    finally:
+        if started:
+            ray.shutdown()
+
+
+# ----------------------------------------------------------------------------- files
+def _read_log(path: Path) -> dict[int, Row]:
+    """Finished rows by sample id; a torn last line (killed mid-write) is cut off."""
+    if not path.exists():
+        return {}
+    data = path.read_bytes()
+    if data and not data.endswith(b"\n"):
+        cut = data.rfind(b"\n") + 1
+        with path.open("r+b") as f:
+            f.truncate(cut)
+        data = data[:cut]
+    rows: dict[int, Row] = {}
+    for line in data.splitlines():
+        if line.strip():
+            row = json.loads(line)
+            rows.setdefault(int(row["sample"]), row)
+    return rows
+
+
+def _open_campaign(spec: CampaignSpec, out: Path, scenario: Scenario) -> dict[int, Row]:
+    """Create ``out`` with ``campaign.json``, or check that it holds this same campaign."""
+    from .runner import resolve, versions
+
+    meta_path = out / "campaign.json"
+    if meta_path.exists():
+        stored = json.loads(meta_path.read_text()).get("spec")
+        if stored != spec.to_json():
+            diff = [
+                f"{k}: {stored.get(k)!r} there, {v!r} now"
+                for k, v in spec.to_json().items()
+                if not isinstance(stored, dict) or stored.get(k) != v
+            ]
+            raise CampaignError(
+                f"{out} holds a different campaign ({'; '.join(diff)}); "
+                "rerun with its arguments to resume, or choose another --out"
+            )
+        return _read_log(out / "results.jsonl")
+    if (out / "results.jsonl").exists():
+        raise CampaignError(f"{out} has results.jsonl but no campaign.json; choose another --out")
+    _, params = resolve(spec.scenario, dict(spec.overrides), spec.duration)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        meta = {
+            "format": FORMAT,
+            "spec": spec.to_json(),
+            "uncertainty": scenario.uncertainty.description if scenario.uncertainty else "",
+            "parameters": dataclasses.asdict(params),
+            "versions": versions(),
+            "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        }
+        tmp = meta_path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(meta, indent=2, default=str) + "\n")
+        tmp.replace(meta_path)
+    except OSError as exc:
+        raise CampaignError(
+            f"cannot write to output directory {out}: {exc.strerror or exc}; choose another --out"
+        ) from None
+    return {}
+
+
+def _csv_value(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def write_table(rows: list[Row], path: Path) -> None:
+    """``results.csv``: one row per sample in id order; ``set.<key>`` columns for the draws."""
+    keys: dict[str, None] = {}
+    mets: dict[str, None] = {}
+    for r in rows:
+        keys.update(dict.fromkeys(r["overrides"]))
+        mets.update(dict.fromkeys(r["metrics"]))
+    head = ["sample", "kind", "name", "seed", "status", "success", "error"]
+    with path.open("w", newline="") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(head + [f"set.{k}" for k in keys] + list(mets))
+        for r in rows:
+            w.writerow(
+                [_csv_value(r[h]) for h in head]
+                + [r["overrides"].get(k, "") for k in keys]
+                + [_csv_value(r["metrics"].get(m)) for m in mets]
+            )
+
+
+def rerun_command(spec: CampaignSpec, row: Row) -> str:
+    """The ``flexbed run`` command that reproduces one sample with its trace."""
+    parts = ["flexbed", "run", spec.scenario, "--seed", str(row["seed"])]
+    for k, v in {**dict(spec.overrides), **row["overrides"]}.items():
+        parts += ["--set", f"{k}={v}"]
+    if spec.duration is not None:
+        parts += ["--duration", repr(spec.duration)]
+    return shlex.join(parts)
+
+
+def summarize(spec: CampaignSpec, rows: list[Row], total: int) -> dict[str, Any]:
+    """Counts, success rate, per-metric quantiles and extremes (with seeds and rerun commands)."""
+    statuses: dict[str, int] = {}
+    for r in rows:
+        statuses[r["status"]] = statuses.get(r["status"], 0) + 1
+    n_ok = sum(r["success"] for r in rows)
+
+    def ref(r: Row, value: float) -> dict[str, Any]:
+        return {
+            "value": value,
+            "sample": r["sample"],
+            "name": r["name"],
+            "seed": r["seed"],
+            "overrides": r["overrides"],
+            "rerun": rerun_command(spec, r),
+        }
+
+    metrics: dict[str, Any] = {}
+    names: dict[str, None] = {}
+    for r in rows:
+        names.update(dict.fromkeys(r["metrics"]))
+    for m in names:
+        vals = [(r, r["metrics"].get(m)) for r in rows if r["status"] == "ok"]
+        finite = [(r, float(v)) for r, v in vals if v is not None and math.isfinite(v)]
+        entry: dict[str, Any] = {"n": len(finite), "undefined": len(vals) - len(finite)}
+        if finite:
+            xs = np.array([v for _, v in finite])
+            q = np.quantile(xs, QUANTILES)
+            entry["quantiles"] = {
+                f"{round(p * 100)}%": float(x) for p, x in zip(QUANTILES, q, strict=True)
+            }
+            entry["mean"] = float(xs.mean())
+            entry["min"] = ref(*min(finite, key=lambda t: (t[1], t[0]["sample"])))
+            entry["max"] = ref(*max(finite, key=lambda t: (t[1], -t[0]["sample"])))
+            entry["worst"] = ref(*max(finite, key=lambda t: (abs(t[1]), -t[0]["sample"])))
+        metrics[m] = entry
+    failures = [
+        {**ref(r, math.nan), "status": r["status"], "error": r["error"]}
+        for r in rows
+        if r["status"] != "ok"
+    ]
+    for f in failures:
+        del f["value"]
+    return {
+        "scenario": spec.scenario,
+        "complete": len(rows) == total,
+        "samples_total": total,
+        "samples_done": len(rows),
+        "corners": sum(r["kind"] == "corner" for r in rows),
+        "random": sum(r["kind"] == "random" for r in rows),
+        "status_counts": dict(sorted(statuses.items())),
+        "success": n_ok,
+        "success_rate": n_ok / len(rows) if rows else None,
+        "success_rule": SUCCESS_RULE,
+        "worst_rule": "worst = largest |value| (errors, peaks, times); min and max also given",
+        "failures": failures,
+        "metrics": metrics,
+    }
+
+
+def plot_histograms(rows: list[Row], out: Path) -> list[Path]:
+    """A histogram per metric over the ok samples (corners marked), and an overview grid."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    ok = [r for r in rows if r["status"] == "ok"]
+    names = list(dict.fromkeys(m for r in ok for m in r["metrics"]))
+    series = {}
+    for m in names:
+        rnd = [
+            r["metrics"][m] for r in ok if r["kind"] == "random" and _is_num(r["metrics"].get(m))
+        ]
+        cor = [
+            (r["name"], r["metrics"][m])
+            for r in ok
+            if r["kind"] == "corner" and _is_num(r["metrics"].get(m))
+        ]
+        if rnd or cor:
+            series[m] = (rnd, cor)
+
+    def draw(ax: Any, m: str) -> None:
+        rnd, cor = series[m]
+        if rnd:
+            ax.hist(rnd, bins=min(30, max(5, len(rnd) // 5)), color="tab:blue", alpha=0.8)
+        for name, v in cor:
+            ax.axvline(v, color="tab:red", lw=1, ls="--")
+            ax.annotate(name, (v, 1), xycoords=("data", "axes fraction"), fontsize=6,
+                        rotation=90, va="top", ha="right", color="tab:red")  # fmt: skip
+        ax.set_title(m, fontsize=8)
+        ax.tick_params(labelsize=6)
+
+    paths = []
+    for m in series:
+        fig, ax = plt.subplots(figsize=(5, 3.2), dpi=100)
+        draw(ax, m)
+        ax.set_ylabel("random samples")
+        fig.tight_layout()
+        path = out / f"hist_{m}.png"
+        fig.savefig(path)
+        plt.close(fig)
+        paths.append(path)
+    if series:
+        cols = min(4, len(series))
+        nrows = math.ceil(len(series) / cols)
+        fig, axes = plt.subplots(
+            nrows, cols, figsize=(3 * cols, 2.2 * nrows), dpi=100, squeeze=False
+        )
+        for ax, m in zip(axes.flat, series, strict=False):
+            draw(ax, m)
+        for ax in list(axes.flat)[len(series) :]:
+            ax.set_visible(False)
+        fig.tight_layout()
+        path = out / "overview.png"
+        fig.savefig(path)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+def _is_num(v: Any) -> bool:
+    return isinstance(v, (int, float)) and math.isfinite(v)
+
+
+# ----------------------------------------------------------------------------- campaign
+def run_campaign(
+    spec: CampaignSpec,
+    out_dir: str | Path,
+    *,
+    workers: int | None = None,
+    backend: Backend = "local",
+    address: str | None = None,
+    progress: bool = False,
+    limit: int | None = None,
+    task: Task = run_sample,
+) -> CampaignResult:
+    """Run (or resume) ``spec`` into ``out_dir`` and write the table, summary and plots.
+
+    ``workers`` defaults to the CPU count (local) or the cluster's CPUs (Ray); ``limit`` runs at
+    most that many new samples in this call (the rest stay for a restart). Ctrl-C stops after
+    saving the finished rows and the partial summary, then re-raises.
+    """
+    if backend not in ("local", "ray"):
+        raise CampaignError(f"unknown backend '{backend}'; choose local or ray")
+    if address is not None and backend != "ray":
+        raise CampaignError("--address needs --backend ray")
+    if workers is not None and workers < 1:
+        raise CampaignError(f"need --workers >= 1, got {workers}")
+    scenario = _scenario_with_uncertainty(spec.scenario)
+    plan = plan_samples(spec)
+    _validate_inputs(spec)
+    out = Path(out_dir)
+    done = _open_campaign(spec, out, scenario)
+    todo = [s for s in plan if s.id not in done]
+    if limit is not None:
+        todo = todo[: max(0, limit)]
+    crit = success_criterion(scenario)
+    bar = None
+    if progress and todo:
+        from tqdm import tqdm
+
+        bar = tqdm(
+            total=len(plan),
+            initial=sum(s.id in done for s in plan),
+            unit="sample",
+            dynamic_ncols=True,
+            disable=not sys.stderr.isatty(),
+        )
+    try:
+        if todo:
+            n = workers or (os.cpu_count() or 1)
+            rows_iter = (
+                _run_local(spec, todo, min(n, len(todo)), task)
+                if backend == "local"
+                else _run_ray(spec, todo, workers, address, task)
+            )
+            with (out / "results.jsonl").open("a", encoding="utf-8") as log:
+                for row in rows_iter:
+                    log.write(json.dumps(row, allow_nan=False) + "\n")
+                    log.flush()
+                    os.fsync(log.fileno())
+                    done[row["sample"]] = row
+                    if bar is not None:
+                        bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+        rows = [_scored(done[s.id], crit) for s in plan if s.id in done]
+        write_table(rows, out / "results.csv")
+        summary = summarize(spec, rows, len(plan))
+        (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+        plot_histograms(rows, out / "plots")
+    return CampaignResult(out, rows, summary, summary["complete"])
+
+
+def _scored(row: Row, crit: Callable[[Metrics], bool] | None) -> Row:
+    ok = row["status"] == "ok" and bool(row["metrics"])
+    if ok and crit is not None:
+        ok = bool(crit(row["metrics"]))
+    elif ok:
+        ok = all(_finite_or_null(v) for v in row["metrics"].values())
+    return {**row, "success": ok}
+
+
+def _validate_inputs(spec: CampaignSpec) -> None:
+    """Bad ``--set`` keys or values fail here, before any worker starts; a drawn value the
+    scenario rejects is recorded as that sample's failure instead."""
+    from .runner import resolve
+
+    resolve(spec.scenario, dict(spec.overrides), spec.duration)
