@@ -37,6 +37,7 @@ from typing import Literal
 import numpy as np
 
 from hysteresis import Polynomial, require
+from hysteresis.elementary import cubic_inverse
 
 from .base import Controller, ControlStep
 
@@ -75,16 +76,14 @@ class TorsionInverse:
     def invert(self, r: float, state: np.ndarray) -> tuple[float, np.ndarray]:
         """``(x̃, new state)`` with ``h(x̃; state) = r``."""
         if self.kind == "memoryless" or self.c == 0.0:
-            return float(Polynomial(self.k, self.p).inverse(r)), state
-        x_prev, f_prev = state
+            return cubic_inverse(self.k, self.p, r), state
+        x_prev, f_prev = float(state[0]), float(state[1])
         # Elastic branch: (k + k_s) x + p x³ = r − F⁻ + k_s x⁻.
-        x = float(
-            Polynomial(self.k + self.k_stick, self.p).inverse(r - f_prev + self.k_stick * x_prev)
-        )
+        x = cubic_inverse(self.k + self.k_stick, self.p, r - f_prev + self.k_stick * x_prev)
         f = f_prev + self.k_stick * (x - x_prev)
         if abs(f) > self.c:  # sliding branch: k x + p x³ = r ∓ c
             f = math.copysign(self.c, f)
-            x = float(Polynomial(self.k, self.p).inverse(r - f))
+            x = cubic_inverse(self.k, self.p, r - f)
         return x, np.array([x, f])
 
 
@@ -150,18 +149,20 @@ class VTSController(Controller):
         return np.concatenate([[0.0, y0[1], 0.0], self.inverse.initial_state()])
 
     def step(self, t: float, y: np.ndarray, state: np.ndarray) -> ControlStep:
-        theta, theta_dot, u_prev = y[0], y[1], y[2]
-        r, theta_dot_prev, started = state[0], state[1], state[2]
+        theta, theta_dot, u_prev = float(y[0]), float(y[1]), float(y[2])
+        r, theta_dot_prev, started = float(state[0]), float(state[1]), state[2]
         if started:
             r = self.observer.update(r, theta_dot_prev, theta_dot, u_prev)
         x_hat, inv_state = self.inverse.invert(r, state[3:])
         if self.source == "encoder":
-            x_fb = theta - y[3]
+            x_fb = theta - float(y[3])
         elif self.source == "vts":
             x_fb = x_hat
         else:
             x_fb = 0.0
         e = self.theta_ref - theta
         u = self.u_ff + self.kp * (e + x_fb) - self.kd * theta_dot
-        new_state = np.concatenate([[r, theta_dot, 1.0], inv_state])
+        new_state = np.empty(3 + len(inv_state))
+        new_state[0], new_state[1], new_state[2] = r, theta_dot, 1.0
+        new_state[3:] = inv_state
         return ControlStep(np.array([u]), new_state, np.array([r, x_hat, e]))

@@ -33,10 +33,14 @@ class Parallel(HysteresisOperator):
         return sum(p.state_size for p in self.parts)
 
     def _slices(self) -> list[slice]:
+        cached = self.__dict__.get("_slice_cache")
+        if cached is not None:
+            return cached
         out, start = [], 0
         for p in self.parts:
             out.append(slice(start, start + p.state_size))
             start += p.state_size
+        object.__setattr__(self, "_slice_cache", out)  # derived, not state
         return out
 
     def initial_state(self, u0: float = 0.0) -> np.ndarray:
@@ -45,7 +49,10 @@ class Parallel(HysteresisOperator):
         )
 
     def output(self, u: float, state: np.ndarray) -> float:
-        return sum(p.output(u, state[s]) for p, s in zip(self.parts, self._slices(), strict=True))
+        total = 0.0
+        for p, s in zip(self.parts, self._slices(), strict=True):
+            total += p.output(u, state[s])
+        return total
 
     def advance(self, u: float, state: np.ndarray) -> np.ndarray:
         return np.concatenate(

@@ -29,9 +29,20 @@ import numpy as np
 
 from .base import HysteresisOperator, require
 
-__all__ = ["Play", "Polynomial", "Stop"]
+__all__ = ["Play", "Polynomial", "Stop", "cubic_inverse"]
 
 _EMPTY = np.zeros(0)
+
+
+def cubic_inverse(k: float, p: float, y: float) -> float:
+    """The real root of ``p u³ + k u = y`` (``k > 0, p ≥ 0``), scalar fast path of
+    :meth:`Polynomial.inverse` (same operations, so the same bits)."""
+    if p == 0.0:
+        return y / k
+    q = y / (2.0 * p)
+    r = k / (3.0 * p)
+    a = math.cbrt(abs(q) + math.sqrt(q * q + r * r * r))
+    return 2.0 * q / (a * a + r + (r * r) / (a * a))
 
 
 @dataclass(frozen=True)
@@ -75,13 +86,15 @@ class Polynomial(HysteresisOperator):
         in the cancellation-free form ``u = 2q / (a² + r + r²/a²)``,
         ``a = cbrt(|q| + √(q² + r³))``.
         """
+        if isinstance(y, float):
+            return cubic_inverse(self.k, self.p, y)
         y_arr = np.asarray(y, dtype=float)
         if self.p == 0.0:
             result = y_arr / self.k
         else:
             q = y_arr / (2.0 * self.p)
             r = self.k / (3.0 * self.p)
-            a = np.cbrt(np.abs(q) + np.sqrt(q * q + r**3))
+            a = np.cbrt(np.abs(q) + np.sqrt(q * q + r * r * r))
             result = 2.0 * q / (a * a + r + (r * r) / (a * a))
         return float(result) if np.ndim(result) == 0 else result
 
