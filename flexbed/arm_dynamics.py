@@ -41,10 +41,13 @@ __all__ = [
     "arm2_spec",
     "build_arm2",
     "build_rigid_arm2",
+    "coupled_closed_loop",
     "end_effector_positions",
     "feedforward_table",
+    "gravity_stiffness",
     "gravity_torque",
     "inertia_bounds",
+    "link_mass_matrix",
     "motor_inertias",
 ]
 
@@ -221,7 +224,8 @@ class InertiaBounds:
 
     With the link-side mass matrix ``H(q) = M_rigid(q) − diag(J)``: ``diag_*`` is ``H_jj(q)``,
     the other link held (the per-joint design model); ``free_*`` is ``1 / (H⁻¹)_jj``, the other
-    link free (the Schur complement, the smallest inertia a joint can see). ``H_min = free_min``, ``H_max = diag_max`` bound both.
+    link free (the Schur complement, the smallest inertia a joint can see).
+    ``H_min = free_min`` and ``H_max = diag_max`` bound both.
     """
 
     diag_min: tuple[float, float]
@@ -291,3 +295,72 @@ def inertia_bounds(
         (float(lo), float(hi)),
         n_grid,
     )
+
+
+def link_mass_matrix(rigid: mujoco.MjModel, q: Sequence[float]) -> np.ndarray:
+    """Link-side mass matrix ``H(q) = M_rigid(q) − diag(J)`` (``mj_fullM`` of the rigid copy)."""
+    d = mujoco.MjData(rigid)
+    dof = _qdof(rigid)
+    d.qpos[dof] = q
+    mujoco.mj_forward(rigid, d)
+    M = np.zeros((rigid.nv, rigid.nv))
+    mujoco.mj_fullM(rigid, d, M)
+    return M[np.ix_(dof, dof)] - np.diag(motor_inertias(rigid))
+
+
+def gravity_stiffness(rigid: mujoco.MjModel, q: Sequence[float], step: float = 1e-6) -> np.ndarray:
+    """``∂g/∂q`` at ``q`` by central differences of :func:`gravity_torque`."""
+    q = np.asarray(q, float)
+    cols = []
+    for i in range(len(q)):
+        dq = np.zeros_like(q)
+        dq[i] = step
+        cols.append((gravity_torque(rigid, q + dq) - gravity_torque(rigid, q - dq)) / (2 * step))
+    return np.column_stack(cols)
+
+
+def coupled_closed_loop(
+    H: np.ndarray,
+    G: np.ndarray,
+    J: np.ndarray,
+    K: np.ndarray,
+    D: np.ndarray,
+    B: np.ndarray,
+    Kp: np.ndarray,
+    Kd: np.ndarray,
+    L: np.ndarray,
+    feedback: Sequence[str],
+) -> np.ndarray:
+    """System matrix of the coupled arm linearised at rest, state ``[q, q̇, θ, θ̇, x̃]`` (5N).
+
+    The N-joint version of the VTS paper's A (35), with the off-diagonal inertia and the
+    gravity stiffness ``G = ∂g/∂q`` that the per-joint analysis leaves out::
+
+        H q̈ + G q = K (θ − q) + D (θ̇ − q̇)
+        J θ̈ = −Kp θ − Kd θ̇ + Kp s x̂ − K (θ − q) − D (θ̇ − q̇) − B θ̇
+        x̃̇ = L (θ − q − x̃)                                        (32)
+
+    with ``x̂ = x̃`` (vts), ``θ − q`` (encoder) or ``s = 0`` (none). K: incremental stiffness.
+    """
+    n = len(J)
+    One, Z = np.eye(n), np.zeros((n, n))
+    Hi = np.linalg.inv(H)
+    Ji = np.diag(1.0 / np.asarray(J))
+    K, D, B = np.diag(K), np.diag(D), np.diag(B)
+    Kp, Kd, L = np.diag(Kp), np.diag(Kd), np.diag(L)
+    s_vts = np.diag([1.0 if f == "vts" else 0.0 for f in feedback])
+    s_enc = np.diag([1.0 if f == "encoder" else 0.0 for f in feedback])
+    rows = [
+        [Z, One, Z, Z, Z],
+        [-Hi @ (G + K), -Hi @ D, Hi @ K, Hi @ D, Z],
+        [Z, Z, Z, One, Z],
+        [
+            Ji @ (K - Kp @ s_enc),
+            Ji @ D,
+            -Ji @ (K + Kp - Kp @ s_enc),
+            -Ji @ (D + Kd + B),
+            Ji @ Kp @ s_vts,
+        ],
+        [-L, Z, L, Z, -L],
+    ]
+    return np.block(rows)
