@@ -13,7 +13,7 @@ The output directory holds:
   completion order (the resume log);
 * ``results.csv`` – the same rows sorted by sample id, floats written exactly (``repr``);
 * ``summary.json`` – counts, success rate, per-metric quantiles and extremes with their seeds;
-* ``plots/`` – a PNG histogram per metric and ``plots/overview.png``.
+* ``histograms.png`` – a histogram per metric (written once the campaign is complete).
 
 Restarting with the same arguments reads ``results.jsonl``, checks ``campaign.json`` and runs
 only the missing samples. A sample that diverges or raises is recorded with its error.
@@ -216,10 +216,18 @@ def _run_local(spec: CampaignSpec, todo: list[Sample], workers: int, task: Task)
         pool = cf.ProcessPoolExecutor(workers, mp_context=ctx, initializer=_worker_init)
         try:
             inflight: dict[cf.Future[Row], Sample] = {}
-            while queue or inflight:
+            broken = False
+            while (queue or inflight) and not broken:
                 while queue and len(inflight) < window:
                     s = queue.pop()
-                    inflight[pool.submit(task, spec.scenario, base, s, spec.duration)] = s
+                    try:
+                        inflight[pool.submit(task, spec.scenario, base, s, spec.duration)] = s
+                    except cf.process.BrokenProcessPool:
+                        queue.append(s)
+                        broken = True
+                        break
+                if broken:
+                    break
                 done, _ = cf.wait(inflight, return_when=cf.FIRST_COMPLETED)
                 for fut in done:
                     s = inflight.pop(fut)
@@ -227,9 +235,9 @@ def _run_local(spec: CampaignSpec, todo: list[Sample], workers: int, task: Task)
                         yield fut.result()
                     except cf.process.BrokenProcessPool:
                         suspects.append(s)
-                if suspects:
-                    suspects += list(inflight.values())
-                    break
+                        broken = True
+            if broken:
+                suspects += list(inflight.values())
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
         for s in sorted(suspects, key=lambda s: s.id):
@@ -435,66 +443,42 @@ def summarize(spec: CampaignSpec, rows: list[Row], total: int) -> dict[str, Any]
     }
 
 
-def plot_histograms(rows: list[Row], out: Path) -> list[Path]:
-    """A histogram per metric over the ok samples (corners marked), and an overview grid."""
+def plot_histograms(rows: list[Row], path: Path) -> Path | None:
+    """One PNG with a histogram per metric over the ok random samples, corners as red lines."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    out.mkdir(parents=True, exist_ok=True)
     ok = [r for r in rows if r["status"] == "ok"]
-    names = list(dict.fromkeys(m for r in ok for m in r["metrics"]))
-    series = {}
-    for m in names:
-        rnd = [
-            r["metrics"][m] for r in ok if r["kind"] == "random" and _is_num(r["metrics"].get(m))
-        ]
-        cor = [
-            (r["name"], r["metrics"][m])
-            for r in ok
-            if r["kind"] == "corner" and _is_num(r["metrics"].get(m))
-        ]
+    series: dict[str, tuple[list[float], list[tuple[str, float]]]] = {}
+    for m in dict.fromkeys(m for r in ok for m in r["metrics"]):
+        vals = [(r, r["metrics"].get(m)) for r in ok]
+        rnd = [v for r, v in vals if r["kind"] == "random" and _is_num(v)]
+        cor = [(r["name"], v) for r, v in vals if r["kind"] == "corner" and _is_num(v)]
         if rnd or cor:
             series[m] = (rnd, cor)
-
-    def draw(ax: Any, m: str) -> None:
-        rnd, cor = series[m]
+    if not series:
+        return None
+    cols = min(4, len(series))
+    nrows = math.ceil(len(series) / cols)
+    fig, axes = plt.subplots(nrows, cols, figsize=(3.2 * cols, 2.3 * nrows), dpi=90, squeeze=False)
+    for ax, (m, (rnd, cor)) in zip(axes.flat, series.items(), strict=False):
         if rnd:
             ax.hist(rnd, bins=min(30, max(5, len(rnd) // 5)), color="tab:blue", alpha=0.8)
         for name, v in cor:
             ax.axvline(v, color="tab:red", lw=1, ls="--")
-            ax.annotate(name, (v, 1), xycoords=("data", "axes fraction"), fontsize=6,
+            ax.annotate(name, (v, 0.98), xycoords=("data", "axes fraction"), fontsize=6,
                         rotation=90, va="top", ha="right", color="tab:red")  # fmt: skip
         ax.set_title(m, fontsize=8)
         ax.tick_params(labelsize=6)
-
-    paths = []
-    for m in series:
-        fig, ax = plt.subplots(figsize=(5, 3.2), dpi=100)
-        draw(ax, m)
-        ax.set_ylabel("random samples")
-        fig.tight_layout()
-        path = out / f"hist_{m}.png"
-        fig.savefig(path)
-        plt.close(fig)
-        paths.append(path)
-    if series:
-        cols = min(4, len(series))
-        nrows = math.ceil(len(series) / cols)
-        fig, axes = plt.subplots(
-            nrows, cols, figsize=(3 * cols, 2.2 * nrows), dpi=100, squeeze=False
-        )
-        for ax, m in zip(axes.flat, series, strict=False):
-            draw(ax, m)
-        for ax in list(axes.flat)[len(series) :]:
-            ax.set_visible(False)
-        fig.tight_layout()
-        path = out / "overview.png"
-        fig.savefig(path)
-        plt.close(fig)
-        paths.append(path)
-    return paths
+    for ax in list(axes.flat)[len(series) :]:
+        ax.set_visible(False)
+    fig.suptitle(f"{len(ok)} ok samples (random: histogram; corners: red lines)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
 
 
 def _is_num(v: Any) -> bool:
@@ -511,13 +495,15 @@ def run_campaign(
     address: str | None = None,
     progress: bool = False,
     limit: int | None = None,
+    plots: bool = True,
     task: Task = run_sample,
 ) -> CampaignResult:
     """Run (or resume) ``spec`` into ``out_dir`` and write the table, summary and plots.
 
     ``workers`` defaults to the CPU count (local) or the cluster's CPUs (Ray); ``limit`` runs at
-    most that many new samples in this call (the rest stay for a restart). Ctrl-C stops after
-    saving the finished rows and the partial summary, then re-raises.
+    most that many new samples in this call (the rest stay for a restart); ``task`` is the
+    per-sample function (module-level, picklable; tests swap it). Ctrl-C stops after saving the
+    finished rows and the partial table and summary, then re-raises.
     """
     if backend not in ("local", "ray"):
         raise CampaignError(f"unknown backend '{backend}'; choose local or ray")
@@ -568,7 +554,8 @@ def run_campaign(
         write_table(rows, out / "results.csv")
         summary = summarize(spec, rows, len(plan))
         (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
-        plot_histograms(rows, out / "plots")
+        if plots and summary["complete"]:
+            plot_histograms(rows, out / "histograms.png")
     return CampaignResult(out, rows, summary, summary["complete"])
 
 
