@@ -8,6 +8,7 @@ keys or values, and the dataclass's own validation then runs on the result.
 from __future__ import annotations
 
 import dataclasses
+import keyword
 import math
 import typing
 from collections.abc import Iterable, Mapping
@@ -79,6 +80,8 @@ def apply_overrides(params: T, overrides: Mapping[str, str]) -> T:
     types = field_types(type(params))
     changes = {}
     for key, text in overrides.items():
+        if key not in types and keyword.iskeyword(key) and f"{key}_" in types:
+            key = f"{key}_"  # a Python keyword (e.g. lambda) is spelled lambda_ in the dataclass
         if key not in types:
             raise OverrideError(
                 f"unknown parameter '{key}'; valid keys: {', '.join(sorted(types))}"

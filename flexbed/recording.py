@@ -106,6 +106,21 @@ class Recorder:
         if self._fill == self.chunk_size:
             self.flush()
 
+    def extend(self, time: np.ndarray, step: np.ndarray, values: Mapping[str, np.ndarray]) -> None:
+        """Append a block of rows (``values[g]`` of shape ``(rows, channels)``) at once."""
+        n, done = len(time), 0
+        while done < n:
+            i = self._fill
+            take = min(n - done, self.chunk_size - i)
+            self._time[i : i + take] = time[done : done + take]
+            self._step[i : i + take] = step[done : done + take]
+            for g, v in values.items():
+                self._buf[g][i : i + take] = v[done : done + take]
+            self._fill = i + take
+            done += take
+            if self._fill == self.chunk_size:
+                self.flush()
+
     def write(self, time: float, step: int, values: Mapping[str, Sequence[float]]) -> None:
         """Write one row given as a mapping group → values (convenience path)."""
         i = self._fill

@@ -27,7 +27,7 @@ import mujoco
 import numpy as np
 
 from . import __version__, scenarios
-from .errors import DivergenceError, FlexbedError
+from .errors import DivergenceError, FlexbedError, OverrideError
 from .overrides import apply_overrides
 from .recording import Trajectory
 from .scenarios import Metrics
@@ -74,9 +74,31 @@ def versions() -> dict[str, str]:
     return out
 
 
+BACKENDS = ("python", "compiled")
+
+
+def split_backend(overrides: Mapping[str, str] | None) -> tuple[str, dict[str, str]]:
+    """``backend=python|compiled`` is a run option, not a scenario parameter."""
+    rest = dict(overrides or {})
+    backend = rest.pop("backend", "python")
+    if backend not in BACKENDS:
+        raise OverrideError(f"bad value backend={backend!r}; choose one of {', '.join(BACKENDS)}")
+    return backend, rest
+
+
+def active_loop(loop, backend: str):
+    """The loop to run: the Python loop itself or its compiled form."""
+    if backend == "compiled":
+        from .compiled import compile_loop
+
+        return compile_loop(loop)
+    return loop
+
+
 def resolve(name: str, overrides: Mapping[str, str] | None = None, duration: float | None = None):
     """The scenario and its validated parameters after overrides (and ``--duration``)."""
     scenario = scenarios.get(name)
+    _, overrides = split_backend(overrides)
     params = apply_overrides(scenario.defaults, dict(overrides or {}))
     if duration is not None:
         params = dataclasses.replace(params, duration=duration)
@@ -122,6 +144,7 @@ def run_scenario(
     """
     from .trace import TraceWriter
 
+    backend, _ = split_backend(overrides)
     scenario, params = resolve(name, overrides, duration)
     out = (
         Path(out_dir)
@@ -141,10 +164,12 @@ def run_scenario(
         "laws": [cj.law.describe() for cj in plant.joints],
         "controller": type(loop.controller).__name__,
         "seed": seed,
+        "backend": backend,
         "steps": n_steps,
         "dt": dt,
         "versions": versions(),
     }
+    active = active_loop(loop, backend)  # before any file: an unsupported part is bad input
     recorder = loop.new_recorder(chunk_size=chunk_size)
     writer = TraceWriter(
         out / "trace.rrd" if recording is None else None,
@@ -171,9 +196,9 @@ def run_scenario(
         (out / "run.json").write_text(json.dumps(info, indent=2, default=str) + "\n")
 
     try:
-        with plant.callback_installed():
-            loop.start()
-            loop.run(n_steps, recorder, tick)
+        with active.callback_installed():
+            active.start()
+            active.run(n_steps, recorder, tick)
     except BaseException as exc:
         if isinstance(exc, DivergenceError):
             status, error = "diverged", str(exc)
@@ -215,6 +240,7 @@ def evaluate(
     Bad input raises as in :func:`run_scenario`; a simulation that diverges or raises inside
     the loop is reported in the result instead, with the metrics of the part that ran.
     """
+    backend, _ = split_backend(overrides)
     scenario, params = resolve(name, overrides, duration)
     setup = scenario.build(params, seed)
     loop, plant = setup.loop, setup.plant
@@ -222,9 +248,10 @@ def evaluate(
     recorder = loop.new_recorder()
     status, error = "ok", None
     try:
-        with plant.callback_installed():
-            loop.start()
-            loop.run(n_steps, recorder)
+        active = active_loop(loop, backend)
+        with active.callback_installed():
+            active.start()
+            active.run(n_steps, recorder)
     except DivergenceError as exc:
         status, error = "diverged", str(exc)
     except Exception as exc:

@@ -140,6 +140,10 @@ class ClosedLoop:
     def new_recorder(self, **kwargs) -> Recorder:
         return Recorder(self.channel_groups(), derived=self.derived_groups(), **kwargs)
 
+    def callback_installed(self):
+        """The plant's callbacks, installed for the duration of a ``with`` block."""
+        return self.plant.callback_installed()
+
     # -- snapshots ------------------------------------------------------------------------------
     def snapshot(self) -> tuple:
         """Plant integration state plus controller state, enough to continue bit-identically."""

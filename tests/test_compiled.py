@@ -1,0 +1,82 @@
+"""backend=compiled against backend=python: the same trajectories, bit for bit."""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from flexbed.compiled import UnsupportedBackendError, compile_loop
+from flexbed.scenarios import get
+
+CASES = [
+    ("vts.hyst_grav", {}),
+    ("vts.hyst_grav", {"torsion_feedback": "encoder"}),
+    ("vts.hyst_nograv", {"inverse": "hysteretic"}),
+    ("vts.nohyst_grav", {"torsion_feedback": "none", "integrator": "implicitfast"}),
+    ("vts.hyst_grav", {"control_every": 10, "integrator": "euler"}),
+    ("joint.sine", {"law": "linear"}),
+    ("joint.pd", {}),
+]
+
+
+def _run(name, extra, compiled, chunk=777):
+    scenario = get(name)
+    params = dataclasses.replace(scenario.defaults, duration=0.3, **extra)
+    setup = scenario.build(params, 0)
+    loop = compile_loop(setup.loop) if compiled else setup.loop
+    rec = setup.loop.new_recorder(chunk_size=chunk)
+    with loop.callback_installed():
+        loop.start()
+        loop.run(round(params.duration / params.dt), rec)
+        # a second call continues where the first stopped
+        loop.run(500, rec)
+    return rec.trajectory(), setup
+
+
+@pytest.mark.parametrize(("name", "extra"), CASES)
+def test_compiled_backend_is_bit_identical(name, extra):
+    a, sa = _run(name, extra, compiled=False)
+    b, sb = _run(name, extra, compiled=True, chunk=1000)
+    np.testing.assert_array_equal(a.time, b.time)
+    np.testing.assert_array_equal(a.step, b.step)
+    for group in a.groups:
+        np.testing.assert_array_equal(a.values[group], b.values[group], err_msg=group)
+    assert sa.plant.data.time == sb.plant.data.time
+    np.testing.assert_array_equal(sa.plant.data.userdata, sb.plant.data.userdata)
+    np.testing.assert_array_equal(sa.loop._state, sb.loop._state)
+
+
+def test_unsupported_parts_are_refused_before_running(tmp_path):
+    setup = get("smc.fig3").build(get("smc.fig3").defaults, 0)
+    with pytest.raises(UnsupportedBackendError, match="backend=python"):
+        compile_loop(setup.loop)
+    proc = subprocess.run(
+        [sys.executable, "-m", "flexbed.cli", "run", "smc.fig3", "--set", "backend=compiled",
+         "--out", str(tmp_path / "x")],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert proc.returncode == 2 and "backend=python" in proc.stderr
+    assert not (tmp_path / "x" / "trace.rrd").exists()
+
+
+def test_compiled_divergence_is_reported_like_the_python_one():
+    from flexbed.errors import DivergenceError
+
+    results = []
+    for compiled in (False, True):
+        scenario = get("joint.pd")
+        params = dataclasses.replace(
+            scenario.defaults, dt=0.01, integrator="euler", law="cubic", duration=1.0
+        )
+        setup = scenario.build(params, 0)
+        loop = compile_loop(setup.loop) if compiled else setup.loop
+        rec = setup.loop.new_recorder()
+        with pytest.raises(DivergenceError) as info, loop.callback_installed():
+            loop.start()
+            loop.run(100, rec)
+        results.append((info.value.step, len(rec.trajectory())))
+    assert results[0] == results[1]
