@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from flexbed import scenarios
-from flexbed.errors import OverrideError
 from flexbed.overrides import apply_overrides
 from flexbed.runner import evaluate, run_scenario
 from flexbed.scenarios.smc import CORNERS, HYST_CORNERS, PLANT_CORNERS, Perturbation, SMCParams
@@ -107,7 +106,6 @@ def test_lambda_override_under_its_field_name():
     assert p.lambda_ == 5.0 and p.epsilon == 0.0
 
 
-@pytest.mark.xfail(raises=OverrideError, reason="needs a keyword alias in flexbed/overrides.py")
 def test_lambda_override_by_the_papers_name():
     p = apply_overrides(scenarios.get("smc.fig3").defaults, {"lambda": "5"})
     assert p.lambda_ == 5.0

@@ -529,7 +529,7 @@ SCENARIOS = (
         "SMC paper Fig. 3: Theorem 3.1 on the one-link robot, λ = 7, boundary layer ε = 0.05",
         SMCParams(),
         build_smc,
-        ("smc",),
+        ("paper", "smc"),
         SMC_UNCERTAINTY,
     ),
     Scenario(
@@ -537,7 +537,7 @@ SCENARIOS = (
         "SMC paper Fig. 4: Theorem 3.1, λ = 5, with boundary layer ε = 0.05",
         SMCParams(lambda_=5.0, epsilon=0.05),
         build_smc,
-        ("smc",),
+        ("paper", "smc"),
         SMC_UNCERTAINTY,
     ),
     Scenario(
@@ -545,7 +545,7 @@ SCENARIOS = (
         "SMC paper Fig. 4: Theorem 3.1, λ = 5, no boundary layer (pure switching)",
         SMCParams(lambda_=5.0, epsilon=0.0),
         build_smc,
-        ("smc",),
+        ("paper", "smc"),
         SMC_UNCERTAINTY,
     ),
 )
