@@ -69,6 +69,11 @@ def _parser() -> argparse.ArgumentParser:
     diff.add_argument("--rtol", type=float, default=1e-9)
     diff.add_argument("--check", action="store_true", help="exit 1 if any channel deviates")
 
+    bench = sub.add_parser("bench", help="per-step cost of each paper scenario vs bare MuJoCo")
+    bench.add_argument("names", nargs="*", help="scenarios (default: every paper scenario)")
+    bench.add_argument("--steps", type=int, default=20_000, help="steps timed per variant")
+    bench.add_argument("--out", default="runs/bench", help="output directory (bench.json)")
+
     stab = sub.add_parser("stability", help="VTS stability analysis (eqs. 35-38, Popov plots)")
     stab.add_argument(
         "--set",
@@ -201,6 +206,19 @@ def _cmd_diff(args: argparse.Namespace) -> int:
     return 1 if args.check and failed else 0
 
 
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from .bench import format_table, run_bench
+
+    for name in args.names:
+        scenarios.get(name)  # unknown names fail before anything is timed
+    report = run_bench(Path(args.out), args.names or None, args.steps)
+    print(format_table(report))
+    print(f"wrote {Path(args.out) / 'bench.json'}")
+    return 0
+
+
 def _cmd_stability(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -267,6 +285,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_diff(args)
         if args.command == "stability":
             return _cmd_stability(args)
+        if args.command == "bench":
+            return _cmd_bench(args)
         if args.command == "campaign":
             return _cmd_campaign(args)
         return _cmd_run(args)

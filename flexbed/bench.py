@@ -1,0 +1,234 @@
+"""``flexbed bench``: per-step cost of each paper scenario as ratios to a bare MuJoCo loop.
+
+For every scenario, measured side by side in one process (best of ``repeats``, interleaved,
+so machine load affects all variants alike):
+
+* ``bare``: a Python loop of ``mj_step`` on the same model, integrator and time step, with the
+  compliant joint replaced by MuJoCo's native linear spring–damper (no callback, no control);
+* ``python``: the closed loop with the Python backend (callback + controller + recording);
+* ``compiled``: the same with ``backend=compiled`` (where the scenario's parts have kernels);
+* the split of the Python loop: physics (``bare``), callback (``mj_step`` with the Python
+  callback minus ``bare``), controller (its ``step`` over the recorded sensor stream), and
+  logging (the loop with a recorder minus the loop without);
+* for the VTS scenarios without hysteresis, the wall time of the whole scenario against a
+  scipy ``solve_ivp`` (DOP853) integration of the same closed-loop equations at an accuracy
+  comparable to the testbed's (rtol 1e-8).
+
+Timings are wall-clock on a shared machine: read the ratios, not the microseconds.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from . import scenarios
+from .golden import paper_scenarios
+
+__all__ = ["bench_scenario", "run_bench"]
+
+
+def _best(fn, repeats: int) -> float:
+    return min(fn() for _ in range(repeats))
+
+
+def _linear_stiffness(op) -> float:
+    parts = getattr(op, "parts", (op,))
+    return float(sum(getattr(p, "k", 0.0) for p in parts)) or 1.0
+
+
+def _bare_model(setup) -> mujoco.MjModel:
+    """The scenario's model with each compliant hinge as a native linear spring–damper."""
+    m = copy.copy(setup.plant.model)
+    for cj in setup.plant.joints:
+        jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, cj.joint)
+        m.jnt_stiffness[jid] = _linear_stiffness(cj.law.torsion_map)
+        m.dof_damping[m.jnt_dofadr[jid]] = cj.law.damping
+    return m
+
+
+def _time_bare(model: mujoco.MjModel, n: int) -> float:
+    d = mujoco.MjData(model)
+    step = mujoco.mj_step
+    t0 = time.perf_counter()
+    for _ in range(n):
+        step(model, d)
+    return (time.perf_counter() - t0) / n
+
+
+def _time_loop(name: str, params, n: int, backend: str, record: bool) -> float:
+    from .runner import active_loop
+
+    setup = scenarios.get(name).build(params, 0)
+    loop = active_loop(setup.loop, backend)
+    rec = setup.loop.new_recorder() if record else None
+    with loop.callback_installed():
+        loop.start()
+        t0 = time.perf_counter()
+        loop.run(n, rec)
+        return (time.perf_counter() - t0) / n
+
+
+def _time_callback(name: str, params, n: int) -> float:
+    setup = scenarios.get(name).build(params, 0)
+    m, d = setup.plant.model, setup.plant.data
+    with setup.plant.callback_installed():
+        mujoco.mj_forward(m, d)
+        t0 = time.perf_counter()
+        for _ in range(n):
+            mujoco.mj_step(m, d)
+        return (time.perf_counter() - t0) / n
+
+
+def _time_controller(name: str, params, n: int) -> float:
+    setup = scenarios.get(name).build(params, 0)
+    loop = setup.loop
+    rec = loop.new_recorder()
+    with loop.callback_installed():
+        loop.start()
+        loop.run(n, rec)
+    traj = rec.trajectory()
+    names = traj.groups["plant/sensors"]
+    cols = [names.index(s) for s in loop.controller.sensors]
+    ys = traj.values["plant/sensors"][:, cols]
+    ctl = loop.controller
+    state = ctl.initial_state(ys[0])
+    t0 = time.perf_counter()
+    for i in range(len(ys)):
+        _, state, _ = ctl.step(traj.time[i], ys[i], state)
+    return (time.perf_counter() - t0) / len(ys)
+
+
+def _scipy_vts(params) -> tuple[float, float]:
+    """Wall time of solve_ivp on the VTS closed loop without hysteresis, and its final q."""
+    from scipy.integrate import solve_ivp
+
+    J, H, B, D, k, p, g, L = (params.J, params.H, params.B, params.D, params.k, params.p,
+                              params.g, params.L)  # fmt: skip
+    u_ff = g if params.gravity_ff else 0.0
+    fb = params.torsion_feedback
+
+    def h_inv(r):
+        if p == 0:
+            return r / k
+        q = r / (2 * p)
+        s = k / (3 * p)
+        a = np.cbrt(abs(q) + math.sqrt(q * q + s**3))
+        return 2 * q / (a * a + s + s * s / (a * a))
+
+    def rhs(t, y):
+        th, thd, q, qd, r = y
+        x, xd = th - q, thd - qd
+        tau = k * x + p * x**3 + D * xd
+        x_fb = {"none": 0.0, "vts": h_inv(r), "encoder": x}[fb]
+        u = u_ff + params.kp * (-th + x_fb) - params.kd * thd
+        return [thd, (u - tau - B * thd) / J, qd, (tau - g) / H, L * (tau - r)]
+
+    y0 = [params.theta0, 0.0, params.theta0, 0.0, 0.0]
+    t0 = time.perf_counter()
+    sol = solve_ivp(rhs, (0.0, params.duration), y0, method="DOP853", rtol=1e-8, atol=1e-10)
+    return time.perf_counter() - t0, float(sol.y[2, -1])
+
+
+def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str, Any]:
+    scenario = scenarios.get(name)
+    params = scenario.defaults
+    n = min(steps, round(params.duration / params.dt))
+    setup = scenario.build(params, 0)
+    bare_model = _bare_model(setup)
+    compiled_ok = True
+    try:
+        from .compiled import compile_loop
+
+        compile_loop(setup.loop)
+        _time_loop(name, dataclasses.replace(params), 10, "compiled", True)  # JIT warm-up
+    except Exception:
+        compiled_ok = False
+    rows: dict[str, list[float]] = {
+        k: [] for k in ("bare", "python", "python_norec", "cb", "compiled")
+    }
+    for _ in range(repeats):
+        rows["bare"].append(_time_bare(bare_model, n))
+        rows["python"].append(_time_loop(name, params, n, "python", True))
+        rows["python_norec"].append(_time_loop(name, params, n, "python", False))
+        rows["cb"].append(_time_callback(name, params, n))
+        if compiled_ok:
+            rows["compiled"].append(_time_loop(name, params, n, "compiled", True))
+    best = {k: min(v) if v else None for k, v in rows.items()}
+    ctl = _best(lambda: _time_controller(name, params, min(n, 5000)), repeats)
+    bare = best["bare"]
+    out: dict[str, Any] = {
+        "scenario": name,
+        "steps": n,
+        "integrator": params.integrator,
+        "dt": params.dt,
+        "bare_us": bare * 1e6,
+        "python_us": best["python"] * 1e6,
+        "python_ratio": best["python"] / bare,
+        "compiled_us": best["compiled"] * 1e6 if best["compiled"] else None,
+        "compiled_ratio": best["compiled"] / bare if best["compiled"] else None,
+        "split_us": {
+            "physics": bare * 1e6,
+            "callback": max(best["cb"] - bare, 0.0) * 1e6,
+            "controller": ctl * 1e6,
+            "logging": max(best["python"] - best["python_norec"], 0.0) * 1e6,
+        },
+    }
+    if name.startswith("vts.nohyst"):
+        wall_scipy, q_scipy = min(_scipy_vts(params) for _ in range(repeats))
+        full = round(params.duration / params.dt)
+        out["scenario_wall_s"] = {
+            "scipy_dop853": wall_scipy,
+            "python": best["python"] * full,
+            "compiled": best["compiled"] * full if best["compiled"] else None,
+            "q_final_scipy": q_scipy,
+        }
+    return out
+
+
+def run_bench(out_dir: Path, names: list[str] | None = None, steps: int = 20_000) -> dict:
+    """Benchmark ``names`` (default: every paper scenario); write ``out_dir/bench.json``."""
+    names = names or paper_scenarios()
+    results = [bench_scenario(n, steps) for n in names]
+    out_dir.mkdir(parents=True, exist_ok=True)
+    report = {"results": results, "note": "ratios to a bare mj_step loop measured in the same run"}
+    (out_dir / "bench.json").write_text(json.dumps(report, indent=2) + "\n")
+    return report
+
+
+def format_table(report: dict) -> str:
+    head = (
+        f"{'scenario':<18} {'integ':<6} {'bare µs':>8} {'python':>8} {'×bare':>6} "
+        f"{'compiled':>9} {'×bare':>6} | split µs: {'phys':>6} {'cb':>6} {'ctl':>6} {'log':>6}"
+    )
+    lines = [head]
+    for r in report["results"]:
+        s = r["split_us"]
+        comp = (
+            f"{r['compiled_us']:9.2f} {r['compiled_ratio']:6.2f}"
+            if r["compiled_us"]
+            else f"{'n/a':>9} {'':>6}"
+        )
+        lines.append(
+            f"{r['scenario']:<18} {r['integrator']:<6} {r['bare_us']:8.2f} {r['python_us']:8.2f} "
+            f"{r['python_ratio']:6.2f} {comp} |           {s['physics']:6.2f} {s['callback']:6.2f} "
+            f"{s['controller']:6.2f} {s['logging']:6.2f}"
+        )
+    for r in report["results"]:
+        if "scenario_wall_s" in r:
+            w = r["scenario_wall_s"]
+            comp = f"{w['compiled']:.3f} s" if w["compiled"] else "n/a"
+            lines.append(
+                f"{r['scenario']}: whole-scenario wall time: "
+                f"scipy DOP853 {w['scipy_dop853']:.3f} s, "
+                f"python {w['python']:.3f} s, compiled {comp}"
+            )
+    return "\n".join(lines)
