@@ -257,13 +257,15 @@ class InertiaBounds:
 
 
 def inertia_bounds(
-    params: Arm2Params, payload_range: tuple[float, float] | None = None, n_grid: int = 73
+    params: Arm2Params, payload_range: tuple[float, float] | None = None, n_grid: int = 72
 ) -> InertiaBounds:
     """Bounds of ``H_j(q)`` from ``mj_fullM`` of the rigid copy.
 
-    Grid: ``q_1, q_2`` each over ``[−π, π)`` in ``n_grid`` points, payload masses at both ends
-    of ``payload_range`` (default: just ``params.payload_mass``; M is affine in the payload mass,
-    so the ends bound it). Rigid-arm motor-side inertia ``J_j`` is subtracted (armature and
+    Grid: ``q_1, q_2`` each over ``[−π, π)`` in ``n_grid`` points (even, so that the extremes
+    q_2 ∈ {0, π} of the planar two-link H(q) are on it), payload masses at both ends
+    of ``payload_range`` (default: just ``params.payload_mass``; the payload adds a positive
+    semidefinite term to H(q), so ``H_jj`` and ``1/(H⁻¹)_jj`` grow with it and the ends bound
+    them). Rigid-arm motor-side inertia ``J_j`` is subtracted (armature and
     motor body), so ``H`` is the link side only, as in the VTS paper's ``H q̈``.
     """
     require(n_grid >= 4, f"need n_grid >= 4, got {n_grid}")
