@@ -9,7 +9,8 @@ so machine load affects all variants alike):
 * ``compiled``: the same with ``backend=compiled`` (where the scenario's parts have kernels);
 * the split of the Python loop: physics (``bare``), callback (``mj_step`` with the Python
   callback minus ``bare``), controller (its ``step`` over the recorded sensor stream), and
-  logging (the loop with a recorder minus the loop without);
+  logging (the loop with a recorder minus the loop without) and the Rerun file writing
+  (``send_columns`` of every chunk into an ``.rrd``, per step);
 * for the VTS scenarios without hysteresis, the wall time of the whole scenario against a
   scipy ``solve_ivp`` (DOP853) integration of the same closed-loop equations at an accuracy
   comparable to the testbed's (rtol 1e-8).
@@ -107,6 +108,29 @@ def _time_controller(name: str, params, n: int) -> float:
     return (time.perf_counter() - t0) / len(ys)
 
 
+def _time_rerun(name: str, params, n: int) -> float:
+    """Per-step cost of streaming a recorded run into an .rrd file (send_columns + flush)."""
+    import tempfile
+
+    from .trace import TraceWriter
+
+    setup = scenarios.get(name).build(params, 0)
+    loop = setup.loop
+    rec = loop.new_recorder()
+    with loop.callback_installed():
+        loop.start()
+        loop.run(n, rec)
+    chunks = list(rec._done)
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        writer = TraceWriter(Path(tmp) / "t.rrd", rec.all_groups, {"scenario": name},
+                             model=setup.plant.model, loops=setup.loops)  # fmt: skip
+        for c in chunks:
+            writer.send(c)
+        writer.close()
+        return (time.perf_counter() - t0) / (n + 1)
+
+
 def _scipy_vts(params) -> tuple[float, float]:
     """Wall time of solve_ivp on the VTS closed loop without hysteresis, and its final q."""
     from scipy.integrate import solve_ivp
@@ -164,6 +188,7 @@ def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str
             rows["compiled"].append(_time_loop(name, params, n, "compiled", True))
     best = {k: min(v) if v else None for k, v in rows.items()}
     ctl = _best(lambda: _time_controller(name, params, min(n, 5000)), repeats)
+    rerun_cost = _best(lambda: _time_rerun(name, params, n), repeats)
     bare = best["bare"]
     out: dict[str, Any] = {
         "scenario": name,
@@ -180,6 +205,7 @@ def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str
             "callback": max(best["cb"] - bare, 0.0) * 1e6,
             "controller": ctl * 1e6,
             "logging": max(best["python"] - best["python_norec"], 0.0) * 1e6,
+            "rerun_file": rerun_cost * 1e6,
         },
     }
     if name.startswith("vts.nohyst"):
@@ -207,7 +233,8 @@ def run_bench(out_dir: Path, names: list[str] | None = None, steps: int = 20_000
 def format_table(report: dict) -> str:
     head = (
         f"{'scenario':<18} {'integ':<6} {'bare µs':>8} {'python':>8} {'×bare':>6} "
-        f"{'compiled':>9} {'×bare':>6} | split µs: {'phys':>6} {'cb':>6} {'ctl':>6} {'log':>6}"
+        f"{'compiled':>9} {'×bare':>6} | split µs: {'phys':>6} {'cb':>6} {'ctl':>6} {'log':>6} "
+        f"{'rrd':>6}"
     )
     lines = [head]
     for r in report["results"]:
@@ -220,7 +247,7 @@ def format_table(report: dict) -> str:
         lines.append(
             f"{r['scenario']:<18} {r['integrator']:<6} {r['bare_us']:8.2f} {r['python_us']:8.2f} "
             f"{r['python_ratio']:6.2f} {comp} |           {s['physics']:6.2f} {s['callback']:6.2f} "
-            f"{s['controller']:6.2f} {s['logging']:6.2f}"
+            f"{s['controller']:6.2f} {s['logging']:6.2f} {s['rerun_file']:6.2f}"
         )
     for r in report["results"]:
         if "scenario_wall_s" in r:
