@@ -89,13 +89,19 @@ def _time_callback(name: str, params, n: int) -> float:
         return (time.perf_counter() - t0) / n
 
 
-def _time_controller(name: str, params, n: int) -> float:
+def _recorded(name: str, params, n: int):
+    """A scenario's setup and the recorder of its first ``n`` steps (Python backend)."""
     setup = scenarios.get(name).build(params, 0)
+    rec = setup.loop.new_recorder()
+    with setup.loop.callback_installed():
+        setup.loop.start()
+        setup.loop.run(n, rec)
+    return setup, rec
+
+
+def _time_controller(name: str, params, n: int) -> float:
+    setup, rec = _recorded(name, params, n)
     loop = setup.loop
-    rec = loop.new_recorder()
-    with loop.callback_installed():
-        loop.start()
-        loop.run(n, rec)
     traj = rec.trajectory()
     names = traj.groups["plant/sensors"]
     cols = [names.index(s) for s in loop.controller.sensors]
@@ -114,12 +120,7 @@ def _time_rerun(name: str, params, n: int) -> float:
 
     from .trace import TraceWriter
 
-    setup = scenarios.get(name).build(params, 0)
-    loop = setup.loop
-    rec = loop.new_recorder()
-    with loop.callback_installed():
-        loop.start()
-        loop.run(n, rec)
+    setup, rec = _recorded(name, params, n)
     chunks = list(rec._done)
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
