@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -63,12 +64,18 @@ class Recorder:
     ``derived`` maps a group name to ``(names, fn)``: at each flush ``fn(chunk values)`` gives
     that group's ``(rows, len(names))`` values, computed once per chunk instead of per step
     (e.g. the hysteresis segment from the recorded memory).
+
+    With ``spill_dir`` set, completed chunks are appended to one raw float64 file per group
+    there instead of being kept in memory, and :meth:`trajectory` memory-maps those files: a
+    long run's resident memory stays bounded by the chunk size.
     """
 
     groups: dict[str, tuple[str, ...]]
     chunk_size: int = 10_000
     sink: Callable[[Chunk], None] | None = None
     derived: dict[str, Derivation] = field(default_factory=dict)
+    spill_dir: Path | None = None
+    _spilled: int = field(init=False, default=0)
     _time: np.ndarray = field(init=False, repr=False)
     _step: np.ndarray = field(init=False, repr=False)
     _buf: dict[str, np.ndarray] = field(init=False, repr=False)
@@ -137,15 +144,45 @@ class Recorder:
         for g, (names, fn) in self.derived.items():
             values[g] = np.asarray(fn(values), dtype=float).reshape(n, len(names))
         chunk = Chunk(self._time[:n].copy(), self._step[:n].copy(), values)
-        self._done.append(chunk)
+        if self.spill_dir is None:
+            self._done.append(chunk)
+        else:
+            self._spill(chunk)
         if self.sink is not None:
             self.sink(chunk)
         self._new_buffers()
+
+    def _spill_files(self) -> dict[str, Path]:
+        assert self.spill_dir is not None
+        keys = ["time", "step", *self.all_groups]
+        return {k: self.spill_dir / (k.replace("/", "__") + ".bin") for k in keys}
+
+    def _spill(self, chunk: Chunk) -> None:
+        self.spill_dir.mkdir(parents=True, exist_ok=True)
+        files = self._spill_files()
+        arrays = {"time": chunk.time, "step": chunk.step, **chunk.values}
+        for key, path in files.items():
+            with path.open("ab") as fh:
+                fh.write(np.ascontiguousarray(arrays[key]).tobytes())
+        self._spilled += len(chunk.time)
 
     def trajectory(self) -> Trajectory:
         """Everything recorded so far (flushes the current chunk)."""
         self.flush()
         groups = self.all_groups
+        if self.spill_dir is not None and self._spilled:
+            n, files = self._spilled, self._spill_files()
+
+            def mapped(key: str, dtype, width: int | None) -> np.ndarray:
+                shape = (n,) if width is None else (n, width)
+                return np.memmap(files[key], dtype=dtype, mode="r", shape=shape)
+
+            return Trajectory(
+                mapped("time", np.float64, None),
+                mapped("step", np.int64, None),
+                groups,
+                {g: mapped(g, np.float64, len(names)) for g, names in groups.items()},
+            )
         if not self._done:
             empty = {g: np.empty((0, len(n))) for g, n in groups.items()}
             return Trajectory(np.empty(0), np.empty(0, dtype=np.int64), groups, empty)

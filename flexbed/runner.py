@@ -16,6 +16,7 @@ import dataclasses
 import json
 import math
 import platform
+import shutil
 import subprocess
 import time
 from collections.abc import Callable, Mapping
@@ -135,8 +136,12 @@ def run_scenario(
     recording: Any = None,
     chunk_size: int = 10_000,
     viewer: Any = None,
+    spill_bytes: int = 256 * 2**20,
 ) -> RunResult:
     """Run ``name`` with ``overrides``; write ``out_dir`` (default ``runs/<name>-<time>``).
+
+    A run whose record would exceed ``spill_bytes`` keeps it in memory-mapped files under
+    ``out_dir/.trajectory`` (removed at the end) instead of in memory.
 
     Raises :class:`FlexbedError` subclasses for bad input before anything runs. A run that
     fails part-way (divergence, Ctrl-C, an exception from a callback) still closes a valid
@@ -170,7 +175,9 @@ def run_scenario(
         "versions": versions(),
     }
     active = active_loop(loop, backend)  # before any file: an unsupported part is bad input
-    recorder = loop.new_recorder(chunk_size=chunk_size)
+    width = sum(len(v) for v in loop.channel_groups().values()) + 2
+    spill = out / ".trajectory" if (n_steps + 1) * width * 8 > spill_bytes else None
+    recorder = loop.new_recorder(chunk_size=chunk_size, spill_dir=spill)
     writer = TraceWriter(
         out / "trace.rrd" if recording is None else None,
         recorder.all_groups,
@@ -194,6 +201,8 @@ def run_scenario(
         writer.log_static("run/status", json.dumps({"status": status, "error": error}))
         writer.close()
         (out / "run.json").write_text(json.dumps(info, indent=2, default=str) + "\n")
+        if spill is not None:  # the mapped arrays stay readable until released
+            shutil.rmtree(spill, ignore_errors=True)
 
     try:
         with active.callback_installed():

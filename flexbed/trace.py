@@ -197,8 +197,9 @@ class TraceWriter:
         for lp in self.loops:
             if len(traj) < 2:
                 continue
-            x = traj.channel(*lp.x)
-            y = traj.channel(*lp.y)
+            stride = max(1, len(traj) // 20_000)  # enough points for a loop on screen
+            x = np.asarray(traj.channel(*lp.x)[::stride])
+            y = np.asarray(traj.channel(*lp.y)[::stride])
             sx = float(np.max(np.abs(x))) or 1.0
             sy = float(np.max(np.abs(y))) or 1.0
             strip = np.column_stack([x / sx, -y / sy])

@@ -144,3 +144,16 @@ def test_run_with_connect_to_nothing_still_writes_the_trace(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     read_trace(out / "trace.rrd")
+
+
+def test_a_long_run_spills_its_record_to_mapped_files_with_the_same_result(tmp_path):
+    """Forcing the bounded-memory path (spill_bytes=0) changes nothing but where rows live."""
+    in_memory = run_scenario("vts.hyst_grav", {}, out_dir=tmp_path / "a", duration=0.3)
+    spilled = run_scenario(
+        "vts.hyst_grav", {}, out_dir=tmp_path / "b", duration=0.3, spill_bytes=0, chunk_size=500
+    )
+    assert isinstance(spilled.trajectory.values["plant/sensors"], np.memmap)
+    assert spilled.metrics == in_memory.metrics
+    for g in in_memory.trajectory.groups:
+        np.testing.assert_array_equal(spilled.trajectory.values[g], in_memory.trajectory.values[g])
+    assert not (tmp_path / "b" / ".trajectory").exists()
