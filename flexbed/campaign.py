@@ -205,12 +205,14 @@ def _run_local(spec: CampaignSpec, todo: list[Sample], workers: int, task: Task)
     """Rows as samples finish on a spawn-context process pool (one sample per process at once).
 
     A worker that dies breaks the pool: the samples then in flight are re-run one at a time in
-    a fresh single-worker pool, so the one that kills its process is recorded as failed.
+    a fresh single-worker pool, so the one that kills its process is recorded as failed. Workers
+    that die before any sample has finished abort the campaign instead (a start-up failure).
     """
     ctx = multiprocessing.get_context("spawn")
     base = dict(spec.overrides)
     queue = list(reversed(todo))
     window = 2 * workers
+    finished = 0
     while queue:
         suspects: list[Sample] = []
         pool = cf.ProcessPoolExecutor(workers, mp_context=ctx, initializer=_worker_init)
@@ -232,10 +234,13 @@ def _run_local(spec: CampaignSpec, todo: list[Sample], workers: int, task: Task)
                 for fut in done:
                     s = inflight.pop(fut)
                     try:
-                        yield fut.result()
+                        row = fut.result()
                     except cf.process.BrokenProcessPool:
                         suspects.append(s)
                         broken = True
+                    else:
+                        finished += 1
+                        yield row
             if broken:
                 suspects += list(inflight.values())
         finally:
@@ -243,9 +248,17 @@ def _run_local(spec: CampaignSpec, todo: list[Sample], workers: int, task: Task)
         for s in sorted(suspects, key=lambda s: s.id):
             with cf.ProcessPoolExecutor(1, mp_context=ctx, initializer=_worker_init) as solo:
                 try:
-                    yield solo.submit(task, spec.scenario, base, s, spec.duration).result()
+                    row = solo.submit(task, spec.scenario, base, s, spec.duration).result()
                 except cf.process.BrokenProcessPool as exc:
-                    yield _died_row(spec.scenario, s, str(exc) or "pool broken")
+                    if not finished:
+                        raise CampaignError(
+                            "worker processes die before finishing any sample (does flexbed "
+                            "import in a fresh process? a script that calls run_campaign needs "
+                            "an `if __name__ == '__main__':` guard); nothing was recorded"
+                        ) from None
+                    row = _died_row(spec.scenario, s, str(exc) or "pool broken")
+            finished += 1
+            yield row
 
 
 def _run_ray(
