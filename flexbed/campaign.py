@@ -554,7 +554,7 @@ def run_campaign(
             )
             with (out / "results.jsonl").open("a", encoding="utf-8") as log:
                 for row in rows_iter:
-                    log.write(json.dumps(row, allow_nan=False) + "\n")
+                    log.write(json.dumps(row, allow_nan=False, default=_plain) + "\n")
                     log.flush()
                     os.fsync(log.fileno())
                     done[row["sample"]] = row
@@ -570,6 +570,11 @@ def run_campaign(
         if plots and summary["complete"]:
             plot_histograms(rows, out / "histograms.png")
     return CampaignResult(out, rows, summary, summary["complete"])
+
+
+def _plain(o: Any) -> Any:
+    """numpy scalars in metrics as plain numbers."""
+    return o.item() if isinstance(o, np.generic) else str(o)
 
 
 def _scored(row: Row, crit: Callable[[Metrics], bool] | None) -> Row:

@@ -12,7 +12,7 @@ import sys
 from collections.abc import Sequence
 
 from . import scenarios
-from .errors import DivergenceError, FlexbedError, InvalidParameterError
+from .errors import DivergenceError, FlexbedError, InvalidParameterError, OverrideError
 from .overrides import parse_assignments
 
 __all__ = ["main"]
@@ -158,6 +158,7 @@ def _cmd_params(name: str) -> int:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from .runner import run_scenario
+    from .trace import Viewer
 
     overrides = parse_assignments(args.overrides)
     progress = _Progress()
@@ -169,9 +170,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
             out_dir=args.out,
             duration=args.duration,
             progress=progress,
+            viewer=Viewer(spawn=args.spawn, connect=args.connect, serve=args.serve),
         )
     finally:
         progress.close()
+    if result.viewer_error:
+        print(f"flexbed: warning: live viewer: {result.viewer_error}", file=sys.stderr)
     print(f"wrote {result.out_dir} (metrics.json, run.json, trace.rrd)")
     for key, value in (result.metrics or {}).items():
         print(f"  {key} = {value:.6g}" if isinstance(value, float) else f"  {key} = {value}")
@@ -210,9 +214,13 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from .bench import format_table, run_bench
+    from .runner import prepare_out_dir
 
+    if args.steps < 1:
+        raise OverrideError(f"need --steps >= 1, got {args.steps}")
     for name in args.names:
         scenarios.get(name)  # unknown names fail before anything is timed
+    prepare_out_dir(Path(args.out))
     report = run_bench(Path(args.out), args.names or None, args.steps)
     print(format_table(report))
     print(f"wrote {Path(args.out) / 'bench.json'}")
@@ -222,10 +230,13 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def _cmd_stability(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from .runner import prepare_out_dir
     from .stability import run_stability
 
     out = Path(args.out)
-    report = run_stability(parse_assignments(args.overrides), out)
+    overrides = parse_assignments(args.overrides)
+    prepare_out_dir(out)
+    report = run_stability(overrides, out)
     print(f"wrote {out / 'stability.json'} and the Popov plots")
     for label in ("result", "H_min", "H_max"):
         r = report[label]
@@ -299,6 +310,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("flexbed: interrupted; the trace up to this point is saved", file=sys.stderr)
         return 130
+    except Exception as exc:  # a failure inside the simulation: one line, the trace is kept
+        print(f"flexbed: error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -84,6 +84,11 @@ def _parts(op) -> list:
 
 def law_program(plant: Plant) -> np.ndarray:
     """Encode the plant's joint laws as the flat ``cfg`` array the kernels interpret."""
+    if type(plant).passive is not Plant.passive:
+        raise UnsupportedBackendError(
+            f"backend=compiled cannot run {type(plant).__name__}, whose passive forces are "
+            "Python code; use backend=python"
+        )
     if plant.actuators:
         raise UnsupportedBackendError(
             "backend=compiled does not support hysteretic actuators yet; use backend=python"
@@ -460,14 +465,7 @@ class CompiledLoop:
         if recorder is not None:
             recorder.flush()
         if status:
-            t_fail = float(out_t[rows - 1])
-            what = plant.warnings[0].split(". ")[0] if plant.warnings else "non-finite state"
-            raise DivergenceError(
-                f"simulation diverged in the step from t={t_fail:.6g} s ({what}): "
-                "reduce dt, switch to integrator=implicitfast or rk4, or lower the gains",
-                time=t_fail,
-                step=loop._k,
-            )
+            raise DivergenceError.in_step(float(out_t[rows - 1]), loop._k, plant.last_warning())
         return LoopResult(steps=done - 1, time=float(d.time))
 
 

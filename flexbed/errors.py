@@ -35,3 +35,13 @@ class DivergenceError(FlexbedError, RuntimeError):
         super().__init__(message)
         self.time = time
         self.step = step
+
+    @classmethod
+    def in_step(cls, time: float, step: int, what: str) -> DivergenceError:
+        """The error for a step from ``time`` that produced a bad state (``what``)."""
+        return cls(
+            f"simulation diverged in the step from t={time:.6g} s ({what}): "
+            "reduce dt, switch to integrator=implicitfast or rk4, or lower the gains",
+            time=time,
+            step=step,
+        )

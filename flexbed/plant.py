@@ -134,6 +134,7 @@ class Plant:
                 f"{model.nuserdata}; raise <size nuserdata> in the MJCF"
             )
         # NaN must reach the divergence check instead of being hidden by an automatic reset.
+        # This sets a flag on the caller's model: a Plant owns the model it is given.
         model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
         self.model = model
         self.data = mujoco.MjData(model)
@@ -187,14 +188,16 @@ class Plant:
         for a in self._bound_act.values():
             mem[a.mem] = a.op.advance(ctrl[a.aid], mem[a.mem])
 
-    def joint_torques(self) -> np.ndarray:
-        """τ_j at the current (qpos, qvel, memory), without touching mjData."""
-        return np.array(
-            [
-                b.law.torque(self._qpos[b.qadr], self._qvel[b.dadr], self._userdata[b.mem])
-                for b in self._bound
-            ]
-        )
+    def last_warning(self) -> str:
+        """The newest MuJoCo warning captured, first sentence only."""
+        return self.warnings[-1].split(". ")[0] if self.warnings else "non-finite state"
+
+    def clear_warnings(self) -> None:
+        """Zero MuJoCo's warning counters (they survive mj_setState) and the captured texts."""
+        for w in self._warning:
+            w.number = 0
+            w.lastinfo = 0
+        self.warnings.clear()
 
     def memory(self, j: int = 0) -> np.ndarray:
         """Copy of joint ``j``'s committed memory."""
@@ -218,6 +221,7 @@ class Plant:
             self._userdata[b.mem] = b.law.initial_state(float(self._qpos[b.qadr]))
         for a in self._bound_act.values():
             self._userdata[a.mem] = a.op.initial_state(float(self._ctrl[a.aid]))
+        self.clear_warnings()
 
     def forward(self) -> None:
         """Recompute every derived quantity at the current state (callback must be installed)."""
@@ -239,12 +243,8 @@ class Plant:
         mujoco.mj_step1(m, d)
         w = self._warning
         if w[_BAD_WARNINGS[0]].number or w[_BAD_WARNINGS[1]].number or w[_BAD_WARNINGS[2]].number:
-            what = self.warnings[0].split(". ")[0] if self.warnings else "bad state"
-            raise DivergenceError(
-                f"simulation diverged in the step from t={t0:.6g} s ({what}): "
-                "reduce dt, switch to integrator=implicitfast or rk4, or lower the gains",
-                time=float(t0),
-                step=round(t0 / m.opt.timestep),
+            raise DivergenceError.in_step(
+                float(t0), round(t0 / m.opt.timestep), self.last_warning()
             )
 
     # -- snapshots -----------------------------------------------------------------------------
@@ -257,4 +257,5 @@ class Plant:
     def restore(self, state: np.ndarray) -> None:
         """Restore a :meth:`snapshot` and recompute derived quantities (callback installed)."""
         mujoco.mj_setState(self.model, self.data, state, _STATE)
+        self.clear_warnings()
         mujoco.mj_forward(self.model, self.data)

@@ -8,7 +8,7 @@ that stops part-way has already streamed everything before the failing chunk.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -128,13 +128,6 @@ class Recorder:
             if self._fill == self.chunk_size:
                 self.flush()
 
-    def write(self, time: float, step: int, values: Mapping[str, Sequence[float]]) -> None:
-        """Write one row given as a mapping group → values (convenience path)."""
-        i = self._fill
-        for g, v in values.items():
-            self._buf[g][i] = v
-        self.commit_row(time, step)
-
     def flush(self) -> None:
         """Hand the filled part of the current chunk to the sink and start a new chunk."""
         n = self._fill
@@ -144,13 +137,15 @@ class Recorder:
         for g, (names, fn) in self.derived.items():
             values[g] = np.asarray(fn(values), dtype=float).reshape(n, len(names))
         chunk = Chunk(self._time[:n].copy(), self._step[:n].copy(), values)
+        # Reset first: if the sink raises (e.g. Ctrl-C inside Rerun), a later flush must not
+        # record or send these rows again.
+        self._new_buffers()
         if self.spill_dir is None:
             self._done.append(chunk)
         else:
             self._spill(chunk)
         if self.sink is not None:
             self.sink(chunk)
-        self._new_buffers()
 
     def _spill_files(self) -> dict[str, Path]:
         assert self.spill_dir is not None

@@ -71,7 +71,8 @@ def compare(
 ) -> tuple[list[Deviation], list[str]]:
     """Per-channel deviations of ``a`` from ``b`` on the steps both hold.
 
-    Returns ``(deviations, unmatched)`` where ``unmatched`` names channels present in only one.
+    Returns ``(deviations, unmatched)`` where ``unmatched`` names channels present in only one
+    and groups whose step sets differ (a shorter recording never passes a check).
     """
     out: list[Deviation] = []
     unmatched: list[str] = []
@@ -83,6 +84,11 @@ def compare(
         na, _, sa, va = a[g]
         nb, _, sb, vb = b[g]
         common, ia, ib = np.intersect1d(sa, sb, return_indices=True)
+        if len(common) != len(sa) or len(common) != len(sb):
+            unmatched.append(
+                f"{g}: the recordings hold different steps ({len(sa)} and {len(sb)} rows, "
+                f"{len(common)} in common)"
+            )
         for j, name in enumerate(na):
             if name not in nb:
                 unmatched.append(f"{g}/{name} (only in first)")

@@ -47,6 +47,7 @@ class RunResult:
     metrics: Metrics | None
     trajectory: Trajectory
     error: str | None = None
+    viewer_error: str | None = None
 
 
 def versions() -> dict[str, str]:
@@ -106,7 +107,8 @@ def resolve(name: str, overrides: Mapping[str, str] | None = None, duration: flo
     return scenario, params
 
 
-def _prepare_out_dir(out_dir: Path) -> None:
+def prepare_out_dir(out_dir: Path) -> None:
+    """Create ``out_dir`` and check it is writable (:class:`OutputDirError` otherwise)."""
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
         probe = out_dir / ".write-test"
@@ -156,10 +158,11 @@ def run_scenario(
         if out_dir is not None
         else Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
     )
-    _prepare_out_dir(out)
     setup = scenario.build(params, seed)
     loop = setup.loop
     plant = setup.plant
+    active = active_loop(loop, backend)  # an unsupported part is bad input: no files yet
+    prepare_out_dir(out)
     dt = plant.model.opt.timestep
     n_steps = max(1, round(setup.duration / dt))
     info: dict[str, Any] = {
@@ -172,9 +175,9 @@ def run_scenario(
         "backend": backend,
         "steps": n_steps,
         "dt": dt,
+        "simulated_duration": n_steps * dt,  # the duration rounded to whole steps
         "versions": versions(),
     }
-    active = active_loop(loop, backend)  # before any file: an unsupported part is bad input
     width = sum(len(v) for v in loop.channel_groups().values()) + 2
     spill = out / ".trajectory" if (n_steps + 1) * width * 8 > spill_bytes else None
     recorder = loop.new_recorder(chunk_size=chunk_size, spill_dir=spill)
@@ -200,6 +203,8 @@ def run_scenario(
             info["stopped_at_step"] = int(traj.step[-1]) if len(traj) else 0
         writer.log_static("run/status", json.dumps({"status": status, "error": error}))
         writer.close()
+        if writer.live_errors:
+            info["viewer_error"] = writer.live_errors[0]
         (out / "run.json").write_text(json.dumps(info, indent=2, default=str) + "\n")
         if spill is not None:  # the mapped arrays stay readable until released
             shutil.rmtree(spill, ignore_errors=True)
@@ -208,6 +213,12 @@ def run_scenario(
         with active.callback_installed():
             active.start()
             active.run(n_steps, recorder, tick)
+        traj = recorder.trajectory()
+        metrics = {k: _json_number(v) for k, v in setup.metrics(traj).items()}
+        figures = setup.figures(traj, out) if setup.figures is not None else []
+        for path in figures:
+            writer.log_image(f"figures/{Path(path).stem}", Path(path))
+        (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     except BaseException as exc:
         if isinstance(exc, DivergenceError):
             status, error = "diverged", str(exc)
@@ -217,14 +228,8 @@ def run_scenario(
             status, error = "failed", f"{type(exc).__name__}: {exc}"
         finish(recorder.trajectory())
         raise
-    traj = recorder.trajectory()
-    metrics = {k: _json_number(v) for k, v in setup.metrics(traj).items()}
-    figures = setup.figures(traj, out) if setup.figures is not None else []
-    for path in figures:
-        writer.log_image(f"figures/{Path(path).stem}", Path(path))
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     finish(traj)
-    return RunResult(out, status, metrics, traj, error)
+    return RunResult(out, status, metrics, traj, error, info.get("viewer_error"))
 
 
 @dataclass(frozen=True)

@@ -77,8 +77,45 @@ def _xyzw(wxyz: np.ndarray) -> np.ndarray:
     return np.asarray(wxyz)[..., [1, 2, 3, 0]]
 
 
+class _Tee:
+    """The file stream, plus an optional live stream whose failures never touch the file."""
+
+    def __init__(self, primary: rr.RecordingStream, live: rr.RecordingStream | None) -> None:
+        self.primary = primary
+        self.live = live
+        self.live_errors: list[str] = []
+
+    def _live(self, method: str, *args, **kwargs) -> None:
+        if self.live is None:
+            return
+        try:
+            getattr(self.live, method)(*args, **kwargs)
+        except Exception as exc:  # an unreachable viewer must not fail the run
+            self.live_errors.append(str(exc).splitlines()[0])
+            self.live = None
+
+    def log(self, *args, **kwargs) -> None:
+        self.primary.log(*args, **kwargs)
+        self._live("log", *args, **kwargs)
+
+    def send_columns(self, *args, **kwargs) -> None:
+        self.primary.send_columns(*args, **kwargs)
+        self._live("send_columns", *args, **kwargs)
+
+    def close(self) -> None:
+        self.primary.flush()
+        self.primary.disconnect()
+        self._live("flush", timeout_sec=5.0)
+        self._live("disconnect")
+
+
 class TraceWriter:
-    """Streams a run's chunks into an ``.rrd`` file (and optional live viewers)."""
+    """Streams a run's chunks into an ``.rrd`` file (and optional live viewers).
+
+    Live viewers (``--spawn``, ``--connect``, ``--serve``) get their own recording stream with
+    the same recording id, so an unreachable viewer is reported in :attr:`live_errors` and
+    never affects the file.
+    """
 
     def __init__(
         self,
@@ -90,23 +127,29 @@ class TraceWriter:
         loops: tuple[Loop2D, ...] = (),
         viewer: Viewer | None = None,
     ) -> None:
-        self.rec = recording or rr.RecordingStream(APPLICATION_ID, send_properties=False)
+        primary = recording or rr.RecordingStream(APPLICATION_ID, send_properties=False)
         self.groups = groups
         self.loops = loops
         blueprint = self.blueprint()
-        sinks: list[Any] = []
         if path is not None:
-            sinks.append(rr.FileSink(str(path)))
+            primary.save(Path(path), default_blueprint=blueprint)
         viewer = viewer or Viewer()
+        live = None
+        sinks: list[Any] = []
+        if viewer.spawn or viewer.connect or viewer.serve:
+            live = rr.RecordingStream(
+                APPLICATION_ID, recording_id=primary.get_recording_id(), send_properties=False
+            )
         if viewer.spawn:
-            self.rec.spawn(connect=False)
+            live.spawn(connect=False)
             sinks.append(rr.GrpcSink())
         if viewer.connect:
             sinks.append(rr.GrpcSink(viewer.connect))
         if viewer.serve:
             sinks.append(rr.GrpcServerSink())
-        if sinks:
-            self.rec.set_sinks(*sinks, default_blueprint=blueprint)
+        if live is not None:
+            live.set_sinks(*sinks, default_blueprint=blueprint)
+        self.rec = _Tee(primary, live)
         self.rec.log(
             "run/metadata",
             rr.TextDocument(
@@ -220,12 +263,15 @@ class TraceWriter:
         """Embed a static PNG figure."""
         self.rec.log(entity, rr.EncodedImage(path=png), static=True)
 
+    @property
+    def live_errors(self) -> list[str]:
+        return self.rec.live_errors
+
     def close(self) -> None:
         """Flush and finalise the file; safe to call twice."""
         if not self._closed:
             self._closed = True
-            self.rec.flush()
-            self.rec.disconnect()
+            self.rec.close()
 
 
 class TraceReadError(FlexbedError):

@@ -23,6 +23,11 @@ class Parallel(HysteresisOperator):
             all(isinstance(p, HysteresisOperator) for p in self.parts),
             "Parallel: every part must be a HysteresisOperator",
         )
+        out, start = [], 0
+        for p in self.parts:
+            out.append(slice(start, start + p.state_size))
+            start += p.state_size
+        object.__setattr__(self, "_slice_cache", tuple(out))  # derived from the parameters
 
     @property
     def rate_independent(self) -> bool:  # type: ignore[override]
@@ -32,21 +37,11 @@ class Parallel(HysteresisOperator):
     def state_size(self) -> int:
         return sum(p.state_size for p in self.parts)
 
-    def _slices(self) -> list[slice]:
-        cached = self.__dict__.get("_slice_cache")
-        if cached is not None:
-            return cached
-        out, start = [], 0
-        for p in self.parts:
-            out.append(slice(start, start + p.state_size))
-            start += p.state_size
-        object.__setattr__(self, "_slice_cache", out)  # derived, not state
-        return out
+    def _slices(self) -> tuple[slice, ...]:
+        return self._slice_cache  # computed once, at construction
 
     def initial_state(self, u0: float = 0.0) -> np.ndarray:
-        return (
-            np.concatenate([p.initial_state(u0) for p in self.parts]) if self.parts else np.zeros(0)
-        )
+        return np.concatenate([p.initial_state(u0) for p in self.parts])
 
     def output(self, u: float, state: np.ndarray) -> float:
         total = 0.0

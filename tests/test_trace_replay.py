@@ -143,7 +143,9 @@ def test_run_with_connect_to_nothing_still_writes_the_trace(tmp_path):
         timeout=120,
     )
     assert proc.returncode == 0, proc.stderr
+    assert "flexbed: warning: live viewer:" in proc.stderr
     read_trace(out / "trace.rrd")
+    assert "viewer_error" in json.loads((out / "run.json").read_text())
 
 
 def test_a_long_run_spills_its_record_to_mapped_files_with_the_same_result(tmp_path):
@@ -157,3 +159,33 @@ def test_a_long_run_spills_its_record_to_mapped_files_with_the_same_result(tmp_p
     for g in in_memory.trajectory.groups:
         np.testing.assert_array_equal(spilled.trajectory.values[g], in_memory.trajectory.values[g])
     assert not (tmp_path / "b" / ".trajectory").exists()
+
+
+def test_diff_check_fails_for_a_shortened_recording(recorded, tmp_path):
+    path, _ = recorded
+    short = tmp_path / "short"
+    run_scenario("vts.hyst_grav", {}, out_dir=short, duration=0.2)
+    for a, b in ((path, short / "trace.rrd"), (short / "trace.rrd", path)):
+        proc = _cli("diff", str(a), str(b), "--check")
+        assert proc.returncode == 1 and "different steps" in proc.stdout
+
+
+def test_recorder_does_not_duplicate_rows_when_the_sink_fails():
+    from flexbed.recording import Recorder
+
+    calls = []
+
+    def sink(chunk):
+        calls.append(chunk.step.copy())
+        if len(calls) == 1:
+            raise KeyboardInterrupt
+
+    rec = Recorder({"g": ("a",)}, chunk_size=4, sink=sink)
+    with pytest.raises(KeyboardInterrupt):
+        for k in range(4):
+            rec.buffer("g")[rec.row()] = [float(k)]
+            rec.commit_row(k * 0.1, k)
+    rec.flush()
+    traj = rec.trajectory()
+    np.testing.assert_array_equal(traj.step, [0, 1, 2, 3])
+    assert len(calls) == 1

@@ -69,7 +69,9 @@ def test_observer_r_is_the_joint_torque_through_the_first_order_lag(tmp_path):
     assert np.abs(r - tau).max() > 0.5 * peak  # the comparison has teeth
 
 
-def test_vts_and_encoder_agree_without_hysteresis(tmp_path):
+def test_vts_and_encoder_agree_under_gravity_without_hysteresis(tmp_path):
+    """Without gravity the undelayed encoder loop is lightly damped and has not settled after
+    5 s (docs/vts-claims.md), so the equilibria are compared where both have settled."""
     vts = _final("vts.nohyst_grav", tmp_path / "a", torsion_feedback="vts")
     enc = _final("vts.nohyst_grav", tmp_path / "b", torsion_feedback="encoder")
     for key in ("q_final", "theta_final", "x_final"):

@@ -56,6 +56,7 @@ from ..plant import CompliantJoint, Plant
 from ..recording import Loop2D, Trajectory
 from ..simulation import ClosedLoop
 from .base import Metrics, Scenario, Setup, Uncertainty
+from .metrics import time_to_band
 
 __all__ = [
     "PAYLOAD_RANGE",
@@ -269,14 +270,6 @@ def make_controller(params: ArmParams, kind: str, g0: np.ndarray) -> ArmControll
     return ArmController(tuple(servos), make_table(params, kind))
 
 
-def _settling_time(t: np.ndarray, err: np.ndarray, band: float) -> float | None:
-    outside = np.flatnonzero(np.abs(err) >= band)
-    if len(outside) == 0:
-        return float(t[0])
-    last = outside[-1]
-    return None if last == len(t) - 1 else float(t[last + 1])
-
-
 def _signals(traj: Trajectory) -> dict[str, np.ndarray]:
     s = "plant/sensors"
     out = {"t": traj.time}
@@ -303,7 +296,7 @@ def arm_metrics(
         out[f"q_final_error_{j}"] = float(err[-1])
         out[f"peak_abs_x_{j}"] = float(np.max(np.abs(sig[f"x_{j}"])))
         out[f"x_final_{j}"] = float(sig[f"x_{j}"][-1])
-        out[f"settling_time_{j}"] = _settling_time(t, err, params.settle_band)
+        out[f"settling_time_{j}"] = time_to_band(t, err, params.settle_band)
     out["ee_error_final"] = float(ee_err[-1])
     if kind == "regulate":
         window = t >= t[-1] - params.hold_window
@@ -311,7 +304,7 @@ def arm_metrics(
         window = np.ones_like(t, dtype=bool)
     out["ee_error_max"] = float(ee_err[window].max())
     out["ee_error_rms"] = float(np.sqrt(np.mean(ee_err[window] ** 2)))
-    out["ee_settling_time"] = _settling_time(t, ee_err, 1e-3)
+    out["ee_settling_time"] = time_to_band(t, ee_err, 1e-3)
     out.update(bounds)
     return out
 

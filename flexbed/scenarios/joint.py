@@ -21,6 +21,7 @@ from ..plant import CompliantJoint, Plant
 from ..recording import Loop2D, Trajectory
 from ..simulation import ClosedLoop
 from .base import Metrics, Scenario, Setup
+from .metrics import time_to_band
 
 __all__ = [
     "JOINT_LOOPS",
@@ -59,7 +60,12 @@ class JointPlantParams:
             f"need duration > 0 s, got duration={self.duration}",
         )
         require(math.isfinite(self.theta0), f"need a finite theta0, got {self.theta0}")
-        make_law(self)  # validates k, p, c, D, k_stick
+        require(self.k > 0, f"need torsion stiffness k > 0, got k={self.k}")
+        require(self.p >= 0, f"need cubic stiffness p >= 0, got p={self.p}")
+        require(self.c >= 0, f"need Coulomb torque c >= 0, got c={self.c}")
+        require(self.D >= 0, f"need joint damping D >= 0, got D={self.D}")
+        require(self.k_stick > 0, f"need pre-sliding stiffness k_stick > 0, got {self.k_stick}")
+        make_law(self)
         FlexibleJointParams(self.J, self.H, self.B, self.g, self.dt, self.integrator)
 
 
@@ -87,15 +93,6 @@ JOINT_LOOPS = (
 )
 
 
-def _settling_time(t: np.ndarray, err: np.ndarray, band: float) -> float | None:
-    """First time after which |err| stays below ``band`` (None if it never does)."""
-    outside = np.flatnonzero(np.abs(err) >= band)
-    if len(outside) == 0:
-        return float(t[0])
-    last = outside[-1]
-    return None if last == len(t) - 1 else float(t[last + 1])
-
-
 def joint_metrics(traj: Trajectory, q_ref: float = 0.0) -> Metrics:
     q = traj.channel("plant/sensors", "link_angle")
     theta = traj.channel("plant/sensors", "motor_angle")
@@ -107,7 +104,7 @@ def joint_metrics(traj: Trajectory, q_ref: float = 0.0) -> Metrics:
         "x_final": float(x[-1]),
         "peak_abs_x": float(np.max(np.abs(x))),
         "peak_abs_tau": float(np.max(np.abs(tau))),
-        "settling_time_q": _settling_time(traj.time, q - q_ref, 1e-3),
+        "settling_time_q": time_to_band(traj.time, q - q_ref, 1e-3),
     }
 
 

@@ -51,6 +51,7 @@ from ..plant import CompliantJoint, HystereticActuator, Plant
 from ..recording import Loop2D, Trajectory
 from ..simulation import ClosedLoop
 from .base import Metrics, Scenario, Setup, Uncertainty
+from .metrics import time_to_band
 
 __all__ = [
     "CORNERS",
@@ -337,15 +338,6 @@ OUTER = (int(Segment.OUTER_S), int(Segment.OUTER_I))
 EDGES = (int(Segment.BOTTOM), int(Segment.RIGHT), int(Segment.TOP), int(Segment.LEFT))
 
 
-def _time_to_band(t: np.ndarray, x: np.ndarray, band: float) -> float | None:
-    """First time after which ``|x| < band`` for good (None if the last sample is outside)."""
-    outside = np.flatnonzero(np.abs(x) >= band)
-    if len(outside) == 0:
-        return float(t[0])
-    last = outside[-1]
-    return None if last == len(t) - 1 else float(t[last + 1])
-
-
 def reached_segments(traj: Trajectory, actual: ExtendedHysteresis) -> np.ndarray:
     """Segment of the actuator's operating point after each applied command (rows 1..n)."""
     mem = traj.values["hysteresis/memory"]
@@ -373,7 +365,7 @@ def smc_metrics(traj: Trajectory, actual: ExtendedHysteresis) -> Metrics:
         "x1_final": float(x1[-1]),
         "x2_final": float(x2[-1]),
         "s_final": float(s[-1]),
-        "time_to_band": _time_to_band(t, x1, 1e-2),
+        "time_to_band": time_to_band(t, x1, 1e-2),
         "x1_abs_max_last_1s": float(np.max(np.abs(x1[1:][last]))),
         "v_sign_changes_per_step": float(np.count_nonzero(sv[1:] != sv[:-1]) / max(1, n - 1)),
         "v_reversals_per_step": float(
@@ -417,7 +409,8 @@ def smc_figure(
     t = traj.time
     v = traj.channel("controller/command", "actuator")
     u = traj.channel("plant/sensors", "u")
-    mem = traj.values["hysteresis/memory"]
+    vv = traj.channel("hysteresis/memory", "actuator[0]")[1:]
+    uu = traj.channel("hysteresis/memory", "actuator[1]")[1:]
     reached = reached_segments(traj, actual)
     fig = plt.figure(figsize=(11, 8), constrained_layout=True)
     grid = fig.add_gridspec(3, 2)
@@ -437,7 +430,6 @@ def smc_figure(
     ax.set_xlabel("t [s]")
     ax.grid(alpha=0.3)
     ax = fig.add_subplot(grid[:, 1])
-    vv = mem[1:, 0]
     lo, hi = min(vv.min(), nominal.corners["P4"][0]) - 0.3, max(vv.max(), nominal.corners["P3"][0])
     for h, style, label in ((nominal, "--", "nominal"), (actual, "-", "actual")):
         pv, pu = h.boundary_polyline(min(lo, h.corners["P4"][0]), max(hi + 0.3, h.corners["P3"][0]))
@@ -446,7 +438,7 @@ def smc_figure(
         sel = reached == int(seg)
         if sel.any():
             ax.plot(
-                vv[sel], mem[1:, 1][sel], ".", ms=3, color=color,
+                vv[sel], uu[sel], ".", ms=3, color=color,
                 label=f"{seg.name.lower()} ({sel.mean():.0%})",
             )  # fmt: skip
     ax.set_title("(d) operating points (v, u) of the actuator")
