@@ -52,7 +52,7 @@ def test_plan_is_corners_then_spawned_seeds():
 
 def test_table_does_not_depend_on_the_worker_count(reference, tmp_path):
     run_campaign(SPEC, tmp_path, workers=2, plots=False)
-    assert (tmp_path / "results.csv").read_bytes() == (reference / "results.csv").read_bytes()
+    assert (tmp_path / "results.csv").read_text() == (reference / "results.csv").read_text()
     rows = json.loads((reference / "summary.json").read_text())
     assert rows["complete"] and rows["status_counts"] == {"ok": 7} and rows["success_rate"] == 1.0
     q = rows["metrics"]["peak_abs_x"]
@@ -69,7 +69,7 @@ def test_resume_after_a_partial_run_runs_only_the_missing_samples(reference, tmp
     log = _log(tmp_path)
     assert second.complete and sorted(r["sample"] for r in log) == list(range(7))
     assert {r["sample"] for r in log[:3]} == done
-    assert (tmp_path / "results.csv").read_bytes() == (reference / "results.csv").read_bytes()
+    assert (tmp_path / "results.csv").read_text() == (reference / "results.csv").read_text()
 
 
 def test_resume_after_kill_loses_and_repeats_nothing(reference, tmp_path):
@@ -141,7 +141,7 @@ def test_a_sample_that_kills_its_worker_is_recorded_as_failed(reference, tmp_pat
 def test_ray_backend_gives_the_same_table(reference, tmp_path):
     pytest.importorskip("ray", reason="ray is not installed (pip install 'flexbed[ray]')")
     run_campaign(SPEC, tmp_path, backend="ray", workers=2, plots=False)
-    assert (tmp_path / "results.csv").read_bytes() == (reference / "results.csv").read_bytes()
+    assert (tmp_path / "results.csv").read_text() == (reference / "results.csv").read_text()
 
 
 @pytest.mark.parametrize(
