@@ -45,6 +45,8 @@ class Uncertainty:
     sample: Callable[[int], dict[str, str]]
     corners: dict[str, dict[str, str]] = field(default_factory=dict)
     description: str = ""
+    #: A campaign sample succeeds when its run is ok and, if given, ``success(metrics)`` holds.
+    success: Callable[[Metrics], bool] | None = None
 
 
 @dataclass(frozen=True)

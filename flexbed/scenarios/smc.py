@@ -512,6 +512,7 @@ SMC_UNCERTAINTY = Uncertainty(
     {name: {"perturbation": name} for name in CORNERS},
     "a_i ±25 %, c_j ±35 %, m_j ±15 % (uniform, drawn from the run's seed); corners: "
     "actuator wide/narrow/up/down × plant aplus/aminus",
+    success=lambda m: m.get("time_to_band") is not None,  # |x1| ends inside 1e-2 for good
 )
 
 
