@@ -84,6 +84,12 @@ def _parser() -> argparse.ArgumentParser:
         help="override an analysis parameter, e.g. H=0.5",
     )
     stab.add_argument("--out", default="runs/stability", help="output directory")
+    stab.add_argument(
+        "--arm",
+        action="store_true",
+        help="per-joint analysis of the 2-joint arm at its Hmin/Hmax (--set takes arm.regulate "
+        "parameters)",
+    )
     show = sub.add_parser("params", help="print a scenario's parameters and defaults")
     show.add_argument("name")
 
@@ -236,6 +242,16 @@ def _cmd_stability(args: argparse.Namespace) -> int:
     out = Path(args.out)
     overrides = parse_assignments(args.overrides)
     prepare_out_dir(out)
+    if args.arm:
+        import json
+
+        from .overrides import apply_overrides
+        from .scenarios.arm import stability_report
+
+        params = apply_overrides(scenarios.get("arm.regulate").defaults, overrides)
+        doc = stability_report(params, out)
+        print(json.dumps({k: doc[k] for k in ("inertia_bounds", "coupled_linear")}, indent=1))
+        return 0
     report = run_stability(overrides, out)
     print(f"wrote {out / 'stability.json'} and the Popov plots")
     for label in ("result", "H_min", "H_max"):

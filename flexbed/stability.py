@@ -27,7 +27,6 @@ The circle criterion for the sector [0, k2] is the σ = 0 case: k2 < −1 / min_
 
 from __future__ import annotations
 
-import argparse
 import itertools
 import json
 import math
@@ -43,8 +42,7 @@ from scipy.optimize import brentq, minimize_scalar
 
 from hysteresis import require
 
-from .errors import OverrideError
-from .overrides import apply_overrides, parse_assignments
+from .overrides import apply_overrides
 
 __all__ = [
     "LoopName",
@@ -58,7 +56,6 @@ __all__ = [
     "build_c",
     "frequency_response",
     "loop_output_vector",
-    "main",
     "plot_popov",
     "popov_loop",
     "rhp_sweep",
@@ -834,23 +831,3 @@ def run_stability(overrides: Mapping[str, str], out_dir: Path) -> dict:
     }
     (out_dir / "stability.json").write_text(json.dumps(doc, indent=2, ensure_ascii=False) + "\n")
     return doc
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m flexbed.stability [--set KEY=VALUE ...] --out DIR``."""
-    ap = argparse.ArgumentParser(prog="python -m flexbed.stability", description=__doc__)
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    ap.add_argument("--out", type=Path, required=True)
-    args = ap.parse_args(argv)
-    try:
-        doc = run_stability(parse_assignments(args.set), args.out)
-    except (OverrideError, ValueError) as exc:
-        ap.exit(2, f"error: {exc}\n")
-    r = doc["result"]
-    print(json.dumps({k: r[k] for k in ("eigenvalues", "hurwitz")}, ensure_ascii=False))
-    print(json.dumps({"gamma": r["gamma_loop_G"], "delta": r["delta_loop_sG"]}, ensure_ascii=False))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

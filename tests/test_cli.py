@@ -104,3 +104,26 @@ def test_progress_is_quiet_off_a_terminal(tmp_path):
         env={**os.environ},
     )
     assert proc.returncode == 0 and proc.stderr == ""
+
+
+def test_stability_command_writes_its_report(tmp_path):
+    out = tmp_path / "stab"
+    proc = subprocess.run(
+        [*PY, "stability", "--set", "n_sweep=5", "--out", str(out)],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    report = json.loads((out / "stability.json").read_text())
+    assert report["result"]["hurwitz"] is True
+    assert "Hurwitz=True" in proc.stdout and (out / "popov_sG.png").is_file()
+
+
+def test_bench_and_stability_reject_bad_output_and_steps(tmp_path):
+    for argv, needle in (
+        (["bench", "--steps", "0", "--out", str(tmp_path / "b")], "need --steps >= 1"),
+        (["stability", "--out", "/proc/forbidden"], "cannot write to output directory"),
+        (["bench", "nope", "--out", str(tmp_path / "b")], "unknown scenario 'nope'"),
+    ):
+        proc = subprocess.run([*PY, *argv], capture_output=True, text=True, check=False)
+        assert proc.returncode == 2 and needle in proc.stderr, proc.stderr
+        assert len(proc.stderr.strip().splitlines()) == 1

@@ -24,7 +24,6 @@ workspace and the campaign payload range.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 from collections.abc import Sequence
@@ -571,21 +570,3 @@ SCENARIOS = (
         PAYLOAD_UNCERTAINTY,
     ),
 )
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m flexbed.scenarios.arm --out DIR [--set KEY=VALUE ...]``: stability report."""
-    from ..overrides import apply_overrides, parse_assignments
-
-    ap = argparse.ArgumentParser(prog="python -m flexbed.scenarios.arm", description=__doc__)
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    ap.add_argument("--out", type=Path, required=True)
-    args = ap.parse_args(argv)
-    params = apply_overrides(_REGULATE, parse_assignments(args.set))
-    doc = stability_report(params, args.out)
-    print(json.dumps({k: doc[k] for k in ("inertia_bounds", "coupled_linear")}, indent=1))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
