@@ -1,10 +1,11 @@
 """The compiled closed loop (``backend=compiled``): numba kernels around MuJoCo's C API.
 
 The whole loop of :class:`~flexbed.simulation.ClosedLoop` — controller update, recording,
-``mj_step``/``mj_step2``, memory commit, ``mj_step1`` — runs in one ``@njit`` function that
-calls ``libmujoco`` directly, and the joint torque laws run as a numba ``@cfunc`` installed as
-``mjcb_passive``. The kernels repeat the Python code's floating-point operations in the same
-order, so both backends give bit-identical trajectories (``tests/test_compiled.py``).
+the step (the same libmujoco calls as :meth:`Plant.step`), memory commit, ``mj_step1`` — runs
+in one ``@njit`` function that calls ``libmujoco`` directly, and the joint torque laws run as
+a numba ``@cfunc`` installed as ``mjcb_passive``. The kernels repeat the Python code's
+floating-point operations in the same order, so both backends give bit-identical trajectories
+(``tests/test_compiled.py``).
 
 Supported: joint laws built from :class:`~hysteresis.Polynomial`, :class:`~hysteresis.Stop`,
 :class:`~hysteresis.Play` (alone or in a :class:`~hysteresis.Parallel`), and the controllers
@@ -46,12 +47,19 @@ class UnsupportedBackendError(FlexbedError):
 
 # --- MuJoCo's C functions, callable from nopython code -------------------------------------
 _LIB = ctypes.CDLL(str(next(Path(mujoco.__file__).parent.glob("libmujoco.so*"))))
-_C_STEP = _LIB.mj_step
 _C_STEP1 = _LIB.mj_step1
 _C_STEP2 = _LIB.mj_step2
-for _f in (_C_STEP, _C_STEP1, _C_STEP2):
+_C_CHECKACC = _LIB.mj_checkAcc
+for _f in (_C_STEP1, _C_STEP2, _C_CHECKACC):
     _f.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
     _f.restype = None
+_C_FORWARDSKIP = _LIB.mj_forwardSkip
+_C_FORWARDSKIP.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int, ctypes.c_int]
+_C_FORWARDSKIP.restype = None
+_C_RUNGEKUTTA = _LIB.mj_RungeKutta
+_C_RUNGEKUTTA.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int]
+_C_RUNGEKUTTA.restype = None
+_STAGE_VEL = int(mujoco.mjtStage.mjSTAGE_VEL)
 
 
 @intrinsic
@@ -336,8 +344,10 @@ def _run(
         cstate[:] = new_state
         u[:] = new_u
         w[:] = new_w
-        if rk4:
-            _C_STEP(m, d)
+        if rk4:  # the same sequence as Plant.step
+            _C_FORWARDSKIP(m, d, _STAGE_VEL, 0)
+            _C_CHECKACC(m, d)
+            _C_RUNGEKUTTA(m, d, 4)
         else:
             _C_STEP2(m, d)
         t = t + dt

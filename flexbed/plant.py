@@ -16,8 +16,10 @@ Step order (one accepted step, see :meth:`Plant.step`): the caller has set ``ctr
 sensors at ``t``; the plant integrates to ``t + dt``, commits the memory at the new torsion and
 recomputes position/velocity sensors and passive forces at ``t + dt``. For Euler and the
 implicit integrators this is ``mj_step2`` then ``mj_step1`` (one forward pass per step); RK4
-uses ``mj_step`` then ``mj_step1``. Acceleration-stage sensors (``actuatorfrc``) then hold the
-value applied over the last interval.
+uses ``mj_forwardSkip(mjSTAGE_VEL)``, ``mj_checkAcc``, ``mj_RungeKutta`` (``mj_step`` without
+the position/velocity stages ``mj_step1`` already computed) then ``mj_step1``.
+Acceleration-stage sensors (``actuatorfrc``) then hold the value applied over the last
+interval.
 """
 
 from __future__ import annotations
@@ -236,7 +238,11 @@ class Plant:
         m, d = self.model, self.data
         t0 = d.time
         if self._rk4:
-            mujoco.mj_step(m, d)
+            # mj_step minus what mj_step1 already did at this state (checks, position and
+            # velocity stages): same bits, one passive-force evaluation fewer.
+            mujoco.mj_forwardSkip(m, d, mujoco.mjtStage.mjSTAGE_VEL, 0)
+            mujoco.mj_checkAcc(m, d)
+            mujoco.mj_RungeKutta(m, d, 4)
         else:
             mujoco.mj_step2(m, d)
         self.commit()

@@ -77,10 +77,12 @@ def test_callback_is_pure_and_memory_advances_once_per_step():
         calls.clear()
         loop.run(100)
     assert len(commits) == 100
-    assert len(calls) == 5 * 100  # 4 RK4 stages + the sensor/force pass at t + dt
-    # Within one step, all stages see the same committed memory.
+    # Per step: 3 RK4 stages (the first reuses the forces of the mj_step1 pass) + the
+    # mj_step1 pass at t + dt.
+    assert len(calls) == 4 * 100
+    # Within one step, all evaluations see the same committed memory.
     for k in range(100):
-        stages = calls[5 * k : 5 * k + 4]
+        stages = calls[4 * k : 4 * k + 3]
         for s in stages[1:]:
             np.testing.assert_array_equal(s, stages[0])
 
