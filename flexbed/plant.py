@@ -151,6 +151,11 @@ class Plant:
         self._qfrc = self.data.qfrc_passive
         self._userdata = self.data.userdata
         self._ctrl = self.data.ctrl
+        # Per joint, for the hot path: addresses, a view of its memory in userdata (the buffer
+        # never moves), and the law's bound methods.
+        self._hot = tuple(
+            (b.qadr, b.dadr, self._userdata[b.mem], b.law.torque, b.law.advance) for b in bound
+        )
         self._warning = self.data.warning
         self.warnings: list[str] = []
         self.reset()
@@ -158,9 +163,9 @@ class Plant:
     # -- the callback --------------------------------------------------------------------------
     def passive(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         """``mjcb_passive`` body: add −τ_j to each torsion dof (pure in the memory)."""
-        qpos, qvel, qfrc, mem = self._qpos, self._qvel, self._qfrc, self._userdata
-        for b in self._bound:
-            qfrc[b.dadr] -= b.law.torque(qpos[b.qadr], qvel[b.dadr], mem[b.mem])
+        qpos, qvel, qfrc = self._qpos, self._qvel, self._qfrc
+        for qadr, dadr, memory, torque, _ in self._hot:
+            qfrc[dadr] -= torque(qpos[qadr], qvel[dadr], memory)
 
     def actuator_bias(self, m: mujoco.MjModel, d: mujoco.MjData, aid: int) -> float:
         """``mjcb_act_bias`` body: delivered ``u = operator.output(ctrl, memory)`` (pure)."""
@@ -184,9 +189,9 @@ class Plant:
         """Advance every memory once per accepted step: joint laws to the current torsion,
         actuator operators to the command held over the step."""
         qpos, mem, ctrl = self._qpos, self._userdata, self._ctrl
-        for b in self._bound:
-            if b.mem.stop > b.mem.start:
-                mem[b.mem] = b.law.advance(qpos[b.qadr], mem[b.mem])
+        for qadr, _, memory, _, advance in self._hot:
+            if len(memory):
+                memory[:] = advance(qpos[qadr], memory)
         for a in self._bound_act.values():
             mem[a.mem] = a.op.advance(ctrl[a.aid], mem[a.mem])
 

@@ -50,9 +50,11 @@ class Parallel(HysteresisOperator):
         return total
 
     def advance(self, u: float, state: np.ndarray) -> np.ndarray:
-        return np.concatenate(
-            [p.advance(u, state[s]) for p, s in zip(self.parts, self._slices(), strict=True)]
-        )
+        out = np.empty(self.state_size)
+        for p, s in zip(self.parts, self._slices(), strict=True):
+            if s.stop > s.start:  # memoryless parts have nothing to advance
+                out[s] = p.advance(u, state[s])
+        return out
 
     def step_knots(self, u: float, state: np.ndarray) -> np.ndarray | None:
         knots = [p.step_knots(u, state[s]) for p, s in zip(self.parts, self._slices(), strict=True)]
