@@ -245,8 +245,8 @@ def _cmd_stability(args: argparse.Namespace) -> int:
     if args.arm:
         import json
 
+        from .arm_stability import stability_report
         from .overrides import apply_overrides
-        from .scenarios.arm import stability_report
 
         params = apply_overrides(scenarios.get("arm.regulate").defaults, overrides)
         doc = stability_report(params, out)

@@ -127,3 +127,15 @@ def test_bench_and_stability_reject_bad_output_and_steps(tmp_path):
         proc = subprocess.run([*PY, *argv], capture_output=True, text=True, check=False)
         assert proc.returncode == 2 and needle in proc.stderr, proc.stderr
         assert len(proc.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.slow
+def test_arm_stability_command(tmp_path):
+    proc = subprocess.run(
+        [*PY, "stability", "--arm", "--out", str(tmp_path / "arm")],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads((tmp_path / "arm" / "arm_stability.json").read_text())
+    assert {"inertia_bounds", "coupled_linear"} <= set(doc)
+    assert (tmp_path / "arm" / "joint_1" / "stability.json").is_file()
