@@ -102,7 +102,7 @@ def law_program(plant: Plant) -> np.ndarray:
             "backend=compiled does not support hysteretic actuators yet; use backend=python"
         )
     cfg = [float(len(plant.joints))]
-    for cj, b in zip(plant.joints, plant._bound, strict=True):
+    for cj, (qadr, dadr, mem) in zip(plant.joints, plant.joint_addresses(), strict=True):
         op = cj.law.torsion_map
         parts = _parts(op)
         if isinstance(op, Parallel) and any(isinstance(p, Parallel) for p in op.parts):
@@ -111,7 +111,7 @@ def law_program(plant: Plant) -> np.ndarray:
             )
         if not isinstance(op, Parallel) and len(parts) != 1:
             raise UnsupportedBackendError("backend=compiled: unsupported law structure")
-        cfg += [float(b.qadr), float(b.dadr), float(b.mem.start), cj.law.damping, float(len(parts))]
+        cfg += [float(qadr), float(dadr), float(mem.start), cj.law.damping, float(len(parts))]
         offset = 0
         for p in parts:
             if isinstance(p, Polynomial):
@@ -375,9 +375,6 @@ class CompiledLoop:
         self.cfg = law_program(plant)
         self.ckind, self.cpar = controller_program(loop.controller)
 
-    def __getattr__(self, name):  # channel_groups, new_recorder, plant, controller, ...
-        return getattr(self.loop, name)
-
     @contextmanager
     def callback_installed(self) -> Iterator[None]:
         """Install the compiled passive callback for this plant, capture MuJoCo's warnings;
@@ -413,26 +410,25 @@ class CompiledLoop:
     def run(self, n_steps: int, recorder=None, progress=None):
         """Advance ``n_steps`` physics steps (see :meth:`ClosedLoop.run`)."""
         from .errors import DivergenceError
-        from .simulation import LoopResult
+        from .simulation import LoopResult, LoopState
 
         loop = self.loop
-        if loop._state is None:
-            raise RuntimeError("CompiledLoop.run before start")
+        start = loop.loop_state()
         plant = loop.plant
         m, d = plant.model, plant.data
         ctl = loop.controller
         chunk = recorder.chunk_size if recorder is not None else 10_000
         groups = loop.channel_groups()
         n_int = len(ctl.internal_names)
-        cstate = np.zeros(max(len(loop._state), 5))
-        cstate[: len(loop._state)] = loop._state
-        u = np.array(loop._u, dtype=float)
+        cstate = np.zeros(max(len(start.controller), 5))
+        cstate[: len(start.controller)] = start.controller
+        u = np.array(start.command, dtype=float)
         w = np.zeros(max(n_int, 3))
-        w[:n_int] = loop._w
+        w[:n_int] = start.internals
         rk4 = m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
         mem_n = plant.memory_size
         rows_total = n_steps + 1
-        k0, done, status, rows = loop._k, 0, 0, 0
+        k0, done, status, rows = start.step, 0, 0, 0
         width = {g: len(v) for g, v in groups.items()}
         out_t = np.empty(0)
         while done < rows_total:
@@ -448,8 +444,9 @@ class CompiledLoop:
             out_k = np.empty(n, dtype=np.int64)
             rows, _, status = _run(
                 n, k0 + done, loop.control_every, m._address, d._address, rk4, m.opt.timestep,
-                d.time, d.sensordata, loop._gather, d.ctrl, loop._act, d.qpos, d.qvel, d.qacc,
-                d.qfrc_passive, loop._tau_idx, d.userdata, mem_n, d.xpos[1:], d.xquat[1:],
+                d.time, d.sensordata, loop.sensor_index, d.ctrl, loop.actuator_index, d.qpos,
+                d.qvel, d.qacc, d.qfrc_passive, loop.torque_dofs, d.userdata, mem_n,
+                d.xpos[1:], d.xquat[1:],
                 self.cfg, self.ckind, self.cpar, cstate, u, w,
                 out_t, out_k, out["plant/sensors"], out["plant/qpos"], out["plant/qvel"],
                 out["plant/joint_torque"], out["controller/command"], out["plant/body_pose"],
@@ -467,15 +464,12 @@ class CompiledLoop:
                 progress(done - 1)
             if status:
                 break
-        size = len(loop._state)
-        loop._state = cstate[:size].copy()
-        loop._u = u.copy()
-        loop._w = w[:n_int].copy()
-        loop._k = k0 + done - 1
+        step = k0 + done - 1
+        loop.set_loop_state(LoopState(cstate[: len(start.controller)], u, w[:n_int], step))
         if recorder is not None:
             recorder.flush()
         if status:
-            raise DivergenceError.in_step(float(out_t[rows - 1]), loop._k, plant.last_warning())
+            raise DivergenceError.in_step(float(out_t[rows - 1]), step, plant.last_warning())
         return LoopResult(steps=done - 1, time=float(d.time))
 
 

@@ -195,6 +195,10 @@ class Plant:
         for a in self._bound_act.values():
             mem[a.mem] = a.op.advance(ctrl[a.aid], mem[a.mem])
 
+    def joint_addresses(self) -> list[tuple[int, int, slice]]:
+        """Per compliant joint: its qpos address, dof address and memory slice in userdata."""
+        return [(b.qadr, b.dadr, b.mem) for b in self._bound]
+
     def last_warning(self) -> str:
         """The newest MuJoCo warning captured, first sentence only."""
         return self.warnings[-1].split(". ")[0] if self.warnings else "non-finite state"

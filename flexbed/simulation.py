@@ -20,11 +20,22 @@ from .errors import InvalidParameterError
 from .plant import Plant
 from .recording import Derivation, Recorder
 
-__all__ = ["ClosedLoop", "LoopResult"]
+__all__ = ["ClosedLoop", "LoopResult", "LoopState"]
 
 
 def _names(model: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> list[str]:
     return [mujoco.mj_id2name(model, obj, i) or f"{obj.name[6:].lower()}{i}" for i in range(count)]
+
+
+@dataclass(frozen=True)
+class LoopState:
+    """The loop's side of the state between steps: the controller's state, the command held
+    and the internals last computed (for steps between control updates), and the step index."""
+
+    controller: np.ndarray
+    command: np.ndarray
+    internals: np.ndarray
+    step: int
 
 
 @dataclass(frozen=True)
@@ -145,13 +156,39 @@ class ClosedLoop:
         return self.plant.callback_installed()
 
     # -- snapshots ------------------------------------------------------------------------------
-    def snapshot(self) -> tuple:
-        """Plant integration state plus controller state, enough to continue bit-identically."""
-        return (self.plant.snapshot(), self._state, self._u.copy(), self._w.copy(), self._k)
+    # -- wiring and state, for the compiled loop ------------------------------------------------
+    @property
+    def sensor_index(self) -> np.ndarray:
+        """Indices into ``sensordata`` of the controller's sensors, in its order."""
+        return self._gather
 
-    def restore(self, snap: tuple) -> None:
-        plant_state, self._state, u, w, self._k = snap
-        self._u, self._w = u.copy(), w.copy()
+    @property
+    def actuator_index(self) -> np.ndarray:
+        """Actuator ids of the controller's commands, in its order."""
+        return self._act
+
+    @property
+    def torque_dofs(self) -> np.ndarray:
+        """The dof of each compliant joint (its torque is recorded as −qfrc_passive there)."""
+        return self._tau_idx
+
+    def loop_state(self) -> LoopState:
+        if self._state is None:
+            raise RuntimeError("ClosedLoop.loop_state before ClosedLoop.start")
+        return LoopState(self._state.copy(), self._u.copy(), self._w.copy(), self._k)
+
+    def set_loop_state(self, state: LoopState) -> None:
+        self._state = state.controller.copy()
+        self._u, self._w, self._k = state.command.copy(), state.internals.copy(), state.step
+
+    # -- snapshots ------------------------------------------------------------------------------
+    def snapshot(self) -> tuple[np.ndarray, LoopState]:
+        """Plant integration state plus loop state, enough to continue bit-identically."""
+        return (self.plant.snapshot(), self.loop_state())
+
+    def restore(self, snap: tuple[np.ndarray, LoopState]) -> None:
+        plant_state, loop_state = snap
+        self.set_loop_state(loop_state)
         self.plant.restore(plant_state)
 
     # -- running -------------------------------------------------------------------------------

@@ -47,7 +47,9 @@ def test_compiled_backend_is_bit_identical(name, extra):
         np.testing.assert_array_equal(a.values[group], b.values[group], err_msg=group)
     assert sa.plant.data.time == sb.plant.data.time
     np.testing.assert_array_equal(sa.plant.data.userdata, sb.plant.data.userdata)
-    np.testing.assert_array_equal(sa.loop._state, sb.loop._state)
+    la, lb = sa.loop.loop_state(), sb.loop.loop_state()
+    np.testing.assert_array_equal(la.controller, lb.controller)
+    assert la.step == lb.step
 
 
 def test_unsupported_parts_are_refused_before_running(tmp_path):
