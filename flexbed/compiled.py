@@ -10,8 +10,8 @@ floating-point operations in the same order, so both backends give bit-identical
 Supported: joint laws built from :class:`~hysteresis.Polynomial`, :class:`~hysteresis.Stop`,
 :class:`~hysteresis.Play` (alone or in a :class:`~hysteresis.Parallel`), and the controllers
 :class:`~controllers.SineTorque`, :class:`~controllers.MotorPD`,
-:class:`~controllers.VTSController`. Anything else raises :class:`UnsupportedBackendError`
-naming the part, before the run starts.
+:class:`~controllers.VTSController` and :class:`~controllers.arm.ArmController`. Anything else
+raises :class:`UnsupportedBackendError` naming the part, before the run starts.
 
 Callbacks are process-global: the compiled callback reads its model's buffers from a
 process-wide pointer table, so one compiled plant is active per process at a time (as with
@@ -33,6 +33,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from controllers import MotorPD, SineTorque, VTSController
+from controllers.arm import ArmController
 from hysteresis import Parallel, Play, Polynomial, Stop
 
 from .errors import FlexbedError
@@ -203,12 +204,45 @@ def _passive_cfunc(m, d):  # pragma: no cover - runs inside MuJoCo
 
 
 # --- controller kernels --------------------------------------------------------------------
-# kinds: 0 sine, 1 motor PD, 2 VTS
-_SINE, _PD, _VTS = 0, 1, 2
+# kinds: 0 sine, 1 motor PD, 2 VTS, 3 decentralised arm PD + VTS with a reference table
+_SINE, _PD, _VTS, _ARM = 0, 1, 2, 3
 _MAX_PAR = 64
+_ARM_STRIDE = 16
+_NO_TABLE = np.zeros((1, 1))
 
 
-def controller_program(ctl) -> tuple[int, np.ndarray]:
+def _inverse_program(inv) -> list[float]:
+    hyst = 1.0 if (inv.kind == "hysteretic" and inv.c != 0.0) else 0.0
+    return [inv.k, inv.p, inv.c, inv.k_stick, hyst]
+
+
+def _arm_program(ctl: ArmController) -> tuple[int, np.ndarray, np.ndarray]:
+    nj = len(ctl.joints)
+    par = np.zeros(3 + _ARM_STRIDE * nj)
+    tab = ctl.table
+    par[:3] = [nj, tab.period, len(tab.u_ff)]
+    for j, (s, iy, ix) in enumerate(zip(ctl.joints, ctl._y_at, ctl._state_at, strict=True)):
+        ob = s.observer
+        source = {"none": 0.0, "vts": 1.0, "encoder": 2.0}[s.source]
+        row = [s.kp, s.kd, source, ob.J, ob.T, ob.B, math.exp(-ob.L * ob.T)]
+        row += [*_inverse_program(s.inverse), float(iy), float(ix)]
+        par[3 + _ARM_STRIDE * j : 3 + _ARM_STRIDE * j + len(row)] = row
+    table = np.column_stack(
+        [np.column_stack([tab.u_ff[:, j], tab.theta_ref[:, j], tab.theta_dot_ref[:, j],
+                          tab.x_ff[:, j]]) for j in range(nj)]
+    )  # fmt: skip
+    return _ARM, par, np.ascontiguousarray(table)
+
+
+def controller_program(ctl) -> tuple[int, np.ndarray, np.ndarray]:
+    """``(kind, parameters, table)`` of a supported controller."""
+    if isinstance(ctl, ArmController):
+        return _arm_program(ctl)
+    kind, par = _simple_program(ctl)
+    return kind, par, _NO_TABLE
+
+
+def _simple_program(ctl) -> tuple[int, np.ndarray]:
     par = np.zeros(_MAX_PAR)
     if isinstance(ctl, SineTorque):
         n = len(ctl.amplitudes)
@@ -224,11 +258,9 @@ def controller_program(ctl) -> tuple[int, np.ndarray]:
     if isinstance(ctl, VTSController):
         ob, inv = ctl.observer, ctl.inverse
         source = {"none": 0.0, "vts": 1.0, "encoder": 2.0}[ctl.source]
-        hyst = 1.0 if (inv.kind == "hysteretic" and inv.c != 0.0) else 0.0
         par[:14] = [
             ctl.kp, ctl.kd, ctl.theta_ref, ctl.u_ff, source,
-            ob.J, ob.T, ob.B, math.exp(-ob.L * ob.T),
-            inv.k, inv.p, inv.c, inv.k_stick, hyst,
+            ob.J, ob.T, ob.B, math.exp(-ob.L * ob.T), *_inverse_program(inv),
         ]  # fmt: skip
         return _VTS, par
     raise UnsupportedBackendError(
@@ -248,7 +280,32 @@ def _cubic_inverse(k, p, y):
 
 
 @njit(cache=True)
-def _control(kind, par, t, y, state, u, w):
+def _observe(r, started, theta_dot_prev, theta_dot, u_prev, J, T, B, a):
+    """VTSObserver.update, same operations."""
+    if started:
+        tau_mean = u_prev - B * theta_dot_prev - J * (theta_dot - theta_dot_prev) / T
+        r = a * r + (1.0 - a) * tau_mean
+    return r
+
+
+@njit(cache=True)
+def _invert(r, k, p, c, ks, hyst, state, at):
+    """TorsionInverse.invert, same operations; the hysteretic memory is state[at : at + 2]."""
+    if hyst == 0.0:
+        return _cubic_inverse(k, p, r)
+    x_prev, f_prev = state[at], state[at + 1]
+    x_hat = _cubic_inverse(k + ks, p, r - f_prev + ks * x_prev)
+    f = f_prev + ks * (x_hat - x_prev)
+    if abs(f) > c:
+        f = math.copysign(c, f)
+        x_hat = _cubic_inverse(k, p, r - f)
+    state[at] = x_hat
+    state[at + 1] = f
+    return x_hat
+
+
+@njit(cache=True)
+def _control(kind, par, tab, t, y, state, u, w):
     """One controller update, writing ``u``, ``w`` and ``state`` in place."""
     if kind == 0:
         n = int(par[0])
@@ -260,25 +317,11 @@ def _control(kind, par, t, y, state, u, w):
         e = par[2] - y[0]
         u[0] = par[3] + par[0] * e - par[1] * y[1]
         w[0] = e
-    else:
+    elif kind == 2:
         theta, theta_dot, u_prev = y[0], y[1], y[2]
-        r, theta_dot_prev, started = state[0], state[1], state[2]
-        J, T, B, a = par[5], par[6], par[7], par[8]
-        if started != 0.0:
-            tau_mean = u_prev - B * theta_dot_prev - J * (theta_dot - theta_dot_prev) / T
-            r = a * r + (1.0 - a) * tau_mean
-        k, p, c, ks = par[9], par[10], par[11], par[12]
-        if par[13] == 0.0:
-            x_hat = _cubic_inverse(k, p, r)
-        else:
-            x_prev, f_prev = state[3], state[4]
-            x_hat = _cubic_inverse(k + ks, p, r - f_prev + ks * x_prev)
-            f = f_prev + ks * (x_hat - x_prev)
-            if abs(f) > c:
-                f = math.copysign(c, f)
-                x_hat = _cubic_inverse(k, p, r - f)
-            state[3] = x_hat
-            state[4] = f
+        r = _observe(state[0], state[2] != 0.0, state[1], theta_dot, u_prev,
+                     par[5], par[6], par[7], par[8])  # fmt: skip
+        x_hat = _invert(r, par[9], par[10], par[11], par[12], par[13], state, 3)
         if par[4] == 2.0:
             x_fb = theta - y[3]
         elif par[4] == 1.0:
@@ -289,6 +332,32 @@ def _control(kind, par, t, y, state, u, w):
         u[0] = par[3] + par[0] * (e + x_fb) - par[1] * theta_dot
         state[0], state[1], state[2] = r, theta_dot, 1.0
         w[0], w[1], w[2] = r, x_hat, e
+    else:  # ArmController.step
+        nj = int(par[0])
+        n = min(max(round(t / par[1]), 0), int(par[2]) - 1)
+        started = state[0] != 0.0
+        for j in range(nj):
+            b = 3 + 16 * j
+            kp, kd, src = par[b], par[b + 1], par[b + 2]
+            iy, ix = int(par[b + 12]), int(par[b + 13])
+            theta, theta_dot, u_prev = y[iy], y[iy + 1], y[iy + 2]
+            r = _observe(state[ix], started, state[ix + 1], theta_dot, u_prev,
+                         par[b + 3], par[b + 4], par[b + 5], par[b + 6])  # fmt: skip
+            x_hat = _invert(r, par[b + 7], par[b + 8], par[b + 9], par[b + 10], par[b + 11],
+                            state, ix + 2)  # fmt: skip
+            x_ff = tab[n, 4 * j + 3]
+            if src == 1.0:
+                x_fb = x_hat - x_ff
+            elif src == 2.0:
+                x_fb = theta - y[iy + 3] - x_ff
+            else:
+                x_fb = 0.0
+            e = tab[n, 4 * j + 1] - theta
+            u[j] = tab[n, 4 * j] + kp * (e + x_fb) + kd * (tab[n, 4 * j + 2] - theta_dot)
+            state[ix] = r
+            state[ix + 1] = theta_dot
+            w[3 * j], w[3 * j + 1], w[3 * j + 2] = r, x_hat, e
+        state[0] = 1.0
 
 
 # --- the loop ------------------------------------------------------------------------------
@@ -296,7 +365,7 @@ def _control(kind, par, t, y, state, u, w):
 def _run(
     n_rows, k0, every, m_addr, d_addr, rk4, dt, t0,
     sensordata, gather, ctrl, act, qpos, qvel, qacc, qfrc, tau_idx, mem, mem_n, xpos, xquat,
-    cfg, ckind, cpar, cstate, u, w,
+    cfg, ckind, cpar, ctab, cstate, u, w,
     out_t, out_k, out_sens, out_qpos, out_qvel, out_tau, out_cmd, out_pose, out_mem, out_int,
     last,
 ):  # fmt: skip
@@ -320,7 +389,7 @@ def _run(
         if k % every == 0:
             for j in range(len(gather)):
                 y[j] = sensordata[gather[j]]
-            _control(ckind, cpar, t, y, new_state, new_u, new_w)
+            _control(ckind, cpar, ctab, t, y, new_state, new_u, new_w)
         out_t[i] = t
         out_k[i] = k
         out_sens[i, :] = sensordata
@@ -373,7 +442,7 @@ class CompiledLoop:
         self.loop = loop
         plant = loop.plant
         self.cfg = law_program(plant)
-        self.ckind, self.cpar = controller_program(loop.controller)
+        self.ckind, self.cpar, self.ctab = controller_program(loop.controller)
 
     @contextmanager
     def callback_installed(self) -> Iterator[None]:
@@ -420,7 +489,7 @@ class CompiledLoop:
         chunk = recorder.chunk_size if recorder is not None else 10_000
         groups = loop.channel_groups()
         n_int = len(ctl.internal_names)
-        cstate = np.zeros(max(len(start.controller), 5))
+        cstate = np.zeros(max(len(start.controller), 5))  # room for the VTS inverse memory
         cstate[: len(start.controller)] = start.controller
         u = np.array(start.command, dtype=float)
         w = np.zeros(max(n_int, 3))
@@ -447,7 +516,7 @@ class CompiledLoop:
                 d.time, d.sensordata, loop.sensor_index, d.ctrl, loop.actuator_index, d.qpos,
                 d.qvel, d.qacc, d.qfrc_passive, loop.torque_dofs, d.userdata, mem_n,
                 d.xpos[1:], d.xquat[1:],
-                self.cfg, self.ckind, self.cpar, cstate, u, w,
+                self.cfg, self.ckind, self.cpar, self.ctab, cstate, u, w,
                 out_t, out_k, out["plant/sensors"], out["plant/qpos"], out["plant/qvel"],
                 out["plant/joint_torque"], out["controller/command"], out["plant/body_pose"],
                 out_mem, out_int, done + n == rows_total,

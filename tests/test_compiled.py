@@ -20,6 +20,8 @@ CASES = [
     ("vts.hyst_grav", {"control_every": 10, "integrator": "euler"}),
     ("joint.sine", {"law": "linear"}),
     ("joint.pd", {}),
+    ("arm.p2p", {}),
+    ("arm.regulate", {"inverse": "hysteretic", "torsion_feedback_2": "encoder"}),
 ]
 
 
