@@ -82,9 +82,9 @@ _MAX_CFG = 512
 
 
 def _parts(op) -> list:
-    if isinstance(op, Parallel):
+    if type(op) is Parallel:
         return [q for p in op.parts for q in _parts(p)]
-    if isinstance(op, (Polynomial, Stop, Play)):
+    if type(op) in (Polynomial, Stop, Play):  # exact types: a subclass may change the maths
         return [op]
     raise UnsupportedBackendError(
         f"backend=compiled has no kernel for {type(op).__name__}; use backend=python"
@@ -236,7 +236,7 @@ def _arm_program(ctl: ArmController) -> tuple[int, np.ndarray, np.ndarray]:
 
 def controller_program(ctl) -> tuple[int, np.ndarray, np.ndarray]:
     """``(kind, parameters, table)`` of a supported controller."""
-    if isinstance(ctl, ArmController):
+    if type(ctl) is ArmController:  # exact types: a subclass may change the law
         return _arm_program(ctl)
     kind, par = _simple_program(ctl)
     return kind, par, _NO_TABLE
@@ -244,7 +244,7 @@ def controller_program(ctl) -> tuple[int, np.ndarray, np.ndarray]:
 
 def _simple_program(ctl) -> tuple[int, np.ndarray]:
     par = np.zeros(_MAX_PAR)
-    if isinstance(ctl, SineTorque):
+    if type(ctl) is SineTorque:
         n = len(ctl.amplitudes)
         if 2 * n + 2 > _MAX_PAR:
             raise UnsupportedBackendError("backend=compiled: too many sine components")
@@ -252,10 +252,10 @@ def _simple_program(ctl) -> tuple[int, np.ndarray]:
         par[2 : 2 + n] = ctl.amplitudes
         par[2 + n : 2 + 2 * n] = ctl.frequencies
         return _SINE, par
-    if isinstance(ctl, MotorPD):
+    if type(ctl) is MotorPD:
         par[:4] = [ctl.kp, ctl.kd, ctl.theta_ref, ctl.u_ff]
         return _PD, par
-    if isinstance(ctl, VTSController):
+    if type(ctl) is VTSController:
         ob, inv = ctl.observer, ctl.inverse
         source = {"none": 0.0, "vts": 1.0, "encoder": 2.0}[ctl.source]
         par[:14] = [
@@ -485,6 +485,7 @@ class CompiledLoop:
         start = loop.loop_state()
         plant = loop.plant
         m, d = plant.model, plant.data
+        plant.refresh()
         ctl = loop.controller
         chunk = recorder.chunk_size if recorder is not None else 10_000
         groups = loop.channel_groups()
@@ -500,45 +501,51 @@ class CompiledLoop:
         k0, done, status, rows = start.step, 0, 0, 0
         width = {g: len(v) for g, v in groups.items()}
         out_t = np.empty(0)
-        while done < rows_total:
-            n = min(chunk, rows_total - done)
-            out = {
-                g: np.empty((n, width[g]))
-                for g in ("plant/sensors", "plant/qpos", "plant/qvel", "plant/joint_torque",
-                          "controller/command", "plant/body_pose")
-            }  # fmt: skip
-            out_mem = np.empty((n, max(mem_n, 1)))
-            out_int = np.empty((n, max(n_int, 3)))
-            out_t = np.empty(n)
-            out_k = np.empty(n, dtype=np.int64)
-            rows, _, status = _run(
-                n, k0 + done, loop.control_every, m._address, d._address, rk4, m.opt.timestep,
-                d.time, d.sensordata, loop.sensor_index, d.ctrl, loop.actuator_index, d.qpos,
-                d.qvel, d.qacc, d.qfrc_passive, loop.torque_dofs, d.userdata, mem_n,
-                d.xpos[1:], d.xquat[1:],
-                self.cfg, self.ckind, self.cpar, self.ctab, cstate, u, w,
-                out_t, out_k, out["plant/sensors"], out["plant/qpos"], out["plant/qvel"],
-                out["plant/joint_torque"], out["controller/command"], out["plant/body_pose"],
-                out_mem, out_int, done + n == rows_total,
-            )  # fmt: skip
+        next_k = k0  # the loop's step index after the rows done so far
+        try:
+            while done < rows_total:
+                n = min(chunk, rows_total - done)
+                final = done + n == rows_total
+                out = {
+                    g: np.empty((n, width[g]))
+                    for g in ("plant/sensors", "plant/qpos", "plant/qvel", "plant/joint_torque",
+                              "controller/command", "plant/body_pose")
+                }  # fmt: skip
+                out_mem = np.empty((n, max(mem_n, 1)))
+                out_int = np.empty((n, max(n_int, 3)))
+                out_t = np.empty(n)
+                out_k = np.empty(n, dtype=np.int64)
+                rows, _, status = _run(
+                    n, k0 + done, loop.control_every, m._address, d._address, rk4,
+                    m.opt.timestep, d.time, d.sensordata, loop.sensor_index, d.ctrl,
+                    loop.actuator_index, d.qpos, d.qvel, d.qacc, d.qfrc_passive,
+                    loop.torque_dofs, d.userdata, mem_n, d.xpos[1:], d.xquat[1:],
+                    self.cfg, self.ckind, self.cpar, self.ctab, cstate, u, w,
+                    out_t, out_k, out["plant/sensors"], out["plant/qpos"], out["plant/qvel"],
+                    out["plant/joint_torque"], out["controller/command"], out["plant/body_pose"],
+                    out_mem, out_int, final,
+                )  # fmt: skip
+                done += rows
+                # Every row was followed by a step except the final row of the run and a row
+                # whose step diverged: those leave the index on themselves, as the Python loop.
+                next_k = k0 + done - 1 if (final or status) else k0 + done
+                if recorder is not None:
+                    values = {g: v[:rows] for g, v in out.items()}
+                    if mem_n:
+                        values["hysteresis/memory"] = out_mem[:rows, :mem_n]
+                    if n_int:
+                        values["controller/internals"] = out_int[:rows, :n_int]
+                    recorder.extend(out_t[:rows], out_k[:rows], values)
+                if progress is not None:
+                    progress(done - 1)
+                if status:
+                    break
+        finally:
+            loop.set_loop_state(LoopState(cstate[: len(start.controller)], u, w[:n_int], next_k))
             if recorder is not None:
-                values = {g: v[:rows] for g, v in out.items()}
-                if mem_n:
-                    values["hysteresis/memory"] = out_mem[:rows, :mem_n]
-                if n_int:
-                    values["controller/internals"] = out_int[:rows, :n_int]
-                recorder.extend(out_t[:rows], out_k[:rows], values)
-            done += rows
-            if progress is not None:
-                progress(done - 1)
-            if status:
-                break
-        step = k0 + done - 1
-        loop.set_loop_state(LoopState(cstate[: len(start.controller)], u, w[:n_int], step))
-        if recorder is not None:
-            recorder.flush()
+                recorder.flush()
         if status:
-            raise DivergenceError.in_step(float(out_t[rows - 1]), step, plant.last_warning())
+            raise DivergenceError.in_step(float(out_t[rows - 1]), next_k, plant.last_warning())
         return LoopResult(steps=done - 1, time=float(d.time))
 
 

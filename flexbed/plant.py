@@ -238,11 +238,19 @@ class Plant:
         """Recompute every derived quantity at the current state (callback must be installed)."""
         mujoco.mj_forward(self.model, self.data)
 
+    def refresh(self) -> None:
+        """Recompute position/velocity stages, sensors and passive forces at the current state
+        (``mj_step1``), as :meth:`step` expects. The loops call it at the start of every run,
+        so that a state edited between runs is stepped correctly; on an unchanged state it
+        reproduces the same bits."""
+        mujoco.mj_step1(self.model, self.data)
+
     def step(self) -> None:
         """One accepted step from t to t + dt with the current ``ctrl`` (see module doc).
 
-        Requires :meth:`forward` (or a previous :meth:`step`) at the current state, and the
-        callback installed. Raises :class:`DivergenceError` on NaN/Inf or an unstable state.
+        Requires :meth:`forward`, :meth:`refresh` or a previous :meth:`step` at the current
+        state (the RK4 path reuses their position/velocity stages), and the callback installed.
+        Raises :class:`DivergenceError` on NaN/Inf or an unstable state.
         """
         m, d = self.model, self.data
         t0 = d.time

@@ -258,11 +258,11 @@ def evaluate(
     scenario, params = resolve(name, overrides, duration)
     setup = scenario.build(params, seed)
     loop, plant = setup.loop, setup.plant
+    active = active_loop(loop, backend)  # an unsupported part is bad input, raised
     n_steps = max(1, round(setup.duration / plant.model.opt.timestep))
     recorder = loop.new_recorder()
     status, error = "ok", None
     try:
-        active = active_loop(loop, backend)
         with active.callback_installed():
             active.start()
             active.run(n_steps, recorder)

@@ -216,6 +216,7 @@ class ClosedLoop:
             raise RuntimeError("ClosedLoop.run before ClosedLoop.start")
         plant, ctl = self.plant, self.controller
         d = plant.data
+        plant.refresh()
         sensordata, ctrl, gather, act = d.sensordata, d.ctrl, self._gather, self._act
         tau_idx = self._tau_idx
         mem_n = plant.memory_size

@@ -134,22 +134,26 @@ class TraceWriter:
         if path is not None:
             primary.save(Path(path), default_blueprint=blueprint)
         viewer = viewer or Viewer()
-        live = None
-        sinks: list[Any] = []
+        live, live_error = None, None
         if viewer.spawn or viewer.connect or viewer.serve:
-            live = rr.RecordingStream(
-                APPLICATION_ID, recording_id=primary.get_recording_id(), send_properties=False
-            )
-        if viewer.spawn:
-            live.spawn(connect=False)
-            sinks.append(rr.GrpcSink())
-        if viewer.connect:
-            sinks.append(rr.GrpcSink(viewer.connect))
-        if viewer.serve:
-            sinks.append(rr.GrpcServerSink())
-        if live is not None:
-            live.set_sinks(*sinks, default_blueprint=blueprint)
+            try:  # a viewer that cannot be reached or set up never affects the file
+                live = rr.RecordingStream(
+                    APPLICATION_ID, recording_id=primary.get_recording_id(), send_properties=False
+                )
+                sinks: list[Any] = []
+                if viewer.spawn:
+                    live.spawn(connect=False)
+                    sinks.append(rr.GrpcSink())
+                if viewer.connect:
+                    sinks.append(rr.GrpcSink(viewer.connect))
+                if viewer.serve:
+                    sinks.append(rr.GrpcServerSink())
+                live.set_sinks(*sinks, default_blueprint=blueprint)
+            except Exception as exc:
+                live, live_error = None, str(exc).splitlines()[0]
         self.rec = _Tee(primary, live)
+        if live_error:
+            self.rec.live_errors.append(live_error)
         self.rec.log(
             "run/metadata",
             rr.TextDocument(

@@ -84,3 +84,29 @@ def test_compiled_divergence_is_reported_like_the_python_one():
             loop.run(100, rec)
         results.append((info.value.step, len(rec.trajectory())))
     assert results[0] == results[1]
+
+
+def test_compiled_loop_state_survives_a_failing_sink():
+    """An exception between chunks leaves the loop state where the plant is, as in Python."""
+    ends = []
+    for compiled in (False, True):
+        scenario = get("vts.hyst_grav")
+        params = dataclasses.replace(scenario.defaults, duration=0.1)
+        setup = scenario.build(params, 0)
+        loop = compile_loop(setup.loop) if compiled else setup.loop
+        calls = []
+
+        def sink(chunk, calls=calls):
+            calls.append(1)
+            if len(calls) == 2:
+                raise RuntimeError("sink failed")
+
+        rec = setup.loop.new_recorder(chunk_size=100, sink=sink)
+        with pytest.raises(RuntimeError, match="sink failed"), loop.callback_installed():
+            loop.start()
+            loop.run(1000, rec)
+        state = setup.loop.loop_state()
+        steps_taken = round(setup.plant.data.time / params.dt)
+        ends.append((state.step, steps_taken))
+    assert ends[1][0] == ends[1][1]  # compiled: the loop index matches the plant
+    assert ends[0][0] == ends[0][1]

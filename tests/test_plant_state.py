@@ -77,12 +77,12 @@ def test_callback_is_pure_and_memory_advances_once_per_step():
         calls.clear()
         loop.run(100)
     assert len(commits) == 100
-    # Per step: 3 RK4 stages (the first reuses the forces of the mj_step1 pass) + the
-    # mj_step1 pass at t + dt.
-    assert len(calls) == 4 * 100
+    # One refresh when the run starts, then per step: 3 RK4 stages (the first reuses the
+    # forces of the mj_step1 pass) + the mj_step1 pass at t + dt.
+    assert len(calls) == 1 + 4 * 100
     # Within one step, all evaluations see the same committed memory.
     for k in range(100):
-        stages = calls[4 * k : 4 * k + 3]
+        stages = calls[1 + 4 * k : 1 + 4 * k + 3]
         for s in stages[1:]:
             np.testing.assert_array_equal(s, stages[0])
 
@@ -129,3 +129,23 @@ def test_every_model_compiles_and_runs_without_warnings(scene):
         mujoco.mj_step(model, data)
     assert all(w.number == 0 for w in data.warning), [w.number for w in data.warning]
     assert np.all(np.isfinite(data.qpos))
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "euler"])
+def test_state_edited_between_runs_is_stepped_from_the_edit(integrator):
+    """A user may change qvel between runs; the next step must start from the edited state
+    (the RK4 path reuses the position/velocity stages, so the loop refreshes them)."""
+    runs = []
+    for explicit_forward in (False, True):
+        plant = make_plant(JointPlantParams(integrator=integrator))
+        loop = ClosedLoop(plant, TORQUE)
+        with plant.callback_installed():
+            loop.start()
+            loop.run(100)
+            plant.data.qvel[0] += 1.0
+            if explicit_forward:
+                mujoco.mj_forward(plant.model, plant.data)
+            rec = loop.new_recorder()
+            loop.run(50, rec)
+        runs.append(rec.trajectory().values["plant/qpos"])
+    np.testing.assert_array_equal(runs[0], runs[1])
