@@ -187,14 +187,27 @@ def _commit_kernel(cfg, qpos, mem):
 
 
 # Process-wide pointer table read by the passive cfunc:
-# [qpos, qvel, qfrc_passive, userdata, cfg, nq, nv, nuserdata]
-_TABLE = np.zeros(8, dtype=np.int64)
+# [qpos, qvel, qfrc_passive, userdata, cfg, nq, nv, nuserdata, mjData address]
+_TABLE = np.zeros(9, dtype=np.int64)
 _TABLE_ADDR = _TABLE.ctypes.data
+
+
+@intrinsic
+def _as_int(typingctx, pointer):
+    """A ``void*`` as its integer address."""
+    sig = types.int64(pointer)
+
+    def codegen(context, builder, signature, args):
+        return builder.ptrtoint(args[0], context.get_value_type(types.int64))
+
+    return sig, codegen
 
 
 @cfunc(types.void(types.voidptr, types.voidptr))
 def _passive_cfunc(m, d):  # pragma: no cover - runs inside MuJoCo
-    t = carray(_as_ptr(_TABLE_ADDR), 8, np.int64)
+    t = carray(_as_ptr(_TABLE_ADDR), 9, np.int64)
+    if _as_int(d) != t[8]:  # another model's data: not this plant's joints
+        return
     qpos = carray(_as_ptr(t[0]), t[5], np.float64)
     qvel = carray(_as_ptr(t[1]), t[6], np.float64)
     qfrc = carray(_as_ptr(t[2]), t[6], np.float64)
@@ -457,7 +470,7 @@ class CompiledLoop:
         _TABLE[:] = [
             d.qpos.ctypes.data, d.qvel.ctypes.data, d.qfrc_passive.ctypes.data,
             d.userdata.ctypes.data, self.cfg.ctypes.data,
-            plant.model.nq, plant.model.nv, max(plant.model.nuserdata, 1),
+            plant.model.nq, plant.model.nv, max(plant.model.nuserdata, 1), d._address,
         ]  # fmt: skip
         mujoco.set_mjcb_passive(_passive_cfunc.ctypes)
         try:

@@ -110,3 +110,21 @@ def test_compiled_loop_state_survives_a_failing_sink():
         ends.append((state.step, steps_taken))
     assert ends[1][0] == ends[1][1]  # compiled: the loop index matches the plant
     assert ends[0][0] == ends[0][1]
+
+
+def test_compiled_callback_leaves_other_models_alone():
+    import mujoco
+
+    scenario = get("vts.hyst_grav")
+    params = dataclasses.replace(scenario.defaults, duration=0.1)
+    own, other = scenario.build(params, 0), scenario.build(params, 0)
+    loop = compile_loop(own.loop)
+    with loop.callback_installed():
+        loop.start()
+        loop.run(10)
+        for setup in (own, other):
+            setup.plant.data.qpos[1] = 0.01
+            mujoco.mj_forward(setup.plant.model, setup.plant.data)
+    assert other.plant.data.qfrc_passive[1] == 0.0
+    assert own.plant.data.qfrc_passive[1] != 0.0  # the plant's own joint is loaded
+    assert mujoco.get_mjcb_passive() is None
