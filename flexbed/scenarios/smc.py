@@ -161,6 +161,9 @@ def build_one_link(
 
 
 # ----------------------------------------------------------------------------- parameters
+_PAPER = ExtendedHysteresis()  # default parameters = the paper's reading
+
+
 @dataclass(frozen=True)
 class SMCParams:
     """Section 5 of the SMC paper; every field is a ``--set`` override.
@@ -191,14 +194,14 @@ class SMCParams:
     a: float = 3.5
     g: float = 9.81
     lever: float = 0.2
-    m_r: float = 5.0
-    m_l: float = 8.0
-    m_t: float = 0.7
-    m_b: float = 0.5
-    c_t: float = 1.0
-    c_r: float = 1.0
-    c_b: float = -1.0
-    c_l: float = -1.0
+    m_r: float = _PAPER.m_r  # the paper's characteristic (hysteresis.ExtendedHysteresis)
+    m_l: float = _PAPER.m_l
+    m_t: float = _PAPER.m_t
+    m_b: float = _PAPER.m_b
+    c_t: float = _PAPER.c_t
+    c_r: float = _PAPER.c_r
+    c_b: float = _PAPER.c_b
+    c_l: float = _PAPER.c_l
     backlash_u_max: float = 1000.0
     classic_gain: float = 1.0
     delta_a: float = 0.25
