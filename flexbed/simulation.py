@@ -27,6 +27,16 @@ def _names(model: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> list[str]:
     return [mujoco.mj_id2name(model, obj, i) or f"{obj.name[6:].lower()}{i}" for i in range(count)]
 
 
+_ROW_GROUPS = (
+    "plant/sensors",
+    "plant/qpos",
+    "plant/qvel",
+    "plant/joint_torque",
+    "controller/command",
+    "plant/body_pose",
+)
+
+
 @dataclass(frozen=True)
 class LoopState:
     """The loop's side of the state between steps: the controller's state, the command held
@@ -225,6 +235,7 @@ class ClosedLoop:
         xpos, xquat = d.xpos[1:], d.xquat[1:]
         n_bodies = plant.model.nbody - 1
         state, u, w = self._state, self._u, self._w
+        b_sens = b_qpos = b_qvel = b_tau = b_cmd = b_pose = b_mem = b_int = None
         k0 = self._k
         k = 0
         try:
@@ -234,19 +245,25 @@ class ClosedLoop:
                     u, new_state, w = ctl.step(d.time, sensordata[gather], state)
                 if recorder is not None:
                     i = recorder.row()
-                    recorder.buffer("plant/sensors")[i] = sensordata
-                    recorder.buffer("plant/qpos")[i] = d.qpos
-                    recorder.buffer("plant/qvel")[i] = d.qvel
-                    recorder.buffer("plant/joint_torque")[i] = -d.qfrc_passive[tau_idx]
-                    recorder.buffer("controller/command")[i] = u
-                    pose = recorder.buffer("plant/body_pose")[i]
+                    if i == 0 or b_sens is None:  # a new chunk: new buffers
+                        b_sens, b_qpos, b_qvel, b_tau, b_cmd, b_pose = (
+                            recorder.buffer(g) for g in _ROW_GROUPS
+                        )
+                        b_mem = recorder.buffer("hysteresis/memory") if mem_n else None
+                        b_int = recorder.buffer("controller/internals") if has_int else None
+                    b_sens[i] = sensordata
+                    b_qpos[i] = d.qpos
+                    b_qvel[i] = d.qvel
+                    b_tau[i] = -d.qfrc_passive[tau_idx]
+                    b_cmd[i] = u
+                    pose = b_pose[i]
                     pose.shape = (n_bodies, 7)
                     pose[:, :3] = xpos
                     pose[:, 3:] = xquat
                     if mem_n:
-                        recorder.buffer("hysteresis/memory")[i] = d.userdata[:mem_n]
+                        b_mem[i] = d.userdata[:mem_n]
                     if has_int:
-                        recorder.buffer("controller/internals")[i] = w
+                        b_int[i] = w
                     recorder.commit_row(d.time, k0 + k)
                 if k == n_steps:
                     break
