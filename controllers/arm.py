@@ -29,7 +29,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from hysteresis import Polynomial, require
+from hysteresis.layout import pack
 
+from . import kernels as K
 from .base import Controller, ControlStep
 from .vts import TorsionInverse, TorsionSource, VTSObserver
 
@@ -95,7 +97,16 @@ class ReferenceTable:
         return int(np.shape(self.u_ff)[1])
 
     def row(self, t: float) -> int:
-        return min(max(round(t / self.period), 0), len(self.u_ff) - 1)
+        return K.table_row(self.period, len(self.u_ff), t)
+
+    def kernel_table(self) -> np.ndarray:
+        """Rows ``n``, columns ``(u_ff, θ_r, θ̇_r, x_ff)`` of joint 0, then of joint 1, …"""
+        cols = [self.u_ff, self.theta_ref, self.theta_dot_ref, self.x_ff]
+        out = np.empty((len(self.u_ff), 4 * self.n_joints))
+        for j in range(self.n_joints):
+            for c, arr in enumerate(cols):
+                out[:, 4 * j + c] = np.asarray(arr, dtype=float)[:, j]
+        return out
 
     @classmethod
     def constant(
@@ -143,6 +154,11 @@ class ArmController(Controller):
             j0 += 4 if s.source == "encoder" else 3
         object.__setattr__(self, "_state_at", tuple(int(i) for i in starts))
         object.__setattr__(self, "_y_at", tuple(cols))
+        par = [float(len(self.joints)), float(self.table.period), float(len(self.table.u_ff))]
+        for s, iy, ix in zip(self.joints, cols, starts, strict=True):
+            par += [*pack(s), float(iy), float(ix)]
+        object.__setattr__(self, "params_vector", tuple(par))
+        object.__setattr__(self, "table_matrix", self.table.kernel_table())
 
     @property
     def sensors(self) -> tuple[str, ...]:  # type: ignore[override]
@@ -171,31 +187,7 @@ class ArmController(Controller):
         return np.concatenate(parts)
 
     def step(self, t: float, y: np.ndarray, state: np.ndarray) -> ControlStep:
-        tab = self.table
-        n = tab.row(t)
-        started = state[0] != 0.0
-        new_state = state.copy()
-        new_state[0] = 1.0
-        u = np.empty(len(self.joints))
-        w = np.empty(3 * len(self.joints))
-        for j, (s, iy, ix) in enumerate(zip(self.joints, self._y_at, self._state_at, strict=True)):
-            theta, theta_dot, u_prev = y[iy], y[iy + 1], y[iy + 2]
-            r, theta_dot_prev = state[ix], state[ix + 1]
-            if started:
-                r = s.observer.update(r, theta_dot_prev, theta_dot, u_prev)
-            inv = state[ix + 2 : ix + 2 + s.inverse.state_size]
-            x_hat, inv = s.inverse.invert(r, inv)
-            x_ff = tab.x_ff[n, j]
-            if s.source == "vts":
-                x_fb = x_hat - x_ff
-            elif s.source == "encoder":
-                x_fb = theta - y[iy + 3] - x_ff
-            else:
-                x_fb = 0.0
-            e = tab.theta_ref[n, j] - theta
-            u[j] = tab.u_ff[n, j] + s.kp * (e + x_fb) + s.kd * (tab.theta_dot_ref[n, j] - theta_dot)
-            new_state[ix] = r
-            new_state[ix + 1] = theta_dot
-            new_state[ix + 2 : ix + 2 + s.inverse.state_size] = inv
-            w[3 * j : 3 * j + 3] = (r, x_hat, e)
+        new_state = np.empty(len(state))
+        u, w = np.empty(len(self.joints)), np.empty(3 * len(self.joints))
+        K.arm_step(self.params_vector, self.table_matrix, t, y, state, new_state, u, w)
         return ControlStep(u, new_state, w)

@@ -8,7 +8,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from hysteresis import require
+from hysteresis.layout import pack
 
+from . import kernels as K
 from .base import Controller, ControlStep
 
 __all__ = ["SineTorque"]
@@ -37,16 +39,14 @@ class SineTorque(Controller):
             all(math.isfinite(a) for a in (*self.amplitudes, *self.frequencies, self.offset)),
             "SineTorque: amplitudes, frequencies and offset must be finite",
         )
+        object.__setattr__(self, "params_vector", pack(self))
 
     @property
     def actuators(self) -> tuple[str, ...]:  # type: ignore[override]
         return (self.actuator,)
 
     def torque(self, t: float) -> float:
-        return self.offset + sum(
-            a * math.sin(2.0 * math.pi * f * t)
-            for a, f in zip(self.amplitudes, self.frequencies, strict=True)
-        )
+        return K.sine_torque(self.params_vector, t)
 
     def initial_state(self, y0: np.ndarray) -> np.ndarray:
         return _EMPTY

@@ -11,7 +11,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from hysteresis import require
+from hysteresis.layout import pack
 
+from . import kernels as K
 from .base import Controller, ControlStep
 
 __all__ = ["MotorPD"]
@@ -38,11 +40,11 @@ class MotorPD(Controller):
         require(
             self.kp >= 0 and self.kd >= 0, f"MotorPD: need kp, kd >= 0, got {self.kp}, {self.kd}"
         )
+        object.__setattr__(self, "params_vector", pack(self))
 
     def initial_state(self, y0: np.ndarray) -> np.ndarray:
         return _EMPTY
 
     def step(self, t: float, y: np.ndarray, state: np.ndarray) -> ControlStep:
-        e = self.theta_ref - y[0]
-        u = self.u_ff + self.kp * e - self.kd * y[1]
+        u, e = K.motor_pd(self.params_vector, y[0], y[1])
         return ControlStep(np.array([u]), state, np.array([e]))

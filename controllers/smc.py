@@ -57,12 +57,14 @@ import itertools
 import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field, replace
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 
 from hysteresis import ExtendedHysteresis, InvalidParameterError, Segment, require
+from hysteresis.layout import choices, pack
 
+from . import kernels as K
 from .base import Controller, ControlStep
 
 __all__ = [
@@ -74,6 +76,7 @@ __all__ = [
     "LineBound",
     "OneLinkModel",
     "PhiKind",
+    "PhiTerm",
     "SlidingController",
     "Theorem31SMC",
     "phi",
@@ -91,13 +94,34 @@ M_PARAMS = ("m_t", "m_b", "m_r", "m_l")
 C_PARAMS = ("c_t", "c_b", "c_r", "c_l")
 
 
+#: The SMC paper's Section 5 design, the defaults of the controllers, the uncertainty box and
+#: the scenarios (flexbed.scenarios.smc): surface slope λ, boundary layer ε, reaching margin η,
+#: smallest Θ κ, and the relative bounds δ_a (plant a_i), δ_m (slopes), δ_c (intercepts).
+LAMBDA, EPSILON, ETA, KAPPA = 7.0, 0.05, 0.2, 1.0
+DELTA_A, DELTA_M, DELTA_C = 0.25, 0.15, 0.35
+
+
+def phi_code(kind: PhiKind) -> float:
+    """Kernel code of a φ kind (its index among :data:`PhiKind`'s choices)."""
+    return float(choices(OneLinkModel, "phi").index(kind))
+
+
 def phi(kind: PhiKind, x1: float, x2: float) -> float:
     """The paper's illegible middle term: ``x1 cos x1``, ``x2² cos x1`` or 0."""
-    if kind == "x1cos":
-        return x1 * math.cos(x1)
-    if kind == "x2sqcos":
-        return x2 * x2 * math.cos(x1)
-    return 0.0
+    return K.phi_term(phi_code(kind), x1, x2)
+
+
+@dataclass(frozen=True)
+class PhiTerm:
+    """``φ(x1, x2)`` of one kind as a callable (the plant's generalized force ``a2 φ``)."""
+
+    kind: PhiKind
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "code", phi_code(self.kind))
+
+    def __call__(self, x1: float, x2: float) -> float:
+        return K.phi_term(self.code, x1, x2)
 
 
 @dataclass(frozen=True)
@@ -112,7 +136,7 @@ class OneLinkModel:
     a2: float = 3.5
     a3: float = 9.81 * 3.5
     phi: PhiKind = "x1cos"
-    delta_a: float = 0.25
+    delta_a: float = DELTA_A
 
     def __post_init__(self) -> None:
         for name in ("a1", "a2", "a3", "delta_a"):
@@ -125,14 +149,11 @@ class OneLinkModel:
             self.phi in ("x1cos", "x2sqcos", "none"),
             f"OneLinkModel: phi must be x1cos, x2sqcos or none, got {self.phi!r}",
         )
+        object.__setattr__(self, "params_vector", pack(self))
 
     def drift(self, x1: float, x2: float) -> tuple[float, float]:
         """Nominal ``ẋ2`` without input, and the bound ``ρ`` on its deviation."""
-        p = phi(self.phi, x1, x2)
-        sn = math.sin(x1)
-        h = -self.a1 * x2 + self.a2 * p - self.a3 * sn
-        rho = self.delta_a * (self.a1 * abs(x2) + self.a2 * abs(p) + self.a3 * abs(sn))
-        return h, rho
+        return K.one_link_drift(self.params_vector, 0, x1, x2)
 
 
 @dataclass(frozen=True)
@@ -155,19 +176,18 @@ class LineBound:
         """A line whose slope may vanish cannot carry a robust margin."""
         return self.m - self.rho_m > 0.0
 
+    @property
+    def form_code(self) -> float:
+        return K.FORM_U if self.form == "u" else K.FORM_V
+
     def v_e(self, u: float) -> float:
         """Nominal input delivering ``u`` (the equivalent control for ``u = −w/r``)."""
-        if self.form == "u":
-            return (u - self.c) / self.m
-        return self.c + u / self.m
+        return K.line_v_e(self.form_code, self.m, self.c, u)
 
     def margin(self, v_e: float, rho: float, r: float = 1.0) -> float:
         """``f`` such that ``v_e ± Θ f`` (Θ ≥ 1) gives ``±(r u + w) ≥ rho`` for every line
         within the bounds."""
-        den = r * (self.m - self.rho_m)
-        if self.form == "u":
-            return (rho + r * self.rho_c + r * self.rho_m * abs(v_e)) / den
-        return self.rho_c + (rho + r * self.rho_m * abs(v_e - self.c)) / den
+        return K.line_margin(self.form_code, self.m, self.c, self.rho_m, self.rho_c, v_e, rho, r)
 
 
 @dataclass(frozen=True)
@@ -187,8 +207,8 @@ class HysteresisBounds:
     """
 
     nominal: ExtendedHysteresis = field(default_factory=ExtendedHysteresis)
-    delta_m: float = 0.15
-    delta_c: float = 0.35
+    delta_m: float = DELTA_M
+    delta_c: float = DELTA_C
     outer: Outer = "tied"
     structure: Literal["extended", "backlash"] = "extended"
 
@@ -208,14 +228,17 @@ class HysteresisBounds:
         )
         if self.structure == "backlash":
             require(
-                h.m_t == h.m_b == 0 and h.m_l == h.m_r == h.m_s == h.m_i and h.c_b == -h.c_t,
+                h.m_t == h.m_b == 0
+                and h.m_l == h.m_r == h.slope_s == h.slope_i
+                and h.c_b == -h.c_t,
                 f"{name}: structure='backlash' needs a backlash nominal (m_t = m_b = 0, one "
                 "slope, c_b = −c_t)",
             )
         if self.outer == "tied":
             require(
-                h.m_s == h.m_r and h.m_i == h.m_l,
-                f"{name}: outer='tied' needs m_s = m_r and m_i = m_l, got m_s={h.m_s}, m_i={h.m_i}",
+                h.slope_s == h.m_r and h.slope_i == h.m_l,
+                f"{name}: outer='tied' needs m_s = m_r and m_i = m_l, got m_s={h.slope_s}, "
+                f"m_i={h.slope_i}",
             )
         vs = []
         try:
@@ -227,11 +250,11 @@ class HysteresisBounds:
                 f"contains parameter sets that are not a hysteresis quadrilateral: {exc}"
             ) from None
         corners = np.array([[p.corners[f"P{k}"][0] for k in (1, 2, 3, 4)] for p in vs])
-        nu_s = np.array([p.corners["P3"][0] - p.corners["P3"][1] / p.m_s for p in vs])
-        nu_i = np.array([p.corners["P4"][0] - p.corners["P4"][1] / p.m_i for p in vs])
-        nom_nu_s = h.corners["P3"][0] - h.corners["P3"][1] / h.m_s
-        nom_nu_i = h.corners["P4"][0] - h.corners["P4"][1] / h.m_i
-        slopes = {k: np.array([getattr(p, k) for p in vs]) for k in (*M_PARAMS, "m_s", "m_i")}
+        nu_s = np.array([p.corners["P3"][0] - p.corners["P3"][1] / p.slope_s for p in vs])
+        nu_i = np.array([p.corners["P4"][0] - p.corners["P4"][1] / p.slope_i for p in vs])
+        nom_nu_s = h.corners["P3"][0] - h.corners["P3"][1] / h.slope_s
+        nom_nu_i = h.corners["P4"][0] - h.corners["P4"][1] / h.slope_i
+        slopes = {k: np.array([_slope(p, k) for p in vs]) for k in (*M_PARAMS, "m_s", "m_i")}
         dm, dc = self.delta_m, self.delta_c
         lines = {
             Segment.TOP: LineBound(Segment.TOP, "u", h.m_t, h.c_t, dm * h.m_t, dc * abs(h.c_t)),
@@ -243,17 +266,17 @@ class HysteresisBounds:
             Segment.OUTER_S: LineBound(
                 Segment.OUTER_S,
                 "v",
-                h.m_s,
+                h.slope_s,
                 nom_nu_s,
-                float(np.max(np.abs(slopes["m_s"] - h.m_s))),
+                float(np.max(np.abs(slopes["m_s"] - h.slope_s))),
                 float(np.max(np.abs(nu_s - nom_nu_s))),
             ),
             Segment.OUTER_I: LineBound(
                 Segment.OUTER_I,
                 "v",
-                h.m_i,
+                h.slope_i,
                 nom_nu_i,
-                float(np.max(np.abs(slopes["m_i"] - h.m_i))),
+                float(np.max(np.abs(slopes["m_i"] - h.slope_i))),
                 float(np.max(np.abs(nu_i - nom_nu_i))),
             ),
         }
@@ -300,7 +323,7 @@ class HysteresisBounds:
                 1 - d - 1e-12 <= fac <= 1 + d + 1e-12,
                 f"perturb: factor {key}={fac} outside [1 − {d}, 1 + {d}]",
             )
-            changes[key] = getattr(h, key) * fac
+            changes[key] = _slope(h, key) * fac
         if self.structure == "backlash":
             return ExtendedHysteresis.backlash(
                 changes.get("m_r", h.m_r), changes.get("c_r", h.c_r), changes.get("c_l", h.c_l),
@@ -380,6 +403,15 @@ class HysteresisBounds:
         return out
 
 
+def _slope(h: ExtendedHysteresis, key: str) -> float:
+    """Parameter ``key`` of ``h``, with the outer slopes in effect for ``m_s``, ``m_i``."""
+    if key == "m_s":
+        return h.slope_s
+    if key == "m_i":
+        return h.slope_i
+    return float(getattr(h, key))
+
+
 # ----------------------------------------------------------------------------- controllers
 INTERNALS = (
     "s",
@@ -401,8 +433,7 @@ INTERNALS = (
 Choice = tuple[float, int, float, float, float]
 
 
-def _sat(z: float) -> float:
-    return -1.0 if z < -1.0 else (1.0 if z > 1.0 else z)
+_NO_LINES: tuple[tuple[float, ...], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -410,18 +441,23 @@ class SlidingController(Controller):
     """Common frame: surface ``s = x2 + λ x1``, the two one-sided laws, the boundary layer.
 
     Reads ``angle`` (x1) and ``velocity`` (x2), writes ``actuator`` (the command v).
-    ``eta`` is the reaching margin added to ρ; ``kappa ≥ 1`` the smallest Θ.
+    ``eta`` is the reaching margin added to ρ; ``kappa ≥ 1`` the smallest Θ. The maths is in
+    :func:`controllers.kernels.smc_step`; subclasses choose the one-sided law (``kernel_kind``)
+    and, for Theorem 3.1, the line tables it searches.
     """
 
     model: OneLinkModel = field(default_factory=OneLinkModel)
-    lam: float = 7.0
-    epsilon: float = 0.05
-    eta: float = 0.2
-    kappa: float = 1.0
+    lam: float = LAMBDA
+    epsilon: float = EPSILON
+    eta: float = ETA
+    kappa: float = KAPPA
 
     sensors = ("angle", "velocity")
     actuators = ("actuator",)
     internal_names = INTERNALS
+    kernel_kind: ClassVar[int] = -1
+    #: Fields that reach the kernel through the line tables instead of the parameter vector.
+    table_fields: ClassVar[tuple[str, ...]] = ()
 
     def __post_init__(self) -> None:
         name = type(self).__name__
@@ -437,71 +473,57 @@ class SlidingController(Controller):
             math.isfinite(self.kappa) and self.kappa >= 1,
             f"{name}: need kappa >= 1, got {self.kappa}",
         )
+        object.__setattr__(self, "params_vector", pack(self, skip=self.table_fields))
+        object.__setattr__(self, "rise_table", _NO_LINES)
+        object.__setattr__(self, "fall_table", _NO_LINES)
 
     def surface(self, x1: float, x2: float) -> tuple[float, float, float, float]:
         """``s``, ``w``, ``r`` and ``ρ̄ = ρ + η`` at the state."""
-        h, rho = self.model.drift(x1, x2)
-        return x2 + self.lam * x1, self.lam * x2 + h, 1.0, rho + self.eta
+        return K.sliding_surface(self.params_vector, x1, x2)
+
+    def _side(self, rise: bool, w: float, r: float, rho: float) -> Choice:
+        tab = self.rise_table if rise else self.fall_table
+        kind, par = self.kernel_kind, self.params_vector
+        v, seg, theta, ve, f = K.smc_side(kind, par, tab, rise, w, r, rho)
+        if math.isnan(v):  # pragma: no cover - the outer half-lines are always admissible
+            raise InvalidParameterError("no admissible segment: the outer slopes must exceed rho_m")
+        return (v, int(seg), theta, ve, f)
 
     def rise(self, w: float, r: float, rho: float) -> Choice:
         """Command for ``s < 0`` (needs ``r u + w ≥ ρ̄``)."""
-        raise NotImplementedError
+        return self._side(True, w, r, rho)
 
     def fall(self, w: float, r: float, rho: float) -> Choice:
         """Command for ``s > 0`` (needs ``r u + w ≤ −ρ̄``)."""
-        raise NotImplementedError
+        return self._side(False, w, r, rho)
 
     def initial_state(self, y0: np.ndarray) -> np.ndarray:
         return _EMPTY
 
     def step(self, t: float, y: np.ndarray, state: np.ndarray) -> ControlStep:
-        x1, x2 = float(y[0]), float(y[1])
-        s, w, r, rho = self.surface(x1, x2)
-        sigma = _sat(s / self.epsilon) if self.epsilon > 0 else float(np.sign(s))
-        up, down = self.rise(w, r, rho), self.fall(w, r, rho)
-        v = 0.5 * (1.0 - sigma) * up[0] + 0.5 * (1.0 + sigma) * down[0]
-        aim = up if s < 0 else down
-        w_out = np.array(
-            [s, w, rho, sigma, v, up[0], down[0], up[1], down[1], aim[1], aim[2], aim[3], aim[4]]
-        )
+        w_out = np.empty(K.N_SMC_INTERNALS)
+        v = K.smc_step(
+            self.kernel_kind, self.params_vector, self.rise_table, self.fall_table,
+            float(y[0]), float(y[1]), w_out,
+        )  # fmt: skip
         return ControlStep(np.array([v]), state, w_out)
 
 
-def _choose(
+def line_table(
     bounds: HysteresisBounds,
     segments: tuple[Segment, ...],
     domains: Mapping[Segment, tuple[float, float]],
-    side: Literal["rise", "fall"],
-    w: float,
-    r: float,
-    rho: float,
-    kappa: float,
-) -> Choice:
-    """Θ rule over ``segments`` (see module doc): smallest (rise) / largest (fall) admissible v."""
-    best: Choice | None = None
-    u_eq = -w / r
+) -> tuple[tuple[float, ...], ...]:
+    """The usable lines of ``segments`` in order, as kernel rows (``K.LINE_ROW``)."""
+    rows = []
     for seg in segments:
         ln = bounds.line(seg)
-        if not ln.usable:
-            continue
-        lo, hi = domains[seg]
-        ve = ln.v_e(u_eq)
-        f = ln.margin(ve, rho, r)
-        if side == "rise":
-            theta = kappa if lo == -_INF else max(kappa, (lo - ve) / f)
-            v = ve + theta * f
-            ok = v <= hi + 1e-12 * max(1.0, abs(hi))
-            better = best is None or v < best[0]
-        else:
-            theta = kappa if hi == _INF else max(kappa, (ve - hi) / f)
-            v = ve - theta * f
-            ok = v >= lo - 1e-12 * max(1.0, abs(lo))
-            better = best is None or v > best[0]
-        if ok and better:
-            best = (v, int(seg), theta, ve, f)
-    if best is None:  # pragma: no cover - the outer half-lines are always admissible
-        raise InvalidParameterError("no admissible segment: the outer slopes must exceed rho_m")
-    return best
+        if ln.usable:
+            lo, hi = domains[seg]
+            rows.append(
+                (float(seg), ln.form_code, ln.m, ln.c, ln.rho_m, ln.rho_c, float(lo), float(hi))
+            )
+    return tuple(rows)
 
 
 @dataclass(frozen=True)
@@ -514,6 +536,8 @@ class Theorem31SMC(SlidingController):
 
     _RISE = (Segment.OUTER_I, Segment.BOTTOM, Segment.RIGHT, Segment.OUTER_S)
     _FALL = (Segment.OUTER_S, Segment.TOP, Segment.LEFT, Segment.OUTER_I)
+    kernel_kind: ClassVar[int] = K.SMC_THEOREM
+    table_fields: ClassVar[tuple[str, ...]] = ("bounds", "domain")
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -526,14 +550,11 @@ class Theorem31SMC(SlidingController):
                 self.bounds.line(seg).usable,
                 f"{type(self).__name__}: outer slope {seg.name} may vanish within its bounds",
             )
-        object.__setattr__(self, "_dom_rise", self.bounds.domains(self.domain, "rise"))
-        object.__setattr__(self, "_dom_fall", self.bounds.domains(self.domain, "fall"))
-
-    def rise(self, w: float, r: float, rho: float) -> Choice:
-        return _choose(self.bounds, self._RISE, self._dom_rise, "rise", w, r, rho, self.kappa)
-
-    def fall(self, w: float, r: float, rho: float) -> Choice:
-        return _choose(self.bounds, self._FALL, self._dom_fall, "fall", w, r, rho, self.kappa)
+        b = self.bounds
+        rise = line_table(b, self._RISE, b.domains(self.domain, "rise"))
+        fall = line_table(b, self._FALL, b.domains(self.domain, "fall"))
+        object.__setattr__(self, "rise_table", rise)
+        object.__setattr__(self, "fall_table", fall)
 
 
 @dataclass(frozen=True)
@@ -550,18 +571,11 @@ class ClassicSMC(SlidingController):
     ``v = (−w − κ ρ̄ sat(s/ε)) / (r gain)``."""
 
     gain: float = 1.0
+    kernel_kind: ClassVar[int] = K.SMC_CLASSIC
 
     def __post_init__(self) -> None:
         super().__post_init__()
         require(math.isfinite(self.gain) and self.gain > 0, "ClassicSMC: need gain > 0")
-
-    def rise(self, w: float, r: float, rho: float) -> Choice:
-        k = r * self.gain
-        return ((-w + self.kappa * rho) / k, NO_SEGMENT, self.kappa, -w / k, rho / k)
-
-    def fall(self, w: float, r: float, rho: float) -> Choice:
-        k = r * self.gain
-        return ((-w - self.kappa * rho) / k, NO_SEGMENT, self.kappa, -w / k, rho / k)
 
 
 @dataclass(frozen=True)
@@ -581,6 +595,7 @@ class BacklashSMC(SlidingController):
     rho_m: float = 0.75
     rho_cr: float = 0.35
     rho_cl: float = 0.35
+    kernel_kind: ClassVar[int] = K.SMC_BACKLASH
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -589,20 +604,6 @@ class BacklashSMC(SlidingController):
             f"BacklashSMC: need slope > rho_m >= 0 and rho_c >= 0, got slope={self.slope}, "
             f"rho_m={self.rho_m}",
         )
-
-    def _f(self, rho_c: float, w: float, r: float, rho: float) -> float:
-        m = self.slope
-        return rho_c + (rho + r * self.rho_m * abs(w / (r * m))) / (r * (m - self.rho_m))
-
-    def rise(self, w: float, r: float, rho: float) -> Choice:
-        ve = self.c_r - w / (r * self.slope)
-        f = self._f(self.rho_cr, w, r, rho)
-        return (ve + self.kappa * f, int(Segment.RIGHT), self.kappa, ve, f)
-
-    def fall(self, w: float, r: float, rho: float) -> Choice:
-        ve = self.c_l - w / (r * self.slope)
-        f = self._f(self.rho_cl, w, r, rho)
-        return (ve - self.kappa * f, int(Segment.LEFT), self.kappa, ve, f)
 
 
 @dataclass(frozen=True)
@@ -624,6 +625,7 @@ class DeadZoneSMC(SlidingController):
     rho_ml: float = 1.2
     rho_cr: float = 0.35
     rho_cl: float = 0.35
+    kernel_kind: ClassVar[int] = K.SMC_DEADZONE
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -631,26 +633,3 @@ class DeadZoneSMC(SlidingController):
             self.m_r > self.rho_mr >= 0 and self.m_l > self.rho_ml >= 0,
             "DeadZoneSMC: need m_k > rho_mk >= 0",
         )
-
-    @staticmethod
-    def _branch(m: float, c: float, rho_m: float, rho_c: float, w: float, r: float, rho: float):
-        ve = c - w / (r * m)
-        return ve, rho_c + (rho + r * rho_m * abs(ve - c)) / (r * (m - rho_m))
-
-    def rise(self, w: float, r: float, rho: float) -> Choice:
-        k = self.kappa
-        ve_l, f_l = self._branch(self.m_l, self.c_l, self.rho_ml, self.rho_cl, w, r, rho)
-        if ve_l + k * f_l <= self.c_l - self.rho_cl:
-            return (ve_l + k * f_l, int(Segment.OUTER_I), k, ve_l, f_l)
-        ve, f = self._branch(self.m_r, self.c_r, self.rho_mr, self.rho_cr, w, r, rho)
-        theta = max(k, (self.c_r + self.rho_cr - ve) / f)
-        return (ve + theta * f, int(Segment.OUTER_S), theta, ve, f)
-
-    def fall(self, w: float, r: float, rho: float) -> Choice:
-        k = self.kappa
-        ve_r, f_r = self._branch(self.m_r, self.c_r, self.rho_mr, self.rho_cr, w, r, rho)
-        if ve_r - k * f_r >= self.c_r + self.rho_cr:
-            return (ve_r - k * f_r, int(Segment.OUTER_S), k, ve_r, f_r)
-        ve, f = self._branch(self.m_l, self.c_l, self.rho_ml, self.rho_cl, w, r, rho)
-        theta = max(k, (ve - self.c_l + self.rho_cl) / f)
-        return (ve - theta * f, int(Segment.OUTER_I), theta, ve, f)

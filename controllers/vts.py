@@ -30,15 +30,15 @@ so ``vts`` cannot see it.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
 from hysteresis import Polynomial, require
-from hysteresis.elementary import cubic_inverse
+from hysteresis.layout import pack
 
+from . import kernels as K
 from .base import Controller, ControlStep
 
 __all__ = ["TorsionInverse", "VTSController", "VTSObserver"]
@@ -65,6 +65,7 @@ class TorsionInverse:
         require(self.c >= 0, f"TorsionInverse: need c >= 0, got c={self.c}")
         require(self.k_stick > 0, f"TorsionInverse: need k_stick > 0, got {self.k_stick}")
         require(self.kind in ("memoryless", "hysteretic"), f"unknown inverse kind {self.kind!r}")
+        object.__setattr__(self, "params_vector", pack(self))
 
     @property
     def state_size(self) -> int:
@@ -75,16 +76,9 @@ class TorsionInverse:
 
     def invert(self, r: float, state: np.ndarray) -> tuple[float, np.ndarray]:
         """``(x̃, new state)`` with ``h(x̃; state) = r``."""
-        if self.kind == "memoryless" or self.c == 0.0:
-            return cubic_inverse(self.k, self.p, r), state
-        x_prev, f_prev = float(state[0]), float(state[1])
-        # Elastic branch: (k + k_s) x + p x³ = r − F⁻ + k_s x⁻.
-        x = cubic_inverse(self.k + self.k_stick, self.p, r - f_prev + self.k_stick * x_prev)
-        f = f_prev + self.k_stick * (x - x_prev)
-        if abs(f) > self.c:  # sliding branch: k x + p x³ = r ∓ c
-            f = math.copysign(self.c, f)
-            x = cubic_inverse(self.k, self.p, r - f)
-        return x, np.array([x, f])
+        out = np.array(state, dtype=float)
+        x = K.torsion_invert(self.params_vector, 0, r, out, 0)
+        return x, out
 
 
 @dataclass(frozen=True)
@@ -101,6 +95,7 @@ class VTSObserver:
         require(self.L > 0, f"VTSObserver: need gain L > 0, got L={self.L}")
         require(self.T > 0, f"VTSObserver: need period T > 0, got T={self.T}")
         require(self.B >= 0, f"VTSObserver: need B >= 0, got B={self.B}")
+        object.__setattr__(self, "params_vector", pack(self))
 
     def friction(self, theta_dot: float) -> float:
         """Motor friction model f(θ̇) = B θ̇."""
@@ -108,11 +103,7 @@ class VTSObserver:
 
     def update(self, r: float, theta_dot_prev: float, theta_dot: float, u_prev: float) -> float:
         """r_n from r_{n−1}, the motor velocity at both ends and the torque held between."""
-        a = math.exp(-self.L * self.T)
-        tau_mean = (
-            u_prev - self.friction(theta_dot_prev) - self.J * (theta_dot - theta_dot_prev) / self.T
-        )
-        return a * r + (1.0 - a) * tau_mean
+        return K.vts_observe(self.params_vector, 0, r, theta_dot_prev, theta_dot, u_prev)
 
 
 @dataclass(frozen=True)
@@ -139,6 +130,7 @@ class VTSController(Controller):
             self.source in ("none", "vts", "encoder"),
             f"unknown torsion feedback {self.source!r}; choose none, vts or encoder",
         )
+        object.__setattr__(self, "params_vector", pack(self))
 
     @property
     def sensors(self) -> tuple[str, ...]:  # type: ignore[override]
@@ -149,20 +141,7 @@ class VTSController(Controller):
         return np.concatenate([[0.0, y0[1], 0.0], self.inverse.initial_state()])
 
     def step(self, t: float, y: np.ndarray, state: np.ndarray) -> ControlStep:
-        theta, theta_dot, u_prev = float(y[0]), float(y[1]), float(y[2])
-        r, theta_dot_prev, started = float(state[0]), float(state[1]), state[2]
-        if started:
-            r = self.observer.update(r, theta_dot_prev, theta_dot, u_prev)
-        x_hat, inv_state = self.inverse.invert(r, state[3:])
-        if self.source == "encoder":
-            x_fb = theta - float(y[3])
-        elif self.source == "vts":
-            x_fb = x_hat
-        else:
-            x_fb = 0.0
-        e = self.theta_ref - theta
-        u = self.u_ff + self.kp * (e + x_fb) - self.kd * theta_dot
-        new_state = np.empty(3 + len(inv_state))
-        new_state[0], new_state[1], new_state[2] = r, theta_dot, 1.0
-        new_state[3:] = inv_state
-        return ControlStep(np.array([u]), new_state, np.array([r, x_hat, e]))
+        new_state = np.empty(len(state))
+        u, w = np.empty(1), np.empty(3)
+        K.vts_step(self.params_vector, y, state, new_state, u, w)
+        return ControlStep(u, new_state, w)

@@ -15,7 +15,13 @@ import mujoco
 from hysteresis import require
 from mjcf import model_path
 
-__all__ = ["INTEGRATORS", "FlexibleJointParams", "Integrator", "build_flexible_joint"]
+__all__ = [
+    "INTEGRATORS",
+    "FlexibleJointParams",
+    "Integrator",
+    "build_flexible_joint",
+    "build_one_link",
+]
 
 Integrator = Literal["euler", "implicit", "implicitfast", "rk4"]
 INTEGRATORS: dict[str, mujoco.mjtIntegrator] = {
@@ -74,3 +80,29 @@ def flexible_joint_spec(params: FlexibleJointParams) -> mujoco.MjSpec:
 def build_flexible_joint(params: FlexibleJointParams) -> mujoco.MjModel:
     """Compiled single flexible-joint model for ``params``."""
     return flexible_joint_spec(params).compile()
+
+
+def build_one_link(
+    a1: float, a3: float, g: float, lever: float, dt: float, integrator: Integrator
+) -> mujoco.MjModel:
+    """``mjcf/one_link`` with damping ``a1`` and a point-mass lever ``M g l = a3`` at
+    ``l = lever`` below the axis, body inertia ``1 − M l²`` (total inertia exactly 1)."""
+    mass = a3 / (g * lever)
+    inertia = 1.0 - mass * lever**2
+    require(
+        inertia > 0,
+        f"one_link: lever l={lever} m too long for a3={a3:.6g} (needs M l² = a3 l/g < 1)",
+    )
+    spec = mujoco.MjSpec.from_file(str(model_path("one_link")))
+    body = spec.body("link")
+    body.mass = mass
+    body.ipos = [0.0, 0.0, -lever]
+    body.inertia = [inertia] * 3
+    spec.joint("hinge").damping[0] = a1
+    spec.geom("rod").fromto = [0.0, 0.0, 0.0, 0.0, 0.0, -lever]
+    spec.geom("bob").pos = [0.0, 0.0, -lever]
+    spec.site("tip").pos = [0.0, 0.0, -lever]
+    spec.option.gravity = [0.0, 0.0, -g]
+    spec.option.timestep = dt
+    spec.option.integrator = INTEGRATORS[integrator]
+    return spec.compile()

@@ -20,11 +20,15 @@ uses ``mj_forwardSkip(mjSTAGE_VEL)``, ``mj_checkAcc``, ``mj_RungeKutta`` (``mj_s
 the position/velocity stages ``mj_step1`` already computed) then ``mj_step1``.
 Acceleration-stage sensors (``actuatorfrc``) then hold the value applied over the last
 interval.
+
+Model terms without a physical element in MJCF enter as :class:`GeneralizedForce`: added to
+``qfrc_passive`` in the same pure callback, so every integrator stage sees them at its own
+trial state (RK4 evaluates them four times a step).
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass
 
@@ -36,7 +40,7 @@ from hysteresis import HysteresisOperator, JointTorqueLaw
 from .callbacks import captured_warnings, installed_act_bias, installed_passive
 from .errors import DivergenceError, InvalidParameterError
 
-__all__ = ["CompliantJoint", "HystereticActuator", "Plant"]
+__all__ = ["CompliantJoint", "ForcedPlant", "GeneralizedForce", "HystereticActuator", "Plant"]
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 _BAD_WARNINGS = (
@@ -68,6 +72,15 @@ class HystereticActuator:
 
 
 @dataclass(frozen=True)
+class GeneralizedForce:
+    """A generalized force ``gain · fn(q, q̇)`` on hinge ``joint`` (pure in the state)."""
+
+    joint: str
+    gain: float
+    fn: Callable[[float, float], float]
+
+
+@dataclass(frozen=True)
 class _BoundActuator:
     aid: int
     mem: slice
@@ -93,9 +106,18 @@ class Plant:
     def __init__(
         self,
         model: mujoco.MjModel,
-        joints: Sequence[CompliantJoint],
+        joints: Sequence[CompliantJoint] = (),
         actuators: Sequence[HystereticActuator] = (),
+        forces: Sequence[GeneralizedForce] = (),
     ) -> None:
+        bound_forces = []
+        for gf in forces:
+            jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, gf.joint)
+            if jid < 0 or model.jnt_type[jid] != mujoco.mjtJoint.mjJNT_HINGE:
+                raise InvalidParameterError(f"generalized force on '{gf.joint}': no such hinge")
+            bound_forces.append(
+                (int(model.jnt_qposadr[jid]), int(model.jnt_dofadr[jid]), gf.gain, gf.fn)
+            )
         bound, start = [], 0
         for cj in joints:
             jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, cj.joint)
@@ -142,6 +164,8 @@ class Plant:
         self.data = mujoco.MjData(model)
         self.joints = tuple(joints)
         self.actuators = tuple(actuators)
+        self.forces = tuple(forces)
+        self._forces = tuple(bound_forces)
         self._bound = tuple(bound)
         self._bound_act = {b.aid: b for b in bound_act}
         self.memory_size = start
@@ -166,6 +190,8 @@ class Plant:
         qpos, qvel, qfrc = self._qpos, self._qvel, self._qfrc
         for qadr, dadr, memory, torque, _ in self._hot:
             qfrc[dadr] -= torque(qpos[qadr], qvel[dadr], memory)
+        for qadr, dadr, gain, fn in self._forces:
+            qfrc[dadr] += gain * fn(qpos[qadr], qvel[dadr])
 
     def actuator_bias(self, m: mujoco.MjModel, d: mujoco.MjData, aid: int) -> float:
         """``mjcb_act_bias`` body: delivered ``u = operator.output(ctrl, memory)`` (pure)."""
@@ -194,6 +220,14 @@ class Plant:
                 memory[:] = advance(qpos[qadr], memory)
         for a in self._bound_act.values():
             mem[a.mem] = a.op.advance(ctrl[a.aid], mem[a.mem])
+
+    def force_addresses(self) -> list[tuple[int, int]]:
+        """Per generalized force: its hinge's qpos and dof address."""
+        return [(qadr, dadr) for qadr, dadr, _, _ in self._forces]
+
+    def actuator_addresses(self) -> list[tuple[int, slice]]:
+        """Per hysteretic actuator: its id and memory slice in userdata."""
+        return [(b.aid, b.mem) for b in self._bound_act.values()]
 
     def joint_addresses(self) -> list[tuple[int, int, slice]]:
         """Per compliant joint: its qpos address, dof address and memory slice in userdata."""
@@ -282,3 +316,7 @@ class Plant:
         mujoco.mj_setState(self.model, self.data, state, _STATE)
         self.clear_warnings()
         mujoco.mj_forward(self.model, self.data)
+
+
+#: A plant with generalized forces (kept as a name: every :class:`Plant` takes ``forces``).
+ForcedPlant = Plant

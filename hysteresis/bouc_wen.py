@@ -30,7 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import kernels as K
 from .base import HysteresisOperator, require
+from .layout import pack
 
 __all__ = ["BoucWen"]
 
@@ -65,6 +67,7 @@ class BoucWen(HysteresisOperator):
             f"{name}: need beta + gamma > 0 and beta >= |gamma| (bounded clockwise loops), "
             f"got beta={self.beta}, gamma={self.gamma}",
         )
+        object.__setattr__(self, "params_vector", pack(self))
 
     @property
     def z_max(self) -> float:
@@ -78,89 +81,10 @@ class BoucWen(HysteresisOperator):
     def initial_state(self, u0: float = 0.0) -> np.ndarray:
         return np.array([float(u0), 0.0])
 
-    # ------------------------------------------------------------------------ ζ-ODE along a step
-    def _zeta_exact(self, zeta: np.ndarray, d: np.ndarray) -> np.ndarray:
-        """Exact solution for ``n = 1`` (vectorised)."""
-        A, bg, lam = self.A, self.beta + self.gamma, self.beta - self.gamma
-        zeta, d = np.broadcast_arrays(np.asarray(zeta, float), np.asarray(d, float))
-        # distance needed to reach ζ = 0 from ζ < 0:  A − λ ζ > 0 there
-        with np.errstate(divide="ignore", invalid="ignore"):
-            if lam > 0:
-                d0 = np.log1p(-zeta * lam / A) / lam
-            else:
-                d0 = -zeta / A
-        neg = zeta < 0
-        d0 = np.where(neg, d0, 0.0)
-        stays_neg = neg & (d < d0)
-        if lam > 0:
-            z_neg = A / lam + (zeta - A / lam) * np.exp(-lam * d)
-        else:
-            z_neg = zeta + A * d
-        start = np.where(neg, 0.0, zeta)
-        rest = np.maximum(d - d0, 0.0)
-        z_inf = A / bg
-        z_pos = z_inf + (start - z_inf) * np.exp(-bg * rest)
-        return np.where(stays_neg, np.minimum(z_neg, 0.0), z_pos)
-
-    def _rhs(self, zeta: np.ndarray) -> np.ndarray:
-        return self.A - (self.beta * np.sign(zeta) + self.gamma) * np.abs(zeta) ** self.n
-
-    def _zeta_rk4(self, zeta: np.ndarray, d: np.ndarray) -> np.ndarray:
-        """RK4 with ``⌈d/max_substep⌉`` equal sub-steps per element (vectorised, masked)."""
-        zeta = np.array(zeta, dtype=float, ndmin=1)
-        d = np.array(d, dtype=float, ndmin=1)
-        m = np.maximum(np.ceil(d / self.max_substep), 1.0)
-        h = d / m
-        for j in range(int(m.max()) if m.size else 0):
-            active = j < m
-            k1 = self._rhs(zeta)
-            k2 = self._rhs(zeta + 0.5 * h * k1)
-            k3 = self._rhs(zeta + 0.5 * h * k2)
-            k4 = self._rhs(zeta + h * k3)
-            zeta = np.where(active, zeta + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4), zeta)
-        return zeta
-
-    def _z_after(self, z0: np.ndarray, du: np.ndarray) -> np.ndarray:
-        s = np.where(du >= 0, 1.0, -1.0)
-        d = np.abs(du)
-        zeta = self._zeta_exact(s * z0, d) if self.n == 1.0 else self._zeta_rk4(s * z0, d)
-        return np.where(du == 0.0, z0, s * zeta)
-
-    # ------------------------------------------------------------------------ interface
-    def _y(self, u: np.ndarray | float, z: np.ndarray | float) -> np.ndarray | float:
-        return self.ratio * self.k * u + (1.0 - self.ratio) * self.k * z
-
-    def _z_scalar(self, u: float, state: np.ndarray) -> float:
-        z0, du = float(state[1]), float(u) - float(state[0])
-        if du == 0.0:
-            return z0
-        if self.n != 1.0:
-            return float(self._z_after(np.array([z0]), np.array([du]))[0])
-        # n = 1, same formulas as _zeta_exact in scalar arithmetic
-        s = 1.0 if du > 0 else -1.0
-        zeta, d = s * z0, abs(du)
-        A, bg, lam = self.A, self.beta + self.gamma, self.beta - self.gamma
-        if zeta < 0:
-            d0 = math.log1p(-zeta * lam / A) / lam if lam > 0 else -zeta / A
-            if d < d0:
-                z_neg = A / lam + (zeta - A / lam) * math.exp(-lam * d) if lam > 0 else zeta + A * d
-                return s * min(z_neg, 0.0)
-            zeta, d = 0.0, d - d0
-        z_inf = A / bg
-        return s * (z_inf + (zeta - z_inf) * math.exp(-bg * d))
-
     def output(self, u: float, state: np.ndarray) -> float:
-        return float(self._y(u, self._z_scalar(u, state)))
+        return K.bouc_wen_output(self.params_vector, state, u)
 
     def advance(self, u: float, state: np.ndarray) -> np.ndarray:
-        return np.array([float(u), self._z_scalar(u, state)])
-
-    def output_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        states = np.asarray(states, dtype=float).reshape(len(u), 2)
-        return self._y(u, self._z_after(states[:, 1], u - states[:, 0]))
-
-    def advance_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        states = np.asarray(states, dtype=float).reshape(len(u), 2)
-        return np.column_stack([u, self._z_after(states[:, 1], u - states[:, 0])])
+        out = np.array(state, dtype=float)
+        K.bouc_wen_advance(self.params_vector, out, u)
+        return out

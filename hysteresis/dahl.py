@@ -23,7 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import kernels as K
 from .base import HysteresisOperator, require
+from .layout import pack
 
 __all__ = ["Dahl"]
 
@@ -40,6 +42,7 @@ class Dahl(HysteresisOperator):
         for key in ("sigma", "fc", "alpha"):
             value = getattr(self, key)
             require(math.isfinite(value) and value > 0, f"Dahl: need {key} > 0, got {key}={value}")
+        object.__setattr__(self, "params_vector", pack(self))
 
     @property
     def state_size(self) -> int:
@@ -48,36 +51,10 @@ class Dahl(HysteresisOperator):
     def initial_state(self, u0: float = 0.0) -> np.ndarray:
         return np.array([float(u0), 0.0])
 
-    def _w(self, w0: np.ndarray | float, d: np.ndarray | float) -> np.ndarray | float:
-        a = self.sigma / self.fc
-        if self.alpha == 1.0:
-            return w0 * np.exp(-a * d)
-        e = 1.0 - self.alpha
-        with np.errstate(divide="ignore"):
-            base = np.maximum(np.power(w0, e) - e * a * d, 0.0)
-            return np.power(base, 1.0 / e)
-
     def output(self, u: float, state: np.ndarray) -> float:
-        x0, f0 = float(state[0]), float(state[1])
-        d = u - x0
-        if d == 0.0:
-            return f0
-        s = 1.0 if d > 0 else -1.0
-        w0 = max(0.0, 1.0 - s * f0 / self.fc)
-        return s * self.fc * (1.0 - float(self._w(w0, abs(d))))
+        return K.dahl_output(self.params_vector, state, u)
 
     def advance(self, u: float, state: np.ndarray) -> np.ndarray:
-        return np.array([float(u), self.output(u, state)])
-
-    def output_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        states = np.asarray(states, dtype=float).reshape(len(u), 2)
-        d = u - states[:, 0]
-        s = np.where(d >= 0, 1.0, -1.0)
-        w0 = np.maximum(0.0, 1.0 - s * states[:, 1] / self.fc)
-        y = s * self.fc * (1.0 - self._w(w0, np.abs(d)))
-        return np.where(d == 0.0, states[:, 1], y)
-
-    def advance_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        return np.column_stack([u, self.output_batch(u, states)])
+        out = np.array(state, dtype=float)
+        K.dahl_advance(self.params_vector, out, u)
+        return out

@@ -27,22 +27,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import kernels as K
 from .base import HysteresisOperator, require
+from .kernels import cubic_inverse
+from .layout import pack
 
 __all__ = ["Play", "Polynomial", "Stop", "cubic_inverse"]
 
 _EMPTY = np.zeros(0)
-
-
-def cubic_inverse(k: float, p: float, y: float) -> float:
-    """The real root of ``p u³ + k u = y`` (``k > 0, p ≥ 0``), scalar fast path of
-    :meth:`Polynomial.inverse` (same operations, so the same bits)."""
-    if p == 0.0:
-        return y / k
-    q = y / (2.0 * p)
-    r = k / (3.0 * p)
-    a = math.cbrt(abs(q) + math.sqrt(q * q + r * r * r))
-    return 2.0 * q / (a * a + r + (r * r) / (a * a))
 
 
 @dataclass(frozen=True)
@@ -55,6 +47,7 @@ class Polynomial(HysteresisOperator):
     def __post_init__(self) -> None:
         require(math.isfinite(self.k) and self.k > 0, f"Polynomial: need k > 0, got k={self.k}")
         require(math.isfinite(self.p) and self.p >= 0, f"Polynomial: need p >= 0, got p={self.p}")
+        object.__setattr__(self, "params_vector", pack(self))
 
     @property
     def state_size(self) -> int:
@@ -64,17 +57,10 @@ class Polynomial(HysteresisOperator):
         return _EMPTY.copy()
 
     def output(self, u: float, state: np.ndarray) -> float:
-        return self.k * u + self.p * u * u * u
+        return K.polynomial_output(self.params_vector, state, u)
 
     def advance(self, u: float, state: np.ndarray) -> np.ndarray:
         return _EMPTY.copy()
-
-    def output_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        return self.k * u + self.p * u**3
-
-    def advance_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
-        return np.zeros((len(np.asarray(u)), 0))
 
     def step_knots(self, u: float, state: np.ndarray) -> np.ndarray | None:
         return _EMPTY.copy() if self.p == 0.0 else None
@@ -86,17 +72,11 @@ class Polynomial(HysteresisOperator):
         in the cancellation-free form ``u = 2q / (a² + r + r²/a²)``,
         ``a = cbrt(|q| + √(q² + r³))``.
         """
-        if isinstance(y, float):
-            return cubic_inverse(self.k, self.p, y)
+        if np.ndim(y) == 0:
+            return cubic_inverse(self.k, self.p, float(y))
         y_arr = np.asarray(y, dtype=float)
-        if self.p == 0.0:
-            result = y_arr / self.k
-        else:
-            q = y_arr / (2.0 * self.p)
-            r = self.k / (3.0 * self.p)
-            a = np.cbrt(np.abs(q) + np.sqrt(q * q + r * r * r))
-            result = 2.0 * q / (a * a + r + (r * r) / (a * a))
-        return float(result) if np.ndim(result) == 0 else result
+        flat = [cubic_inverse(self.k, self.p, float(v)) for v in y_arr.ravel()]
+        return np.array(flat).reshape(y_arr.shape)
 
 
 @dataclass(frozen=True)
@@ -118,6 +98,7 @@ class Stop(HysteresisOperator):
             math.isfinite(self.limit) and self.limit >= 0,
             f"Stop: need limit >= 0, got limit={self.limit}",
         )
+        object.__setattr__(self, "params_vector", pack(self))
 
     @property
     def state_size(self) -> int:
@@ -127,11 +108,12 @@ class Stop(HysteresisOperator):
         return np.array([u0, 0.0])
 
     def output(self, u: float, state: np.ndarray) -> float:
-        y = state[1] + self.stiffness * (u - state[0])
-        return min(self.limit, max(-self.limit, y))
+        return K.stop_output(self.params_vector, state, u)
 
     def advance(self, u: float, state: np.ndarray) -> np.ndarray:
-        return np.array([u, self.output(u, state)])
+        out = np.array(state, dtype=float)
+        K.stop_advance(self.params_vector, out, u)
+        return out
 
     def step_knots(self, u: float, state: np.ndarray) -> np.ndarray | None:
         """Where the clip engages: ``u⁻ + (±limit − y⁻)/stiffness``."""
@@ -140,14 +122,6 @@ class Stop(HysteresisOperator):
         cand = [u0 + (c - y0) / self.stiffness for c in (-self.limit, self.limit)]
         return np.array(sorted((k for k in cand if lo < k < hi), reverse=u < u0))
 
-    def output_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
-        states = np.asarray(states, dtype=float)
-        y = states[:, 1] + self.stiffness * (np.asarray(u, dtype=float) - states[:, 0])
-        return np.clip(y, -self.limit, self.limit)
-
-    def advance_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        return np.column_stack([u, self.output_batch(u, states)])
 
 
 @dataclass(frozen=True)
@@ -161,6 +135,7 @@ class Play(HysteresisOperator):
             math.isfinite(self.radius) and self.radius >= 0,
             f"Play: need radius >= 0, got radius={self.radius}",
         )
+        object.__setattr__(self, "params_vector", pack(self))
 
     @property
     def state_size(self) -> int:
@@ -170,10 +145,12 @@ class Play(HysteresisOperator):
         return np.array([u0])
 
     def output(self, u: float, state: np.ndarray) -> float:
-        return max(u - self.radius, min(u + self.radius, state[0]))
+        return K.play_output(self.params_vector, state, u)
 
     def advance(self, u: float, state: np.ndarray) -> np.ndarray:
-        return np.array([self.output(u, state)])
+        out = np.array(state, dtype=float)
+        K.play_advance(self.params_vector, out, u)
+        return out
 
     def step_knots(self, u: float, state: np.ndarray) -> np.ndarray | None:
         """Where the output starts to follow the input: ``y⁻ + r`` (rising) or ``y⁻ − r``."""
@@ -183,10 +160,3 @@ class Play(HysteresisOperator):
         if y0 - self.radius > u:
             return np.array([y0 - self.radius])
         return _EMPTY.copy()
-
-    def output_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        return np.maximum(u - self.radius, np.minimum(u + self.radius, states[:, 0]))
-
-    def advance_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
-        return self.output_batch(u, states)[:, None]

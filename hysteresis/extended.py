@@ -55,7 +55,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import kernels as K
 from .base import HysteresisOperator, require
+from .layout import pack
 
 __all__ = ["FALLING_BOUNDARY", "RISING_BOUNDARY", "ExtendedHysteresis", "Segment", "SegmentLine"]
 
@@ -117,7 +119,10 @@ class ExtendedHysteresis(HysteresisOperator):
 
     Parameters are the paper's: slopes ``m_t, m_b ≥ 0`` (top, bottom), ``m_r, m_l`` (right, left,
     each above both ``m_t`` and ``m_b``), intercepts ``c_t, c_b`` (u-intercepts) and ``c_r, c_l``
-    (v-intercepts), outer slopes ``m_s, m_i > 0`` (default ``m_r``, ``m_l``). State ``[v, u]``.
+    (v-intercepts), outer slopes ``m_s, m_i > 0``. ``m_s = None`` (the default) means "equal to
+    ``m_r``" and stays so under ``dataclasses.replace`` (``replace(h, m_r=6)`` moves ``m_s`` with
+    it); likewise ``m_i`` and ``m_l``. :attr:`slope_s`, :attr:`slope_i` are the slopes in effect.
+    State ``[v, u]``.
     """
 
     m_r: float = 5.0
@@ -132,10 +137,6 @@ class ExtendedHysteresis(HysteresisOperator):
     m_i: float | None = None
 
     def __post_init__(self) -> None:
-        if self.m_s is None:
-            object.__setattr__(self, "m_s", float(self.m_r))
-        if self.m_i is None:
-            object.__setattr__(self, "m_i", float(self.m_l))
         name = "ExtendedHysteresis"
         values = {
             "m_r": self.m_r,
@@ -146,15 +147,15 @@ class ExtendedHysteresis(HysteresisOperator):
             "c_r": self.c_r,
             "c_b": self.c_b,
             "c_l": self.c_l,
-            "m_s": self.m_s,
-            "m_i": self.m_i,
+            "m_s": self.m_r if self.m_s is None else self.m_s,
+            "m_i": self.m_l if self.m_i is None else self.m_i,
         }
         for key, value in values.items():
             require(
                 isinstance(value, (int, float)) and math.isfinite(value),
                 f"{name}: {key} must be a finite number, got {key}={value!r}",
             )
-        m_r, m_l, m_t, m_b = self.m_r, self.m_l, self.m_t, self.m_b
+        m_t, m_b = self.m_t, self.m_b
         require(
             m_t >= 0 and m_b >= 0,
             f"{name}: need top/bottom slopes m_t >= 0 and m_b >= 0, got m_t={m_t}, m_b={m_b}",
@@ -171,11 +172,11 @@ class ExtendedHysteresis(HysteresisOperator):
                 values[key] > 0,
                 f"{name}: outer slope {key} must be > 0, got {key}={values[key]}",
             )
-        c_t, c_b, c_r, c_l = self.c_t, self.c_b, self.c_r, self.c_l
-        v1 = (m_l * c_l + c_t) / (m_l - m_t)
-        v2 = (m_r * c_r + c_b) / (m_r - m_b)
-        v3 = (m_r * c_r + c_t) / (m_r - m_t)
-        v4 = (m_l * c_l + c_b) / (m_l - m_b)
+        fields = pack(self, {"m_s": values["m_s"], "m_i": values["m_i"]})
+        geometry = [0.0] * len(K.EXTENDED_DERIVED)
+        K.extended_geometry(fields, geometry)
+        derived = dict(zip(K.EXTENDED_DERIVED, geometry, strict=True))
+        v1, v2, v3, v4 = derived["v1"], derived["v2"], derived["v3"], derived["v4"]
         corners = f"v1={v1:.6g}, v2={v2:.6g}, v3={v3:.6g}, v4={v4:.6g}"
         failures = [
             msg
@@ -193,23 +194,19 @@ class ExtendedHysteresis(HysteresisOperator):
             + "; ".join(failures)
             + f"; got {corners}",
         )
-        u1, u2, u3, u4 = m_t * v1 + c_t, m_b * v2 + c_b, m_t * v3 + c_t, m_b * v4 + c_b
-        derived = {
-            "v1": v1,
-            "v2": v2,
-            "v3": v3,
-            "v4": v4,
-            "u1": u1,
-            "u2": u2,
-            "u3": u3,
-            "u4": u4,
-            "c_s": u3 - self.m_s * v3,
-            "c_i": u4 - self.m_i * v4,
-        }
-        scale = max(1.0, abs(c_t), abs(c_b), abs(u1), abs(u2), abs(u3), abs(u4))
-        derived["tol"] = 1e-9 * scale
         for key, value in derived.items():
             object.__setattr__(self, "_" + key, value)
+        object.__setattr__(self, "params_vector", (*fields, *geometry))
+
+    @property
+    def slope_s(self) -> float:
+        """Slope of the outer half-line s in effect (``m_s``, or ``m_r`` when ``m_s`` is None)."""
+        return float(self.m_r if self.m_s is None else self.m_s)
+
+    @property
+    def slope_i(self) -> float:
+        """Slope of the outer half-line i in effect (``m_i``, or ``m_l`` when ``m_i`` is None)."""
+        return float(self.m_l if self.m_i is None else self.m_i)
 
     # ----------------------------------------------------------------------------- constructors
     @classmethod
@@ -283,8 +280,8 @@ class ExtendedHysteresis(HysteresisOperator):
             Segment.BOTTOM: (self.m_b, self.c_b, self._v4, self._v2, self.m_b, self.c_b),
             Segment.RIGHT: (self.m_r, -self.m_r * self.c_r, self._v2, self._v3, self.m_r, self.c_r),
             Segment.LEFT: (self.m_l, -self.m_l * self.c_l, self._v4, self._v1, self.m_l, self.c_l),
-            Segment.OUTER_S: (self.m_s, self._c_s, self._v3, inf, self.m_s, self._c_s),
-            Segment.OUTER_I: (self.m_i, self._c_i, -inf, self._v4, self.m_i, self._c_i),
+            Segment.OUTER_S: (self.slope_s, self._c_s, self._v3, inf, self.slope_s, self._c_s),
+            Segment.OUTER_I: (self.slope_i, self._c_i, -inf, self._v4, self.slope_i, self._c_i),
         }
         if seg not in table:
             raise ValueError("ExtendedHysteresis.line: the interior is not a line")
@@ -301,20 +298,20 @@ class ExtendedHysteresis(HysteresisOperator):
         rising, largest for falling, which matters only on a flat segment)."""
         if branch == "rising":
             if u <= self._u4:
-                return self._v4 + (u - self._u4) / self.m_i
+                return self._v4 + (u - self._u4) / self.slope_i
             if u <= self._u2 and self.m_b > 0:
                 return (u - self.c_b) / self.m_b
             if u <= self._u3:
                 return self.c_r + u / self.m_r
-            return self._v3 + (u - self._u3) / self.m_s
+            return self._v3 + (u - self._u3) / self.slope_s
         if branch == "falling":
             if u >= self._u3:
-                return self._v3 + (u - self._u3) / self.m_s
+                return self._v3 + (u - self._u3) / self.slope_s
             if u >= self._u1 and self.m_t > 0:
                 return (u - self.c_t) / self.m_t
             if u >= self._u4:
                 return self.c_l + u / self.m_l
-            return self._v4 + (u - self._u4) / self.m_i
+            return self._v4 + (u - self._u4) / self.slope_i
         raise ValueError(f"boundary_inverse: branch must be 'rising' or 'falling', got {branch!r}")
 
     def inverse(self, u: float, segment: Segment) -> float:
@@ -334,15 +331,15 @@ class ExtendedHysteresis(HysteresisOperator):
         v = np.array([v_lo, self._v4, self._v2, self._v3, v_hi, self._v3, self._v1, self._v4, v_lo])
         u = np.array(
             [
-                self.m_i * v_lo + self._c_i,
+                self.slope_i * v_lo + self._c_i,
                 self._u4,
                 self._u2,
                 self._u3,
-                self.m_s * v_hi + self._c_s,
+                self.slope_s * v_hi + self._c_s,
                 self._u3,
                 self._u1,
                 self._u4,
-                self.m_i * v_lo + self._c_i,
+                self.slope_i * v_lo + self._c_i,
             ]
         )
         return v, u
@@ -359,9 +356,9 @@ class ExtendedHysteresis(HysteresisOperator):
         v, u = float(state[0]), float(state[1])
         tol = self._tol * max(1.0, abs(v)) if tol is None else tol
         if v > self._v3:
-            return abs(u - (self.m_s * v + self._c_s)) <= tol
+            return abs(u - (self.slope_s * v + self._c_s)) <= tol
         if v < self._v4:
-            return abs(u - (self.m_i * v + self._c_i)) <= tol
+            return abs(u - (self.slope_i * v + self._c_i)) <= tol
         return (
             u <= self.m_t * v + self.c_t + tol
             and u >= self.m_b * v + self.c_b - tol
@@ -377,9 +374,9 @@ class ExtendedHysteresis(HysteresisOperator):
         """
         v, u = float(state[0]), float(state[1])
         tol = self._tol * max(1.0, abs(v))
-        if v >= self._v3 - tol and abs(u - self._u3 - self.m_s * (v - self._v3)) <= tol:
+        if v >= self._v3 - tol and abs(u - self._u3 - self.slope_s * (v - self._v3)) <= tol:
             return Segment.OUTER_S
-        if v <= self._v4 + tol and abs(u - self._u4 - self.m_i * (v - self._v4)) <= tol:
+        if v <= self._v4 + tol and abs(u - self._u4 - self.slope_i * (v - self._v4)) <= tol:
             return Segment.OUTER_I
         if abs(u - self.m_r * (v - self.c_r)) <= tol * self.m_r:
             return Segment.RIGHT
@@ -415,21 +412,20 @@ class ExtendedHysteresis(HysteresisOperator):
         A's vertical extent at ``v`` (``(0, 0)`` for the default parameters)."""
         v = float(u0)
         if v >= self._v3:
-            return np.array([v, self.m_s * v + self._c_s])
+            return np.array([v, self.slope_s * v + self._c_s])
         if v <= self._v4:
-            return np.array([v, self.m_i * v + self._c_i])
+            return np.array([v, self.slope_i * v + self._c_i])
         lo = max(self.m_b * v + self.c_b, self.m_r * (v - self.c_r))
         hi = min(self.m_t * v + self.c_t, self.m_l * (v - self.c_l))
         return np.array([v, 0.5 * (lo + hi)])
 
     def output(self, u: float, state: np.ndarray) -> float:
-        v0, u0, v = float(state[0]), float(state[1]), float(u)
-        if v >= v0:
-            return self._rise(v0, u0, v)[0]
-        return self._fall(v0, u0, v)[0]
+        return K.extended_output(self.params_vector, state, u)
 
     def advance(self, u: float, state: np.ndarray) -> np.ndarray:
-        return np.array([float(u), self.output(u, state)])
+        out = np.array(state, dtype=float)
+        K.extended_advance(self.params_vector, out, u)
+        return out
 
     def step_knots(self, u: float, state: np.ndarray) -> np.ndarray:
         """Inputs strictly between the memory's input and ``u`` where the path changes segment,
@@ -443,26 +439,12 @@ class ExtendedHysteresis(HysteresisOperator):
 
     # ----------------------------------------------------------------------------- closed form
     def _rise_start(self, v0: float, u0: float) -> tuple[float, float, Segment]:
-        """``c_u`` of the m_b line from the start point in A, where it leaves A and onto which
-        boundary."""
-        if v0 < self._v4:
-            v0, u0 = self._v4, self._u4
-        c_u = u0 - self.m_b * v0
-        v_u = (self.m_r * self.c_r + c_u) / (self.m_r - self.m_b)
-        if v_u <= self._v3:
-            return c_u, max(v_u, v0), Segment.RIGHT
-        v_h = (self.c_t - c_u) / (self.m_b - self.m_t) if self.m_b > self.m_t else v0
-        return c_u, min(max(v_h, v0), self._v3), Segment.TOP
+        c_u, v_hit, boundary = K.extended_rise_start(self.params_vector, v0, u0)
+        return c_u, v_hit, Segment(boundary)
 
     def _fall_start(self, v0: float, u0: float) -> tuple[float, float, Segment]:
-        if v0 > self._v3:
-            v0, u0 = self._v3, self._u3
-        c_d = u0 - self.m_t * v0
-        v_d = (self.m_l * self.c_l + c_d) / (self.m_l - self.m_t)
-        if v_d >= self._v4:
-            return c_d, min(v_d, v0), Segment.LEFT
-        v_b = (self.c_b - c_d) / (self.m_t - self.m_b) if self.m_t > self.m_b else v0
-        return c_d, max(min(v_b, v0), self._v4), Segment.BOTTOM
+        c_d, v_hit, boundary = K.extended_fall_start(self.params_vector, v0, u0)
+        return c_d, v_hit, Segment(boundary)
 
     def _rise_knots(self, v0: float, u0: float) -> list[float]:
         if v0 >= self._v3:
@@ -478,83 +460,13 @@ class ExtendedHysteresis(HysteresisOperator):
 
     def _rise(self, v0: float, u0: float, v: float) -> tuple[float, Segment]:
         """Closed-form rising move ``v0 → v ≥ v0``: output and the piece containing ``v``."""
-        if v0 >= self._v3:
-            return self.m_s * v + self._c_s, Segment.OUTER_S
-        if v0 < self._v4 and v < self._v4:
-            return self.m_i * v + self._c_i, Segment.OUTER_I
-        c_u, v_hit, boundary = self._rise_start(v0, u0)
-        if v < v_hit:
-            inner = Segment.BOTTOM if abs(c_u - self.c_b) <= self._tol else Segment.INTERIOR
-            return self.m_b * v + c_u, inner
-        if v < self._v3:
-            if boundary is Segment.RIGHT:
-                return self.m_r * (v - self.c_r), Segment.RIGHT
-            return self.m_t * v + self.c_t, Segment.TOP
-        return self.m_s * v + self._c_s, Segment.OUTER_S
+        y, seg = K.extended_rise(self.params_vector, v0, u0, v)
+        return y, Segment(seg)
 
     def _fall(self, v0: float, u0: float, v: float) -> tuple[float, Segment]:
         """Closed-form falling move ``v0 → v ≤ v0``: output and the piece containing ``v``."""
-        if v0 <= self._v4:
-            return self.m_i * v + self._c_i, Segment.OUTER_I
-        if v0 > self._v3 and v > self._v3:
-            return self.m_s * v + self._c_s, Segment.OUTER_S
-        c_d, v_hit, boundary = self._fall_start(v0, u0)
-        if v > v_hit:
-            inner = Segment.TOP if abs(c_d - self.c_t) <= self._tol else Segment.INTERIOR
-            return self.m_t * v + c_d, inner
-        if v > self._v4:
-            if boundary is Segment.LEFT:
-                return self.m_l * (v - self.c_l), Segment.LEFT
-            return self.m_b * v + self.c_b, Segment.BOTTOM
-        return self.m_i * v + self._c_i, Segment.OUTER_I
-
-    # ----------------------------------------------------------------------------- batched
-    def _rise_np(self, v0: np.ndarray, u0: np.ndarray, v: np.ndarray) -> np.ndarray:
-        on_i = v0 < self._v4
-        vs = np.where(on_i, self._v4, v0)
-        us = np.where(on_i, self._u4, u0)
-        c_u = us - self.m_b * vs
-        v_u = (self.m_r * self.c_r + c_u) / (self.m_r - self.m_b)
-        hit_right = v_u <= self._v3
-        if self.m_b > self.m_t:
-            v_h = (self.c_t - c_u) / (self.m_b - self.m_t)
-        else:
-            v_h = vs
-        v_hit = np.where(hit_right, np.maximum(v_u, vs), np.minimum(np.maximum(v_h, vs), self._v3))
-        bound = np.where(hit_right, self.m_r * (v - self.c_r), self.m_t * v + self.c_t)
-        y = np.where(v < v_hit, self.m_b * v + c_u, bound)
-        y = np.where(v >= self._v3, self.m_s * v + self._c_s, y)
-        y = np.where(on_i & (v < self._v4), self.m_i * v + self._c_i, y)
-        return np.where(v0 >= self._v3, self.m_s * v + self._c_s, y)
-
-    def _fall_np(self, v0: np.ndarray, u0: np.ndarray, v: np.ndarray) -> np.ndarray:
-        on_s = v0 > self._v3
-        vs = np.where(on_s, self._v3, v0)
-        us = np.where(on_s, self._u3, u0)
-        c_d = us - self.m_t * vs
-        v_d = (self.m_l * self.c_l + c_d) / (self.m_l - self.m_t)
-        hit_left = v_d >= self._v4
-        if self.m_t > self.m_b:
-            v_b = (self.c_b - c_d) / (self.m_t - self.m_b)
-        else:
-            v_b = vs
-        v_hit = np.where(hit_left, np.minimum(v_d, vs), np.maximum(np.minimum(v_b, vs), self._v4))
-        bound = np.where(hit_left, self.m_l * (v - self.c_l), self.m_b * v + self.c_b)
-        y = np.where(v > v_hit, self.m_t * v + c_d, bound)
-        y = np.where(v <= self._v4, self.m_i * v + self._c_i, y)
-        y = np.where(on_s & (v > self._v3), self.m_s * v + self._c_s, y)
-        return np.where(v0 <= self._v4, self.m_i * v + self._c_i, y)
-
-    def output_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
-        v = np.asarray(u, dtype=float)
-        states = np.asarray(states, dtype=float).reshape(len(v), 2)
-        v0, u0 = states[:, 0], states[:, 1]
-        with np.errstate(over="ignore", invalid="ignore"):
-            return np.where(v >= v0, self._rise_np(v0, u0, v), self._fall_np(v0, u0, v))
-
-    def advance_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
-        v = np.asarray(u, dtype=float)
-        return np.column_stack([v, self.output_batch(v, states)])
+        y, seg = K.extended_fall(self.params_vector, v0, u0, v)
+        return y, Segment(seg)
 
     def segments(self, states: np.ndarray) -> np.ndarray:
         """:meth:`segment` of each row of ``states`` (an int array of :class:`Segment` values)."""
@@ -565,4 +477,5 @@ class ExtendedHysteresis(HysteresisOperator):
         out = super().describe()
         out.update({"v1": self._v1, "v2": self._v2, "v3": self._v3, "v4": self._v4})
         out.update({"c_s": self._c_s, "c_i": self._c_i})
+        out.update({"m_s": self.slope_s, "m_i": self.slope_i})
         return out

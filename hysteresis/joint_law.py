@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import kernels as K
 from .base import HysteresisOperator, require
 from .composite import Parallel
 from .elementary import Polynomial, Stop
@@ -73,7 +74,7 @@ class JointTorqueLaw:
 
     def torque(self, x: float, xdot: float, state: np.ndarray) -> float:
         """Transmitted joint torque (eq. 3), pure in ``state``."""
-        return self.torsion_map.output(x, state) + self.damping * xdot
+        return K.joint_torque(self.torsion_map.output(x, state), self.damping, xdot)
 
     def advance(self, x: float, state: np.ndarray) -> np.ndarray:
         """Memory after the torsion reaches ``x``."""

@@ -22,7 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import kernels as K
 from .base import HysteresisOperator, require
+from .layout import pack
 from .prandtl_ishlinskii import PrandtlIshlinskii
 
 __all__ = ["MaxwellSlip"]
@@ -53,6 +55,7 @@ class MaxwellSlip(HysteresisOperator):
         require(math.isfinite(k0) and k0 >= 0, f"{name}: need linear_stiffness >= 0, got {k0}")
         object.__setattr__(self, "_k", np.array(k))
         object.__setattr__(self, "_f", np.array(f))
+        object.__setattr__(self, "params_vector", pack(self))
 
     @classmethod
     def from_breakaway(
@@ -71,27 +74,13 @@ class MaxwellSlip(HysteresisOperator):
         """Input at ``u0`` with every element unloaded."""
         return np.concatenate([[float(u0)], np.zeros(len(self.stiffness))])
 
-    def _forces(self, u: float, state: np.ndarray) -> np.ndarray:
-        return np.clip(state[1:] + self._k * (u - state[0]), -self._f, self._f)
-
     def output(self, u: float, state: np.ndarray) -> float:
-        return self.linear_stiffness * u + float(np.sum(self._forces(u, state)))
+        return K.maxwell_slip_output(self.params_vector, state, u)
 
     def advance(self, u: float, state: np.ndarray) -> np.ndarray:
-        return np.concatenate([[float(u)], self._forces(u, state)])
-
-    def _forces_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
-        states = np.asarray(states, dtype=float).reshape(len(u), self.state_size)
-        du = (u - states[:, 0])[:, None]
-        return np.clip(states[:, 1:] + self._k * du, -self._f, self._f)
-
-    def output_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        return self.linear_stiffness * u + self._forces_batch(u, states).sum(axis=1)
-
-    def advance_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
-        u = np.asarray(u, dtype=float)
-        return np.column_stack([u, self._forces_batch(u, states)])
+        out = np.array(state, dtype=float)
+        K.maxwell_slip_advance(self.params_vector, out, u)
+        return out
 
     def step_knots(self, u: float, state: np.ndarray) -> np.ndarray:
         """Inputs at which an element starts to slip: ``x⁻ + (±f_i − F_i)/k_i``."""

@@ -24,7 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import kernels as K
 from .base import HysteresisOperator, require
+from .layout import pack
 
 __all__ = ["PrandtlIshlinskii"]
 
@@ -56,6 +58,7 @@ class PrandtlIshlinskii(HysteresisOperator):
         )
         object.__setattr__(self, "_r", np.array(r))
         object.__setattr__(self, "_w", np.array(w))
+        object.__setattr__(self, "params_vector", pack(self))
 
     @classmethod
     def uniform(
@@ -76,19 +79,12 @@ class PrandtlIshlinskii(HysteresisOperator):
         return np.full(len(self.radii), float(u0))
 
     def output(self, u: float, state: np.ndarray) -> float:
-        z = np.clip(state, u - self._r, u + self._r)
-        return float(z @ self._w)
+        return K.prandtl_ishlinskii_output(self.params_vector, state, u)
 
     def advance(self, u: float, state: np.ndarray) -> np.ndarray:
-        return np.clip(state, u - self._r, u + self._r)
-
-    def output_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
-        return self.advance_batch(u, states) @ self._w
-
-    def advance_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
-        u = np.asarray(u, dtype=float)[:, None]
-        states = np.asarray(states, dtype=float).reshape(len(u), self.state_size)
-        return np.clip(states, u - self._r, u + self._r)
+        out = np.array(state, dtype=float)
+        K.prandtl_ishlinskii_advance(self.params_vector, out, u)
+        return out
 
     def step_knots(self, u: float, state: np.ndarray) -> np.ndarray:
         """Inputs at which a play starts to move: ``z_i + r_i`` (rising) or ``z_i − r_i``."""

@@ -56,7 +56,7 @@ def test_defaults_are_the_reference_reading() -> None:
     h = ExtendedHysteresis()
     assert (h.m_r, h.m_l, h.m_t, h.m_b) == (5.0, 8.0, 0.7, 0.5)
     assert (h.c_t, h.c_r, h.c_b, h.c_l) == (1.0, 1.0, -1.0, -1.0)
-    assert (h.m_s, h.m_i) == (h.m_r, h.m_l)
+    assert (h.slope_s, h.slope_i) == (h.m_r, h.m_l)
     v3, u3 = h.corners["P3"]
     assert v3 == pytest.approx((h.m_r * h.c_r + h.c_t) / (h.m_r - h.m_t))
     assert u3 == pytest.approx(h.m_r * (v3 - h.c_r))
@@ -92,8 +92,8 @@ def test_line_helper_gives_the_papers_equivalent_inputs() -> None:
     for seg, (m, c) in {
         Segment.TOP: (h.m_t, h.c_t),
         Segment.BOTTOM: (h.m_b, h.c_b),
-        Segment.OUTER_S: (h.m_s, h.c_s),
-        Segment.OUTER_I: (h.m_i, h.c_i),
+        Segment.OUTER_S: (h.slope_s, h.c_s),
+        Segment.OUTER_I: (h.slope_i, h.c_i),
     }.items():
         assert h.line(seg).v_at(-w_over_r) == pytest.approx(-(c + w_over_r) / m)
         assert (h.line(seg).paper_m, h.line(seg).paper_c) == (pytest.approx(m), pytest.approx(c))
@@ -119,13 +119,13 @@ def test_default_major_loop_segment_sequence() -> None:
     assert h.segment_after(1.2, s) is Segment.RIGHT
     assert np.allclose(h.step_knots(3.0, s), [v_u, h.corners["P3"][0]])
     s = h.advance(3.0, s)
-    assert h.segment(s) is Segment.OUTER_S and s[1] == pytest.approx(h.m_s * 3 + h.c_s)
+    assert h.segment(s) is Segment.OUTER_S and s[1] == pytest.approx(h.slope_s * 3 + h.c_s)
     # falling back along s to P3, then along the top (slope m_t), then the left line, then i
     assert h.output(0.0, s) == pytest.approx(h.c_t)
     assert h.segment_after(0.0, s) is Segment.TOP
     assert h.segment_after(-1.0, s) is Segment.LEFT
     assert h.segment_after(-2.0, s) is Segment.OUTER_I
-    assert h.output(-2.0, s) == pytest.approx(h.m_i * -2.0 + h.c_i)
+    assert h.output(-2.0, s) == pytest.approx(h.slope_i * -2.0 + h.c_i)
 
 
 def test_falling_meets_the_bottom_first_when_m_t_exceeds_m_b() -> None:
@@ -299,3 +299,13 @@ def test_inadmissible_state_is_rejected() -> None:
     h = ExtendedHysteresis()
     with pytest.raises(InvalidParameterError, match="not admissible"):
         h.state(0.0, 5.0)
+
+
+def test_replace_moves_the_defaulted_outer_slopes_with_the_side_slopes() -> None:
+    from dataclasses import replace
+
+    h = replace(ExtendedHysteresis(), m_r=6.0, m_l=9.0)
+    assert (h.slope_s, h.slope_i) == (6.0, 9.0)
+    assert h.output(10.0, h.initial_state(5.0)) == pytest.approx(6.0 * 10.0 + h.c_s)
+    pinned = replace(ExtendedHysteresis(m_s=5.0), m_r=6.0)
+    assert pinned.slope_s == 5.0  # an explicit m_s stays

@@ -20,15 +20,20 @@ worst-case corner ``<actuator>_<plant>`` with actuator corner ``wide`` (|c| ×1.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
-import mujoco
 import numpy as np
 
 from controllers.smc import (
+    DELTA_A,
+    DELTA_C,
+    DELTA_M,
+    EPSILON,
+    ETA,
+    KAPPA,
+    LAMBDA,
     BacklashSMC,
     ClassicSMC,
     DeadZoneSMC,
@@ -38,16 +43,14 @@ from controllers.smc import (
     OneLinkModel,
     Outer,
     PhiKind,
+    PhiTerm,
     SlidingController,
     Theorem31SMC,
-    phi,
 )
 from hysteresis import ExtendedHysteresis, Segment, require
-from mjcf import model_path
 
-from ..errors import InvalidParameterError
-from ..models import INTEGRATORS, Integrator
-from ..plant import CompliantJoint, HystereticActuator, Plant
+from ..models import Integrator, build_one_link
+from ..plant import ForcedPlant, GeneralizedForce, HystereticActuator
 from ..recording import Loop2D, Trajectory
 from ..simulation import ClosedLoop
 from .base import Metrics, Scenario, Setup, Uncertainty
@@ -92,74 +95,6 @@ CORNERS: tuple[str, ...] = tuple(f"{h}_{a}" for h in HYST_CORNERS for a in PLANT
 _SPECIAL = {"backlash": "backlash", "deadzone": "deadzone"}
 
 
-# ----------------------------------------------------------------------------- plant
-@dataclass(frozen=True)
-class GeneralizedForce:
-    """A generalized force ``gain · fn(q, q̇)`` on hinge ``joint`` (pure in the state)."""
-
-    joint: str
-    gain: float
-    fn: Callable[[float, float], float]
-
-
-class ForcedPlant(Plant):
-    """A :class:`Plant` whose ``mjcb_passive`` also adds state-dependent generalized forces.
-
-    This is the path for model terms that have no physical element in MJCF: the force is added
-    to ``qfrc_passive`` in the same pure callback as the joint laws, so every integrator stage
-    sees it at its own trial state (RK4 evaluates it four times a step).
-    """
-
-    def __init__(
-        self,
-        model: mujoco.MjModel,
-        joints: Sequence[CompliantJoint] = (),
-        actuators: Sequence[HystereticActuator] = (),
-        forces: Sequence[GeneralizedForce] = (),
-    ) -> None:
-        bound = []
-        for gf in forces:
-            jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, gf.joint)
-            if jid < 0 or model.jnt_type[jid] != mujoco.mjtJoint.mjJNT_HINGE:
-                raise InvalidParameterError(f"generalized force on '{gf.joint}': no such hinge")
-            bound.append((int(model.jnt_qposadr[jid]), int(model.jnt_dofadr[jid]), gf.gain, gf.fn))
-        self.forces = tuple(forces)
-        self._forces = tuple(bound)
-        super().__init__(model, joints, actuators)
-
-    def passive(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        super().passive(m, d)
-        qpos, qvel, qfrc = self._qpos, self._qvel, self._qfrc
-        for qadr, dadr, gain, fn in self._forces:
-            qfrc[dadr] += gain * fn(qpos[qadr], qvel[dadr])
-
-
-def build_one_link(
-    a1: float, a3: float, g: float, lever: float, dt: float, integrator: Integrator
-) -> mujoco.MjModel:
-    """``mjcf/one_link`` with damping ``a1`` and a point-mass lever ``M g l = a3`` at
-    ``l = lever`` below the axis, body inertia ``1 − M l²`` (total inertia exactly 1)."""
-    mass = a3 / (g * lever)
-    inertia = 1.0 - mass * lever**2
-    require(
-        inertia > 0,
-        f"one_link: lever l={lever} m too long for a3={a3:.6g} (needs M l² = a3 l/g < 1)",
-    )
-    spec = mujoco.MjSpec.from_file(str(model_path("one_link")))
-    body = spec.body("link")
-    body.mass = mass
-    body.ipos = [0.0, 0.0, -lever]
-    body.inertia = [inertia] * 3
-    spec.joint("hinge").damping[0] = a1
-    spec.geom("rod").fromto = [0.0, 0.0, 0.0, 0.0, 0.0, -lever]
-    spec.geom("bob").pos = [0.0, 0.0, -lever]
-    spec.site("tip").pos = [0.0, 0.0, -lever]
-    spec.option.gravity = [0.0, 0.0, -g]
-    spec.option.timestep = dt
-    spec.option.integrator = INTEGRATORS[integrator]
-    return spec.compile()
-
-
 # ----------------------------------------------------------------------------- parameters
 _PAPER = ExtendedHysteresis()  # default parameters = the paper's reading
 
@@ -180,10 +115,10 @@ class SMCParams:
     """
 
     controller: ControllerKind = "theorem31"
-    lambda_: float = 7.0
-    epsilon: float = 0.05
-    eta: float = 0.2
-    kappa: float = 1.0
+    lambda_: float = LAMBDA
+    epsilon: float = EPSILON
+    eta: float = ETA
+    kappa: float = KAPPA
     domain: Domain = "segment"
     plant_term: PhiKind = "x1cos"
     perturbation: Perturbation = "nominal"
@@ -204,9 +139,9 @@ class SMCParams:
     c_l: float = _PAPER.c_l
     backlash_u_max: float = 1000.0
     classic_gain: float = 1.0
-    delta_a: float = 0.25
-    delta_m: float = 0.15
-    delta_c: float = 0.35
+    delta_a: float = DELTA_A
+    delta_m: float = DELTA_M
+    delta_c: float = DELTA_C
     x10: float = 1.0
     x20: float = 0.0
     dt: float = 1e-3
@@ -463,8 +398,7 @@ def make_plant(
     """The perturbed plant at ``(x10, x20)`` with virgin actuator memory at v = 0."""
     a1, a2, a3 = (f * a for f, a in zip(factors_a, params.nominal_a, strict=True))
     model = build_one_link(a1, a3, params.g, params.lever, params.dt, params.integrator)
-    kind = params.plant_term
-    force = GeneralizedForce("hinge", a2, lambda q, qd: phi(kind, q, qd))
+    force = GeneralizedForce("hinge", a2, PhiTerm(params.plant_term))
     plant = ForcedPlant(model, (), [HystereticActuator("actuator", actual)], [force])
     plant.reset(qpos=np.array([params.x10]))
     plant.data.qvel[0] = params.x20
@@ -484,8 +418,9 @@ def build_smc(params: SMCParams, seed: int) -> Setup:
         out = smc_metrics(traj, actual)
         for i, value in enumerate(a_actual, start=1):
             out[f"actual_a{i}"] = value
-        for key in ("m_t", "m_b", "m_r", "m_l", "m_s", "m_i", "c_t", "c_b", "c_r", "c_l"):
+        for key in ("m_t", "m_b", "m_r", "m_l", "c_t", "c_b", "c_r", "c_l"):
             out[f"actual_{key}"] = float(getattr(actual, key))
+        out["actual_m_s"], out["actual_m_i"] = actual.slope_s, actual.slope_i
         return out
 
     title = (
