@@ -156,9 +156,12 @@ def _cmd_list() -> int:
 def _cmd_params(name: str) -> int:
     import dataclasses
 
+    from .backends import BACKENDS, DEFAULT_BACKEND
+
     defaults = scenarios.get(name).defaults
     for f in dataclasses.fields(defaults):
         print(f"{f.name} = {getattr(defaults, f.name)!r}")
+    print(f"backend = {DEFAULT_BACKEND!r}  # run option: {' | '.join(BACKENDS)}")
     return 0
 
 

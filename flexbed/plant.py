@@ -43,7 +43,9 @@ from .errors import DivergenceError, InvalidParameterError
 __all__ = ["CompliantJoint", "ForcedPlant", "GeneralizedForce", "HystereticActuator", "Plant"]
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
-_BAD_WARNINGS = (
+#: The divergence rule of every backend: MuJoCo flagged a bad (non-finite or huge) acceleration,
+#: velocity or position during the step.
+BAD_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQACC,
     mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQPOS,
@@ -181,6 +183,7 @@ class Plant:
             (b.qadr, b.dadr, self._userdata[b.mem], b.law.torque, b.law.advance) for b in bound
         )
         self._warning = self.data.warning
+        self._commit_fn = None
         self.warnings: list[str] = []
         self.reset()
 
@@ -211,9 +214,22 @@ class Plant:
             yield
 
     # -- memory --------------------------------------------------------------------------------
+    @contextmanager
+    def commit_replaced(self, fn) -> Iterator[None]:
+        """Within the block :meth:`commit` calls ``fn()`` instead (the hybrid backend's compiled
+        form of the same laws)."""
+        previous, self._commit_fn = self._commit_fn, fn
+        try:
+            yield
+        finally:
+            self._commit_fn = previous
+
     def commit(self) -> None:
         """Advance every memory once per accepted step: joint laws to the current torsion,
         actuator operators to the command held over the step."""
+        if self._commit_fn is not None:
+            self._commit_fn()
+            return
         qpos, mem, ctrl = self._qpos, self._userdata, self._ctrl
         for qadr, _, memory, _, advance in self._hot:
             if len(memory):
@@ -299,7 +315,7 @@ class Plant:
         self.commit()
         mujoco.mj_step1(m, d)
         w = self._warning
-        if w[_BAD_WARNINGS[0]].number or w[_BAD_WARNINGS[1]].number or w[_BAD_WARNINGS[2]].number:
+        if w[BAD_WARNINGS[0]].number or w[BAD_WARNINGS[1]].number or w[BAD_WARNINGS[2]].number:
             raise DivergenceError.in_step(
                 float(t0), round(t0 / m.opt.timestep), self.last_warning()
             )

@@ -28,6 +28,7 @@ import mujoco
 import numpy as np
 
 from . import __version__, scenarios
+from .backends import BACKENDS, DEFAULT_BACKEND, select_loop
 from .errors import DivergenceError, FlexbedError, OverrideError
 from .overrides import apply_overrides
 from .recording import Trajectory
@@ -76,25 +77,19 @@ def versions() -> dict[str, str]:
     return out
 
 
-BACKENDS = ("python", "compiled")
-
-
 def split_backend(overrides: Mapping[str, str] | None) -> tuple[str, dict[str, str]]:
-    """``backend=python|compiled`` is a run option, not a scenario parameter."""
+    """``backend=auto|python|hybrid|compiled`` is a run option, not a scenario parameter
+    (:mod:`flexbed.backends`)."""
     rest = dict(overrides or {})
-    backend = rest.pop("backend", "python")
+    backend = rest.pop("backend", DEFAULT_BACKEND)
     if backend not in BACKENDS:
         raise OverrideError(f"bad value backend={backend!r}; choose one of {', '.join(BACKENDS)}")
     return backend, rest
 
 
 def active_loop(loop, backend: str):
-    """The loop to run: the Python loop itself or its compiled form."""
-    if backend == "compiled":
-        from .compiled import compile_loop
-
-        return compile_loop(loop)
-    return loop
+    """The loop to run under ``backend`` (see :func:`flexbed.backends.select_loop`)."""
+    return select_loop(loop, backend)[0]
 
 
 def resolve(name: str, overrides: Mapping[str, str] | None = None, duration: float | None = None):
@@ -161,7 +156,7 @@ def run_scenario(
     setup = scenario.build(params, seed)
     loop = setup.loop
     plant = setup.plant
-    active = active_loop(loop, backend)  # an unsupported part is bad input: no files yet
+    active, backend = select_loop(loop, backend)  # an unsupported part is bad input: no files
     prepare_out_dir(out)
     dt = plant.model.opt.timestep
     n_steps = max(1, round(setup.duration / dt))
@@ -258,7 +253,7 @@ def evaluate(
     scenario, params = resolve(name, overrides, duration)
     setup = scenario.build(params, seed)
     loop, plant = setup.loop, setup.plant
-    active = active_loop(loop, backend)  # an unsupported part is bad input, raised
+    active, backend = select_loop(loop, backend)  # an unsupported part is bad input, raised
     n_steps = max(1, round(setup.duration / plant.model.opt.timestep))
     recorder = loop.new_recorder()
     status, error = "ok", None

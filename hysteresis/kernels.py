@@ -15,6 +15,7 @@ field is its length then its values); ``s`` the memory (``state_size`` entries);
 from __future__ import annotations
 
 import math
+from math import cbrt  # numba: np.cbrt, the same libm function (flexbed.compiled.jit)
 
 # Operator kinds, for the compiled joint-law and actuator programs.
 POLYNOMIAL = 0
@@ -47,7 +48,7 @@ def cubic_inverse(k, p, y):
         return y / k
     q = y / (2.0 * p)
     r = k / (3.0 * p)
-    a = math.cbrt(abs(q) + math.sqrt(q * q + r * r * r))
+    a = cbrt(abs(q) + math.sqrt(q * q + r * r * r))
     return 2.0 * q / (a * a + r + (r * r) / (a * a))
 
 
