@@ -1,0 +1,53 @@
+"""The shared kernels' parameter layouts follow the dataclass fields (see hysteresis/layout.py)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from controllers import kernels as CK
+from controllers.smc import OneLinkModel
+from controllers.vts import TorsionInverse, VTSController
+from flexbed.backends import UnsupportedBackendError
+from flexbed.compiled.programs import LAYOUTS, TABLE_FIELDS, check_layout
+from hysteresis import Stop
+from hysteresis.layout import choices, flat_names, pack
+
+
+@pytest.mark.parametrize("cls", list(LAYOUTS), ids=lambda c: c.__name__)
+def test_every_supported_class_carries_exactly_its_fields(cls):
+    check_layout(cls)  # raises if a field is missing from the kernel's layout
+    assert flat_names(cls, skip=TABLE_FIELDS.get(cls, ())) == LAYOUTS[cls]
+
+
+def test_a_new_field_fails_the_layout_check():
+    @dataclasses.dataclass(frozen=True)
+    class StopWithPreload(Stop):
+        preload: float = 0.0
+
+    LAYOUTS[StopWithPreload] = LAYOUTS[Stop]
+    try:
+        with pytest.raises(UnsupportedBackendError, match="preload"):
+            check_layout(StopWithPreload)
+    finally:
+        del LAYOUTS[StopWithPreload]
+
+
+def test_literal_codes_are_the_choices_order():
+    assert choices(VTSController, "source") == ("none", "vts", "encoder")
+    assert (CK.SOURCE_NONE, CK.SOURCE_VTS, CK.SOURCE_ENCODER) == (0.0, 1.0, 2.0)
+    assert choices(TorsionInverse, "kind") == ("memoryless", "hysteretic")
+    assert (CK.INVERSE_MEMORYLESS, CK.INVERSE_HYSTERETIC) == (0.0, 1.0)
+    assert choices(OneLinkModel, "phi") == ("x1cos", "x2sqcos", "none")
+    assert (CK.PHI_X1COS, CK.PHI_X2SQCOS, CK.PHI_NONE) == (0.0, 1.0, 2.0)
+
+
+def test_pack_walks_nested_fields_in_order():
+    from controllers.vts import VTSObserver
+
+    ctl = VTSController(
+        1.0, 2.0, VTSObserver(3.0, 4.0, 5.0, 6.0), TorsionInverse(7.0, 8.0, 9.0, 10.0, "hysteretic"),
+        "encoder", 11.0, 12.0,
+    )  # fmt: skip
+    assert pack(ctl) == (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 1.0, 2.0, 11.0, 12.0)
