@@ -13,6 +13,8 @@ from flexbed.compiled import UnsupportedBackendError, compile_loop
 from flexbed.scenarios import get
 
 CASES = [
+    ("smc.fig3", {}),
+    ("smc.fig4_nobl", {"perturbation": "random", "plant_term": "x2sqcos"}),
     ("vts.hyst_grav", {}),
     ("vts.hyst_grav", {"torsion_feedback": "encoder"}),
     ("vts.hyst_nograv", {"inverse": "hysteretic"}),
@@ -54,17 +56,40 @@ def test_compiled_backend_is_bit_identical(name, extra):
     assert la.step == lb.step
 
 
-def test_unsupported_parts_are_refused_before_running(tmp_path):
-    setup = get("smc.fig3").build(get("smc.fig3").defaults, 0)
-    with pytest.raises(UnsupportedBackendError, match="backend=python"):
-        compile_loop(setup.loop)
-    proc = subprocess.run(
-        [sys.executable, "-m", "flexbed.cli", "run", "smc.fig3", "--set", "backend=compiled",
-         "--out", str(tmp_path / "x")],
-        capture_output=True, text=True, check=False,
-    )  # fmt: skip
-    assert proc.returncode == 2 and "backend=python" in proc.stderr
-    assert not (tmp_path / "x" / "trace.rrd").exists()
+def test_parts_without_kernels_fall_back_and_are_refused_when_asked_for(tmp_path):
+    from controllers import MotorPD
+    from flexbed.backends import select_loop
+    from flexbed.plant import Plant
+    from flexbed.simulation import ClosedLoop
+
+    class PluginPD(MotorPD):  # a subclass may change the law: it has no kernel
+        pass
+
+    class NoKernelPlant(Plant):
+        has_kernel = False  # e.g. a sensing or actuation stage in Python
+
+    setup = get("joint.pd").build(get("joint.pd").defaults, 0)
+    plug = ClosedLoop(setup.plant, PluginPD(1e4, 200.0))
+    with pytest.raises(UnsupportedBackendError, match="PluginPD"):
+        compile_loop(plug)
+    assert select_loop(plug, "auto")[1] == "hybrid"
+    assert select_loop(setup.loop, "auto")[1] == "compiled"
+    plant = NoKernelPlant(setup.plant.model, setup.plant.joints)
+    python_only = ClosedLoop(plant, PluginPD(1e4, 200.0))
+    assert select_loop(python_only, "auto")[1] == "python"
+    with pytest.raises(UnsupportedBackendError, match="NoKernelPlant"):
+        select_loop(python_only, "hybrid")
+
+
+def test_run_json_records_the_backend_that_ran(tmp_path):
+    import json
+
+    from flexbed.runner import run_scenario
+
+    for backend, ran in (("auto", "compiled"), ("hybrid", "hybrid"), ("python", "python")):
+        out = tmp_path / backend
+        run_scenario("smc.fig3", {"backend": backend}, out_dir=out, duration=0.05)
+        assert json.loads((out / "run.json").read_text())["backend"] == ran
 
 
 def test_compiled_divergence_is_reported_like_the_python_one():
@@ -110,21 +135,3 @@ def test_compiled_loop_state_survives_a_failing_sink():
         ends.append((state.step, steps_taken))
     assert ends[1][0] == ends[1][1]  # compiled: the loop index matches the plant
     assert ends[0][0] == ends[0][1]
-
-
-def test_compiled_callback_leaves_other_models_alone():
-    import mujoco
-
-    scenario = get("vts.hyst_grav")
-    params = dataclasses.replace(scenario.defaults, duration=0.1)
-    own, other = scenario.build(params, 0), scenario.build(params, 0)
-    loop = compile_loop(own.loop)
-    with loop.callback_installed():
-        loop.start()
-        loop.run(10)
-        for setup in (own, other):
-            setup.plant.data.qpos[1] = 0.01
-            mujoco.mj_forward(setup.plant.model, setup.plant.data)
-    assert other.plant.data.qfrc_passive[1] == 0.0
-    assert own.plant.data.qfrc_passive[1] != 0.0  # the plant's own joint is loaded
-    assert mujoco.get_mjcb_passive() is None

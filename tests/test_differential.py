@@ -1,0 +1,158 @@
+"""Differential matrix: python, hybrid and compiled give the same trajectories, bit for bit.
+
+Generated over every operator (as the joint law) × every single-joint controller, torsion
+source and inverse, with non-zero references and feed-forward; every SMC law × plant term ×
+boundary layer × actuator family on randomly perturbed plants; the arm's sources and inverses.
+Short runs (a few hundred steps), so a formula that differs between the Python classes and
+their compiled use fails here (tests/test_mutation.py checks that it does).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+
+import numpy as np
+import pytest
+
+from controllers import MotorPD, SineTorque, TorsionInverse, VTSController, VTSObserver
+from flexbed.backends import select_loop
+from flexbed.models import FlexibleJointParams, build_flexible_joint
+from flexbed.plant import CompliantJoint, Plant
+from flexbed.scenarios import get
+from flexbed.simulation import ClosedLoop
+from hysteresis import (
+    BoucWen,
+    Dahl,
+    ExtendedHysteresis,
+    JointTorqueLaw,
+    MaxwellSlip,
+    Parallel,
+    Play,
+    Polynomial,
+    PrandtlIshlinskii,
+    Stop,
+)
+
+BACKENDS = ("python", "hybrid", "compiled")
+K, P, C = 1e4, 1e7, 20.0
+
+OPERATORS = {
+    "polynomial": Polynomial(K, P),
+    "stop": Parallel((Polynomial(K, P), Stop(1e7, C))),
+    "play": Parallel((Polynomial(K, 0.0), Play(2e-4))),
+    "dahl": Parallel((Polynomial(K, 0.0), Dahl(5e6, C, 1.0))),
+    "dahl_alpha": Parallel((Polynomial(K, 0.0), Dahl(5e6, C, 0.5))),
+    "bouc_wen": BoucWen(k=K, ratio=0.4, A=1.0, beta=600.0, gamma=200.0, n=1.0),
+    "bouc_wen_n2": BoucWen(k=K, ratio=0.4, A=1.0, beta=3e5, gamma=1e5, n=2.0, max_substep=1e-4),
+    "prandtl_ishlinskii": PrandtlIshlinskii((0.0, 1e-4, 3e-4, 6e-4), (K, 2e3, 1e3, 5e2)),
+    "maxwell_slip": MaxwellSlip((5e3, 3e3), (1.0, 4.0), K),
+    "extended": Parallel((Polynomial(K, 0.0), ExtendedHysteresis(m_r=50.0, m_l=80.0))),
+}
+
+
+def _vts(source, kind):
+    return VTSController(
+        4e3, 120.0, VTSObserver(1.0, 200.0, 1e-4, 0.1),
+        TorsionInverse(K, P, C, 1e7, kind), source, theta_ref=0.3, u_ff=15.0,
+    )  # fmt: skip
+
+
+CONTROLLERS = {
+    "sine": SineTorque((300.0, 80.0), (3.0, 11.0), offset=20.0),
+    "pd": MotorPD(4e3, 120.0, theta_ref=0.3, u_ff=15.0),
+    **{
+        f"vts_{source}_{kind}": _vts(source, kind)
+        for source, kind in itertools.product(("none", "vts", "encoder"), ("memoryless", "hysteretic"))
+    },
+}
+
+
+def _trajectory(loop, backend, steps, every_run=(0.6, 0.4)):
+    active, ran = select_loop(loop, backend)
+    assert ran == backend
+    rec = loop.new_recorder(chunk_size=97)
+    with active.callback_installed():
+        active.start()
+        for share in every_run:  # two calls: the second continues where the first stopped
+            active.run(round(steps * share), rec)
+    return rec.trajectory(), loop
+
+
+def _assert_same(runs):
+    (ta, la), *rest = runs
+    for tb, lb in rest:
+        np.testing.assert_array_equal(ta.time, tb.time)
+        np.testing.assert_array_equal(ta.step, tb.step)
+        for group in ta.groups:
+            np.testing.assert_array_equal(ta.values[group], tb.values[group], err_msg=group)
+        np.testing.assert_array_equal(la.plant.data.userdata, lb.plant.data.userdata)
+        sa, sb = la.loop_state(), lb.loop_state()
+        np.testing.assert_array_equal(sa.controller, sb.controller)
+        assert sa.step == sb.step
+
+
+def _joint_loop(op, ctl, integrator, every):
+    model = build_flexible_joint(FlexibleJointParams(1.0, 2.0, 0.1, 5.0, 1e-4, integrator))
+    plant = Plant(model, [CompliantJoint("torsion", JointTorqueLaw(op, 2.0))])
+    plant.reset(qpos=np.array([-0.2, 0.0]))
+    return ClosedLoop(plant, ctl, every)
+
+
+@pytest.mark.parametrize("ctl", list(CONTROLLERS))
+@pytest.mark.parametrize("op", list(OPERATORS))
+def test_single_joint_matrix(op, ctl):
+    parity = (list(OPERATORS).index(op) + list(CONTROLLERS).index(ctl)) % 2
+    integrator, every = ("rk4", 1) if parity else ("euler", 3)
+    runs = [
+        _trajectory(_joint_loop(OPERATORS[op], CONTROLLERS[ctl], integrator, every), b, 300)
+        for b in BACKENDS
+    ]
+    _assert_same(runs)
+    x = runs[0][0].channel("plant/sensors", "torsion")
+    assert np.ptp(x) > 0  # the joint was actually loaded
+
+
+SMC = [
+    ("theorem31", "extended"), ("lemma31", "extended"), ("classic", "extended"),
+    ("backlash", "backlash"), ("deadzone", "deadzone"), ("theorem31", "backlash"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("epsilon", [0.05, 0.0])
+@pytest.mark.parametrize("term", ["x1cos", "x2sqcos", "none"])
+@pytest.mark.parametrize(("law", "family"), SMC)
+def test_smc_matrix(law, family, term, epsilon):
+    scenario = get("smc.fig3")
+    params = dataclasses.replace(
+        scenario.defaults, controller=law, hysteresis=family, plant_term=term, epsilon=epsilon,
+        perturbation="random", domain="bound" if term == "none" else "segment",
+    )  # fmt: skip
+    runs = [_trajectory(scenario.build(params, 7).loop, b, 300) for b in BACKENDS]
+    _assert_same(runs)
+
+
+@pytest.mark.parametrize("inverse", ["memoryless", "hysteretic"])
+@pytest.mark.parametrize(("f1", "f2"), [("vts", "encoder"), ("none", "vts"), ("encoder", "none")])
+def test_arm_matrix(f1, f2, inverse):
+    scenario = get("arm.p2p")
+    params = dataclasses.replace(
+        scenario.defaults, torsion_feedback_1=f1, torsion_feedback_2=f2, inverse=inverse,
+        deflection_ff=True,
+    )  # fmt: skip
+    runs = [_trajectory(scenario.build(params, 0).loop, b, 400) for b in BACKENDS]
+    _assert_same(runs)
+
+
+def test_flexbed_diff_between_backends_is_empty(tmp_path, capsys):
+    from flexbed.cli import main
+    from flexbed.runner import run_scenario
+
+    for backend in BACKENDS:
+        run_scenario(
+            "vts.hyst_grav", {"backend": backend}, out_dir=tmp_path / backend, duration=0.05
+        )
+    for other in ("hybrid", "compiled"):
+        code = main(["diff", str(tmp_path / "python" / "trace.rrd"),
+                     str(tmp_path / other / "trace.rrd"), "--check", "--atol", "0", "--rtol", "0"])  # fmt: skip
+        assert code == 0, capsys.readouterr().out
