@@ -63,7 +63,9 @@ CONTROLLERS = {
     "pd": MotorPD(4e3, 120.0, theta_ref=0.3, u_ff=15.0),
     **{
         f"vts_{source}_{kind}": _vts(source, kind)
-        for source, kind in itertools.product(("none", "vts", "encoder"), ("memoryless", "hysteretic"))
+        for source, kind in itertools.product(
+            ("none", "vts", "encoder"), ("memoryless", "hysteretic")
+        )
     },
 }
 
@@ -153,6 +155,6 @@ def test_flexbed_diff_between_backends_is_empty(tmp_path, capsys):
             "vts.hyst_grav", {"backend": backend}, out_dir=tmp_path / backend, duration=0.05
         )
     for other in ("hybrid", "compiled"):
-        code = main(["diff", str(tmp_path / "python" / "trace.rrd"),
-                     str(tmp_path / other / "trace.rrd"), "--check", "--atol", "0", "--rtol", "0"])  # fmt: skip
+        a, b = tmp_path / "python" / "trace.rrd", tmp_path / other / "trace.rrd"
+        code = main(["diff", str(a), str(b), "--check", "--atol", "0", "--rtol", "0"])
         assert code == 0, capsys.readouterr().out

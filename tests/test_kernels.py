@@ -47,7 +47,7 @@ def test_pack_walks_nested_fields_in_order():
     from controllers.vts import VTSObserver
 
     ctl = VTSController(
-        1.0, 2.0, VTSObserver(3.0, 4.0, 5.0, 6.0), TorsionInverse(7.0, 8.0, 9.0, 10.0, "hysteretic"),
-        "encoder", 11.0, 12.0,
+        1.0, 2.0, VTSObserver(3.0, 4.0, 5.0, 6.0),
+        TorsionInverse(7.0, 8.0, 9.0, 10.0, "hysteretic"), "encoder", 11.0, 12.0,
     )  # fmt: skip
     assert pack(ctl) == (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 1.0, 2.0, 11.0, 12.0)
