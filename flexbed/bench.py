@@ -6,7 +6,9 @@ so machine load affects all variants alike):
 * ``bare``: a Python loop of ``mj_step`` on the same model, integrator and time step, with the
   compliant joint replaced by MuJoCo's native linear spring–damper (no callback, no control);
 * ``python``: the closed loop with the Python backend (callback + controller + recording);
-* ``compiled``: the same with ``backend=compiled`` (where the scenario's parts have kernels);
+* ``hybrid``: the Python loop and controller with the compiled plant callbacks
+  (``backend=hybrid``, what a plug-in Python controller gets);
+* ``compiled``: the same with ``backend=compiled`` (every part's kernel compiled);
 * the split of the Python loop: physics (``bare``), callback (``mj_step`` with the Python
   callback minus ``bare``), controller (its ``step`` over the recorded sensor stream), and
   logging (the loop with a recorder minus the loop without) and the Rerun file writing
@@ -14,6 +16,10 @@ so machine load affects all variants alike):
 * for the VTS scenarios without hysteresis, the wall time of the whole scenario against a
   scipy ``solve_ivp`` (DOP853) integration of the same closed-loop equations at an accuracy
   comparable to the testbed's (rtol 1e-8).
+
+With ``--campaign N`` it also times whole ``flexbed campaign`` processes (``backend=auto`` and
+``backend=python``, alternated), and with ``--fresh`` whole ``flexbed run`` processes (a
+compiled run after a first one has filled the kernel cache, against a Python run).
 
 Timings are wall-clock on a shared machine: read the ratios, not the microseconds.
 """
@@ -23,13 +29,13 @@ from __future__ import annotations
 import copy
 import dataclasses
 import json
-import math
 import time
 from pathlib import Path
 from typing import Any
 
 import mujoco
-import numpy as np
+
+from hysteresis.kernels import cubic_inverse
 
 from . import scenarios
 from .golden import paper_scenarios
@@ -142,12 +148,7 @@ def _scipy_vts(params) -> tuple[float, float]:
     fb = params.torsion_feedback
 
     def h_inv(r):
-        if p == 0:
-            return r / k
-        q = r / (2 * p)
-        s = k / (3 * p)
-        a = np.cbrt(abs(q) + math.sqrt(q * q + s**3))
-        return 2 * q / (a * a + s + s * s / (a * a))
+        return cubic_inverse(k, p, r)
 
     def rhs(t, y):
         th, thd, q, qd, r = y
@@ -169,24 +170,27 @@ def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str
     n = min(steps, round(params.duration / params.dt))
     setup = scenario.build(params, 0)
     bare_model = _bare_model(setup)
-    compiled_ok = True
-    try:
-        from .compiled import compile_loop
+    from .backends import UnsupportedBackendError, select_loop
 
-        compile_loop(setup.loop)
-        _time_loop(name, dataclasses.replace(params), 10, "compiled", True)  # JIT warm-up
-    except Exception:
-        compiled_ok = False
+    ok = {}
+    for backend in ("hybrid", "compiled"):
+        try:
+            select_loop(setup.loop, backend)
+            _time_loop(name, dataclasses.replace(params), 10, backend, True)  # JIT warm-up
+            ok[backend] = True
+        except UnsupportedBackendError:
+            ok[backend] = False
     rows: dict[str, list[float]] = {
-        k: [] for k in ("bare", "python", "python_norec", "cb", "compiled")
+        k: [] for k in ("bare", "python", "python_norec", "cb", "hybrid", "compiled")
     }
     for _ in range(repeats):
         rows["bare"].append(_time_bare(bare_model, n))
         rows["python"].append(_time_loop(name, params, n, "python", True))
         rows["python_norec"].append(_time_loop(name, params, n, "python", False))
         rows["cb"].append(_time_callback(name, params, n))
-        if compiled_ok:
-            rows["compiled"].append(_time_loop(name, params, n, "compiled", True))
+        for backend in ("hybrid", "compiled"):
+            if ok[backend]:
+                rows[backend].append(_time_loop(name, params, n, backend, True))
     best = {k: min(v) if v else None for k, v in rows.items()}
     ctl = _best(lambda: _time_controller(name, params, min(n, 5000)), repeats)
     rerun_cost = _best(lambda: _time_rerun(name, params, n), repeats)
@@ -199,6 +203,8 @@ def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str
         "bare_us": bare * 1e6,
         "python_us": best["python"] * 1e6,
         "python_ratio": best["python"] / bare,
+        "hybrid_us": best["hybrid"] * 1e6 if best["hybrid"] else None,
+        "hybrid_ratio": best["hybrid"] / bare if best["hybrid"] else None,
         "compiled_us": best["compiled"] * 1e6 if best["compiled"] else None,
         "compiled_ratio": best["compiled"] / bare if best["compiled"] else None,
         "split_us": {
@@ -221,12 +227,64 @@ def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str
     return out
 
 
-def run_bench(out_dir: Path, names: list[str] | None = None, steps: int = 20_000) -> dict:
+def _wall(cmd: list[str]) -> float:
+    import subprocess
+    import sys
+
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "flexbed.cli", *cmd], check=True, capture_output=True)
+    return time.perf_counter() - t0
+
+
+def bench_campaign(out_dir: Path, name: str, samples: int, workers: int = 2) -> dict[str, Any]:
+    """Whole-process wall time of ``flexbed campaign`` with ``backend=auto`` and ``python``."""
+    import shutil
+
+    times: dict[str, float] = {}
+    for backend in ("auto", "python"):  # one after the other, in the same bench run
+        out = out_dir / f"campaign-{backend}"
+        shutil.rmtree(out, ignore_errors=True)
+        times[backend] = _wall([
+            "campaign", name, "--samples", str(samples), "--workers", str(workers),
+            "--set", f"backend={backend}", "--out", str(out),
+        ])  # fmt: skip
+    same = (out_dir / "campaign-auto" / "results.csv").read_text() == (
+        out_dir / "campaign-python" / "results.csv"
+    ).read_text()
+    return {"scenario": name, "samples": samples, "workers": workers, "auto_s": times["auto"],
+            "python_s": times["python"], "ratio": times["auto"] / times["python"],
+            "tables_equal": same}  # fmt: skip
+
+
+def bench_fresh(out_dir: Path, name: str) -> dict[str, Any]:
+    """Whole-process ``flexbed run``: compiled twice (the second after the cache is filled)
+    and python once."""
+    args = ["run", name, "--out"]
+    first = _wall([*args, str(out_dir / "fresh-c1"), "--set", "backend=compiled"])
+    second = _wall([*args, str(out_dir / "fresh-c2"), "--set", "backend=compiled"])
+    python = _wall([*args, str(out_dir / "fresh-py"), "--set", "backend=python"])
+    return {"scenario": name, "compiled_first_s": first, "compiled_s": second,
+            "python_s": python, "ratio": second / python}  # fmt: skip
+
+
+def run_bench(
+    out_dir: Path,
+    names: list[str] | None = None,
+    steps: int = 20_000,
+    campaign: int | None = None,
+    fresh: bool = False,
+) -> dict:
     """Benchmark ``names`` (default: every paper scenario); write ``out_dir/bench.json``."""
     names = names or paper_scenarios()
     results = [bench_scenario(n, steps) for n in names]
     out_dir.mkdir(parents=True, exist_ok=True)
-    report = {"results": results, "note": "ratios to a bare mj_step loop measured in the same run"}
+    report: dict[str, Any] = {
+        "results": results, "note": "ratios to a bare mj_step loop measured in the same run"
+    }
+    if campaign:
+        report["campaign"] = bench_campaign(out_dir, "smc.fig3", campaign)
+    if fresh:
+        report["fresh"] = [bench_fresh(out_dir, n) for n in ("smc.fig3", "vts.hyst_grav")]
     (out_dir / "bench.json").write_text(json.dumps(report, indent=2) + "\n")
     return report
 
@@ -234,12 +292,17 @@ def run_bench(out_dir: Path, names: list[str] | None = None, steps: int = 20_000
 def format_table(report: dict) -> str:
     head = (
         f"{'scenario':<18} {'integ':<6} {'bare µs':>8} {'python':>8} {'×bare':>6} "
-        f"{'compiled':>9} {'×bare':>6} | split µs: {'phys':>6} {'cb':>6} {'ctl':>6} {'log':>6} "
-        f"{'rrd':>6}"
+        f"{'hybrid':>8} {'×bare':>6} {'compiled':>9} {'×bare':>6} | split µs: {'phys':>6} "
+        f"{'cb':>6} {'ctl':>6} {'log':>6} {'rrd':>6}"
     )
     lines = [head]
     for r in report["results"]:
         s = r["split_us"]
+        hyb = (
+            f"{r['hybrid_us']:8.2f} {r['hybrid_ratio']:6.2f}"
+            if r.get("hybrid_us")
+            else f"{'n/a':>8} {'':>6}"
+        )
         comp = (
             f"{r['compiled_us']:9.2f} {r['compiled_ratio']:6.2f}"
             if r["compiled_us"]
@@ -247,8 +310,9 @@ def format_table(report: dict) -> str:
         )
         lines.append(
             f"{r['scenario']:<18} {r['integrator']:<6} {r['bare_us']:8.2f} {r['python_us']:8.2f} "
-            f"{r['python_ratio']:6.2f} {comp} |           {s['physics']:6.2f} {s['callback']:6.2f} "
-            f"{s['controller']:6.2f} {s['logging']:6.2f} {s['rerun_file']:6.2f}"
+            f"{r['python_ratio']:6.2f} {hyb} {comp} |           {s['physics']:6.2f} "
+            f"{s['callback']:6.2f} {s['controller']:6.2f} {s['logging']:6.2f} "
+            f"{s['rerun_file']:6.2f}"
         )
     for r in report["results"]:
         if "scenario_wall_s" in r:
@@ -259,4 +323,17 @@ def format_table(report: dict) -> str:
                 f"scipy DOP853 {w['scipy_dop853']:.3f} s, "
                 f"python {w['python']:.3f} s, compiled {comp}"
             )
+    if "campaign" in report:
+        c = report["campaign"]
+        lines.append(
+            f"campaign {c['scenario']} --samples {c['samples']} --workers {c['workers']}: "
+            f"auto {c['auto_s']:.1f} s, python {c['python_s']:.1f} s (×{c['ratio']:.2f}), "
+            f"tables equal: {c['tables_equal']}"
+        )
+    for f in report.get("fresh", []):
+        lines.append(
+            f"fresh process {f['scenario']}: compiled {f['compiled_s']:.2f} s (first after "
+            f"install {f['compiled_first_s']:.2f} s), python {f['python_s']:.2f} s "
+            f"(×{f['ratio']:.2f})"
+        )
     return "\n".join(lines)

@@ -73,6 +73,14 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("names", nargs="*", help="scenarios (default: every paper scenario)")
     bench.add_argument("--steps", type=int, default=20_000, help="steps timed per variant")
     bench.add_argument("--out", default="runs/bench", help="output directory (bench.json)")
+    bench.add_argument(
+        "--campaign", type=int, metavar="SAMPLES",
+        help="also time smc.fig3 campaigns of SAMPLES, backend=auto vs python",
+    )  # fmt: skip
+    bench.add_argument(
+        "--fresh", action="store_true",
+        help="also time whole runs in fresh processes, compiled vs python",
+    )  # fmt: skip
 
     stab = sub.add_parser("stability", help="VTS stability analysis (eqs. 35-38, Popov plots)")
     stab.add_argument(
@@ -230,7 +238,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     for name in args.names:
         scenarios.get(name)  # unknown names fail before anything is timed
     prepare_out_dir(Path(args.out))
-    report = run_bench(Path(args.out), args.names or None, args.steps)
+    report = run_bench(Path(args.out), args.names or None, args.steps, args.campaign, args.fresh)
     print(format_table(report))
     print(f"wrote {Path(args.out) / 'bench.json'}")
     return 0

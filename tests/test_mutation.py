@@ -1,0 +1,69 @@
+"""Mutation check: a changed formula in a kernel fails a test (mutants in tests/mutants.py).
+
+Each mutant is applied to a temporary copy of the package sources and the killing tests run
+there in a fresh interpreter. ``test_mutation_score`` (slow) runs every mutant and reports the
+score; ``test_a_seeded_kernel_edit_is_caught`` keeps two cheap ones in the fast suite.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from mutants import KILLERS, MUTANTS
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _copy(tmp: Path) -> Path:
+    dst = tmp / "src"
+    ignore = shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc", ".venv", "runs")
+    for name in ("hysteresis", "controllers", "flexbed", "mjcf", "tests", "pyproject.toml"):
+        src = ROOT / name
+        if src.is_dir():
+            shutil.copytree(src, dst / name, ignore=ignore)
+        else:
+            shutil.copy(src, dst / name)
+    return dst
+
+
+def killed(tmp: Path, name: str, killers=KILLERS) -> bool:
+    """Apply mutant ``name`` to a copy under ``tmp`` and run ``killers``: True if one fails."""
+    _, rel, old, new = next(m for m in MUTANTS if m[0] == name)
+    src = _copy(tmp / name)
+    path = src / rel
+    text = path.read_text()
+    assert text.count(old) == 1, f"mutant {name}: the original text must occur once in {rel}"
+    path.write_text(text.replace(old, new))
+    env = dict(os.environ, PYTHONPATH=str(src), NUMBA_CACHE_DIR=str(tmp / name / "numba"))
+    proc = subprocess.run(
+        [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+         "-m", "not slow", *killers],
+        cwd=src, env=env, capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert proc.returncode in (0, 1), proc.stdout[-2000:] + proc.stderr[-2000:]
+    return proc.returncode == 1
+
+
+def test_every_mutant_applies_once():
+    for name, rel, old, new in MUTANTS:
+        assert (ROOT / rel).read_text().count(old) == 1, name
+        assert old != new
+
+
+def test_a_seeded_kernel_edit_is_caught(tmp_path):
+    assert killed(tmp_path, "stop_sign", ("tests/test_hysteresis_elementary.py",))
+    matrix = "tests/test_differential.py::test_single_joint_matrix"
+    assert killed(tmp_path, "wiring_pd_velocity", (matrix,))
+
+
+@pytest.mark.slow
+def test_mutation_score(tmp_path):
+    survivors = [name for name, *_ in MUTANTS if not killed(tmp_path, name)]
+    score = 1 - len(survivors) / len(MUTANTS)
+    print(f"mutation score {score:.0%} ({len(MUTANTS) - len(survivors)}/{len(MUTANTS)} killed)")
+    assert not survivors, f"mutants not caught by any test: {survivors}"
