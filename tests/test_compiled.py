@@ -83,11 +83,13 @@ def test_run_json_records_the_backend_that_ran(tmp_path):
     import json
 
     from flexbed.runner import run_scenario
+    from flexbed.trace import read_trace
 
     for backend, ran in (("auto", "compiled"), ("hybrid", "hybrid"), ("python", "python")):
         out = tmp_path / backend
         run_scenario("smc.fig3", {"backend": backend}, out_dir=out, duration=0.05)
         assert json.loads((out / "run.json").read_text())["backend"] == ran
+        assert read_trace(out / "trace.rrd")[0]["backend"] == ran
 
 
 def test_compiled_divergence_is_reported_like_the_python_one():

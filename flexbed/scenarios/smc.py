@@ -19,6 +19,7 @@ worst-case corner ``<actuator>_<plant>`` with actuator corner ``wide`` (|c| ×1.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -216,9 +217,18 @@ def nominal_hysteresis(params: SMCParams) -> ExtendedHysteresis:
 
 def make_bounds(params: SMCParams) -> HysteresisBounds:
     structure = "backlash" if params.hysteresis == "backlash" else "extended"
-    return HysteresisBounds(
+    return _bounds(
         nominal_hysteresis(params), params.delta_m, params.delta_c, params.outer, structure
     )
+
+
+@functools.lru_cache(maxsize=64)
+def _bounds(
+    nominal: ExtendedHysteresis, delta_m: float, delta_c: float, outer: Outer, structure: str
+) -> HysteresisBounds:
+    """The uncertainty box (its worst cases visit 2^8 vertices: built once per distinct
+    nominal characteristic and bounds, e.g. once for all random draws of a campaign)."""
+    return HysteresisBounds(nominal, delta_m, delta_c, outer, structure)  # type: ignore[arg-type]
 
 
 def make_controller(params: SMCParams, bounds: HysteresisBounds) -> SlidingController:
@@ -278,6 +288,9 @@ EDGES = (int(Segment.BOTTOM), int(Segment.RIGHT), int(Segment.TOP), int(Segment.
 
 def reached_segments(traj: Trajectory, actual: ExtendedHysteresis) -> np.ndarray:
     """Segment of the actuator's operating point after each applied command (rows 1..n)."""
+    if "hysteresis/segment" in traj.values:  # derived by the recorder from the same memory
+        col = traj.groups["hysteresis/segment"].index("actuator")
+        return traj.values["hysteresis/segment"][1:, col].astype(int)
     mem = traj.values["hysteresis/memory"]
     names = traj.groups["hysteresis/memory"]
     iv, iu = names.index("actuator[0]"), names.index("actuator[1]")
