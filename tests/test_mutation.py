@@ -2,7 +2,7 @@
 
 Each mutant is applied to a temporary copy of the package sources and the killing tests run
 there in a fresh interpreter. ``test_mutation_score`` (slow) runs every mutant and reports the
-score; ``test_a_seeded_kernel_edit_is_caught`` keeps two cheap ones in the fast suite.
+score; ``test_a_seeded_kernel_edit_is_caught`` keeps a cheap one in the fast suite.
 """
 
 from __future__ import annotations
@@ -57,8 +57,6 @@ def test_every_mutant_applies_once():
 
 def test_a_seeded_kernel_edit_is_caught(tmp_path):
     assert killed(tmp_path, "stop_sign", ("tests/test_hysteresis_elementary.py",))
-    matrix = "tests/test_differential.py::test_single_joint_matrix"
-    assert killed(tmp_path, "wiring_pd_velocity", (matrix,))
 
 
 @pytest.mark.slow
