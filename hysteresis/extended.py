@@ -372,21 +372,7 @@ class ExtendedHysteresis(HysteresisOperator):
         A corner is reported as the segment that follows it along the boundary: P2 → RIGHT,
         P3 → OUTER_S, P1 → LEFT, P4 → OUTER_I.
         """
-        v, u = float(state[0]), float(state[1])
-        tol = self._tol * max(1.0, abs(v))
-        if v >= self._v3 - tol and abs(u - self._u3 - self.slope_s * (v - self._v3)) <= tol:
-            return Segment.OUTER_S
-        if v <= self._v4 + tol and abs(u - self._u4 - self.slope_i * (v - self._v4)) <= tol:
-            return Segment.OUTER_I
-        if abs(u - self.m_r * (v - self.c_r)) <= tol * self.m_r:
-            return Segment.RIGHT
-        if abs(u - self.m_l * (v - self.c_l)) <= tol * self.m_l:
-            return Segment.LEFT
-        if abs(u - self.m_b * v - self.c_b) <= tol:
-            return Segment.BOTTOM
-        if abs(u - self.m_t * v - self.c_t) <= tol:
-            return Segment.TOP
-        return Segment.INTERIOR
+        return Segment(int(self.segments(np.asarray(state, dtype=float)[None, :2])[0]))
 
     def segment_after(self, v: float, state: np.ndarray) -> Segment:
         """Segment the state moves along on arriving at ``v`` (pure).
@@ -469,9 +455,26 @@ class ExtendedHysteresis(HysteresisOperator):
         return y, Segment(seg)
 
     def segments(self, states: np.ndarray) -> np.ndarray:
-        """:meth:`segment` of each row of ``states`` (an int array of :class:`Segment` values)."""
+        """:meth:`segment` of each row of ``states`` (an int array of :class:`Segment` values).
+
+        The first test that holds wins: on s (``v ≥ v3``), on i (``v ≤ v4``), on the right,
+        left, bottom, top line (each within ``tol·max(1, |v|)``, side lines scaled by their
+        slope), else the interior.
+        """
         states = np.asarray(states, dtype=float).reshape(-1, 2)
-        return np.array([int(self.segment(s)) for s in states], dtype=int)
+        v, u = states[:, 0], states[:, 1]
+        tol = self._tol * np.maximum(1.0, np.abs(v))
+        tests = [
+            (v >= self._v3 - tol) & (np.abs(u - self._u3 - self.slope_s * (v - self._v3)) <= tol),
+            (v <= self._v4 + tol) & (np.abs(u - self._u4 - self.slope_i * (v - self._v4)) <= tol),
+            np.abs(u - self.m_r * (v - self.c_r)) <= tol * self.m_r,
+            np.abs(u - self.m_l * (v - self.c_l)) <= tol * self.m_l,
+            np.abs(u - self.m_b * v - self.c_b) <= tol,
+            np.abs(u - self.m_t * v - self.c_t) <= tol,
+        ]
+        order = [Segment.OUTER_S, Segment.OUTER_I, Segment.RIGHT, Segment.LEFT, Segment.BOTTOM,
+                 Segment.TOP]  # fmt: skip
+        return np.select(tests, [int(g) for g in order], int(Segment.INTERIOR)).astype(int)
 
     def describe(self) -> dict[str, float | str]:
         out = super().describe()
