@@ -19,7 +19,7 @@ from controllers import MotorPD, SineTorque, TorsionInverse, VTSController, VTSO
 from flexbed.backends import select_loop
 from flexbed.models import FlexibleJointParams, build_flexible_joint
 from flexbed.plant import CompliantJoint, Plant
-from flexbed.scenarios import get
+from flexbed.scenarios import REGISTRY, get
 from flexbed.simulation import ClosedLoop
 from hysteresis import (
     BoucWen,
@@ -140,7 +140,7 @@ def test_arm_matrix(f1, f2, inverse):
     scenario = get("arm.p2p")
     params = dataclasses.replace(
         scenario.defaults, torsion_feedback_1=f1, torsion_feedback_2=f2, inverse=inverse,
-        deflection_ff=True,
+        deflection_ff=True, law_2="dahl",
     )  # fmt: skip
     runs = [_trajectory(scenario.build(params, 0).loop, b, 400) for b in BACKENDS]
     _assert_same(runs)
@@ -158,3 +158,10 @@ def test_flexbed_diff_between_backends_is_empty(tmp_path, capsys):
         a, b = tmp_path / "python" / "trace.rrd", tmp_path / other / "trace.rrd"
         code = main(["diff", str(a), str(b), "--check", "--atol", "0", "--rtol", "0"])
         assert code == 0, capsys.readouterr().out
+
+
+@pytest.mark.parametrize("name", sorted(REGISTRY))
+def test_every_registered_scenario_runs_compiled_and_bit_identical(name):
+    scenario = REGISTRY[name]
+    runs = [_trajectory(scenario.build(scenario.defaults, 3).loop, b, 120) for b in BACKENDS]
+    _assert_same(runs)
