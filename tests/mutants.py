@@ -53,6 +53,7 @@ KILLERS = (
     "tests/test_controller_references.py",
     "tests/test_smc_controllers.py",
     "tests/test_vts.py",
+    "tests/test_arm.py",
     "tests/test_golden.py",
     "tests/test_differential.py",
 )
