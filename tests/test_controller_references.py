@@ -53,3 +53,20 @@ def test_pd_regulates_to_its_reference_plus_feedforward():
     assert ev.status == "ok"
     assert ev.metrics["theta_final"] == pytest.approx(0.3 + 50 / 1e4, abs=1e-6)
     assert ev.metrics["x_final"] == pytest.approx(0.0, abs=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("kind", "want"),
+    [("x1cos", 0.3 * math.cos(0.3)), ("x2sqcos", 4.0 * math.cos(0.3)), ("none", 0.0)],
+)
+def test_smc_model_terms(kind, want):
+    """φ and the drift of eq. (11): h = −a1 x2 + a2 φ − a3 sin x1, ρ = δ_a Σ a_i |term_i|."""
+    from controllers.smc import OneLinkModel, phi
+
+    assert phi(kind, 0.3, -2.0) == pytest.approx(want, rel=1e-15)
+    model = OneLinkModel(1.5, 3.0, 20.0, kind, 0.25)
+    h, rho = model.drift(0.3, -2.0)
+    assert h == pytest.approx(1.5 * 2.0 + 3.0 * want - 20.0 * math.sin(0.3), rel=1e-14)
+    assert rho == pytest.approx(
+        0.25 * (1.5 * 2.0 + 3.0 * abs(want) + 20.0 * math.sin(0.3)), rel=1e-14
+    )
