@@ -20,6 +20,7 @@ from contextlib import ExitStack, contextmanager
 
 import mujoco
 import numpy as np
+from llvmlite import ir
 from numba import carray, cfunc, types
 from numba.core import cgutils
 from numba.extending import intrinsic
@@ -49,6 +50,28 @@ def _as_ptr(typingctx, address):
 
 
 @intrinsic
+def _table_slot(typingctx):
+    """Address of a module-private 64-bit slot in the calling function's own object code.
+
+    The callbacks keep the address of this process's table there (set by a first call with
+    ``m = NULL``, see :func:`_point_at_table`), so that their compiled code holds no
+    process-specific constant and can be cached on disk."""
+    sig = types.int64()
+
+    def codegen(context, builder, signature, args):
+        mod = builder.module
+        name = "flexbed_table_slot"
+        gv = mod.globals.get(name)
+        if gv is None:
+            gv = ir.GlobalVariable(mod, ir.IntType(64), name)
+            gv.linkage = "internal"
+            gv.initializer = ir.Constant(ir.IntType(64), 0)
+        return builder.ptrtoint(gv, ir.IntType(64))
+
+    return sig, codegen
+
+
+@intrinsic
 def _as_int(typingctx, pointer):
     """A ``void*`` as its integer address."""
     sig = types.int64(pointer)
@@ -59,9 +82,13 @@ def _as_int(typingctx, pointer):
     return sig, codegen
 
 
-@cfunc(types.void(types.voidptr, types.voidptr))  # not cached: the table address is baked in
+@cfunc(types.void(types.voidptr, types.voidptr), cache=True)
 def _passive_cfunc(m, d):  # pragma: no cover - runs inside MuJoCo
-    t = carray(_as_ptr(_TABLE_ADDR), (MAX_PLANTS, _W), np.int64)
+    slot = carray(_as_ptr(_table_slot()), 1, np.int64)
+    if _as_int(m) == 0:  # not MuJoCo: told where this process's table is
+        slot[0] = _as_int(d)
+        return
+    t = carray(_as_ptr(slot[0]), (MAX_PLANTS, _W), np.int64)
     a = _as_int(d)
     for i in range(MAX_PLANTS):
         if t[i, 0] == a:
@@ -75,9 +102,13 @@ def _passive_cfunc(m, d):  # pragma: no cover - runs inside MuJoCo
             return
 
 
-@cfunc(types.float64(types.voidptr, types.voidptr, types.int32))
+@cfunc(types.float64(types.voidptr, types.voidptr, types.int32), cache=True)
 def _act_bias_cfunc(m, d, aid):  # pragma: no cover - runs inside MuJoCo
-    t = carray(_as_ptr(_TABLE_ADDR), (MAX_PLANTS, _W), np.int64)
+    slot = carray(_as_ptr(_table_slot()), 1, np.int64)
+    if _as_int(m) == 0:
+        slot[0] = _as_int(d)
+        return 0.0
+    t = carray(_as_ptr(slot[0]), (MAX_PLANTS, _W), np.int64)
     a = _as_int(d)
     for i in range(MAX_PLANTS):
         if t[i, 0] == a:
@@ -91,6 +122,15 @@ def _act_bias_cfunc(m, d, aid):  # pragma: no cover - runs inside MuJoCo
 
 _PASSIVE = _passive_cfunc.ctypes
 _ACT_BIAS = _act_bias_cfunc.ctypes
+
+
+def _point_at_table() -> None:
+    """Tell both callbacks where this process's table is (a call with ``m = NULL``)."""
+    _PASSIVE(None, _TABLE_ADDR)
+    _ACT_BIAS(None, _TABLE_ADDR, 0)
+
+
+_point_at_table()
 
 
 def _address(fn) -> int | None:
