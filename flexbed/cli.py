@@ -39,6 +39,11 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--duration", type=float, help="simulated time [s]")
     run.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     run.add_argument("--out", help="run directory (default runs/<name>-<time>)")
+    run.add_argument(
+        "--params-from",
+        metavar="IDENTIFIED_JSON",
+        help="run with a law fitted by flexbed identify (--set still overrides it)",
+    )
     viewer = run.add_argument_group("Rerun (the .rrd file is always written)")
     viewer.add_argument("--spawn", action="store_true", help="also stream to a new local viewer")
     viewer.add_argument("--connect", metavar="URL", help="also stream to a viewer at URL")
@@ -118,6 +123,9 @@ def _parser() -> argparse.ArgumentParser:
     camp.add_argument("--duration", type=float, help="simulated time per sample [s]")
     camp.add_argument("--seed", type=int, default=0, help="campaign seed (default 0)")
     camp.add_argument("--out", required=True, help="campaign directory (rerun to resume)")
+    from .identify.cli import add_parser as add_identify_parser
+
+    add_identify_parser(sub)
     return parser
 
 
@@ -167,6 +175,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .trace import Viewer
 
     overrides = parse_assignments(args.overrides)
+    if args.params_from:
+        from .identify.apply import params_from
+
+        overrides = {**params_from(args.name, args.params_from), **overrides}
     progress = _Progress()
     try:
         result = run_scenario(
@@ -316,6 +328,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_bench(args)
         if args.command == "campaign":
             return _cmd_campaign(args)
+        if args.command == "identify":
+            from .identify.cli import run as run_identify
+
+            return run_identify(args)
         return _cmd_run(args)
     except DivergenceError as exc:
         print(f"flexbed: error: {exc} (trace kept up to t={exc.time:.6g} s)", file=sys.stderr)

@@ -57,7 +57,7 @@ class Result:
     def values(self) -> dict[str, float]:
         return self.problem.values(self.fit.theta)
 
-    def part_stats(self, part: str) -> dict[str, float | int] | None:
+    def part_stats(self, part: str) -> dict[str, float | int | None] | None:
         sl = slice(0, self.n_fit) if part == "fit" else slice(self.n_fit, None)
         y = self.series.y[sl]
         if len(y) == 0:
@@ -65,14 +65,14 @@ class Result:
         return residual_stats(y, self.prediction[sl])
 
 
-def residual_stats(y: np.ndarray, yhat: np.ndarray) -> dict[str, float | int]:
+def residual_stats(y: np.ndarray, yhat: np.ndarray) -> dict[str, float | int | None]:
     r = y - yhat
     rms = float(np.sqrt(np.mean(r**2)))
     sd = float(np.std(y))
     return {
         "samples": len(y),
         "rms": rms,
-        "normalised": rms / sd if sd > 0 else math.inf,
+        "normalised": rms / sd if sd > 0 else None,
         "max_abs": float(np.max(np.abs(r))),
     }
 
@@ -112,7 +112,8 @@ def build_problem(law: Law, s: Series, fix: dict[str, str], init: dict[str, str]
     if held_init:
         why = "; ".join(f"{k}: {law.held[k][1]}" for k in held_init if k in law.held)
         raise IdentifyInputError(
-            f"--init {', '.join(held_init)}: held fixed" + (f" ({why})" if why else "")
+            f"--init {', '.join(held_init)}: held fixed"
+            + (f" ({why})" if why else "")
             + "; use --fix to choose its value"
         )
     start = law.initial(s, structure)

@@ -135,8 +135,11 @@ def _linear_fit(pb: Problem, s: Series) -> tuple[np.ndarray, str]:
     return res.x / norm, how
 
 
-def _perturbed(theta: np.ndarray, lo: np.ndarray, hi: np.ndarray, k: int) -> list[np.ndarray]:
-    rng = np.random.default_rng(20261215)
+def _perturbed(
+    theta: np.ndarray, lo: np.ndarray, hi: np.ndarray, k: int, seed: int = 0
+) -> list[np.ndarray]:
+    """``k`` seeded perturbations of ``theta`` (×e^{N(0, 0.5)}, or ± 0.3 scale if signed)."""
+    rng = np.random.default_rng(20261215 + seed)
     scale = _scale(theta, lo, hi)
     out = []
     for _ in range(k):
@@ -161,8 +164,16 @@ def _nonlinear_fit(pb: Problem, s: Series, starts: int) -> tuple[np.ndarray, str
         return np.where(np.isfinite(r), r, penalty)
 
     theta0 = np.clip(pb.theta0, lo, hi)
+    firsts = [theta0]
+    ref = pb.law.reference
+    if ref is not None and all(p.name in ref for p in pb.free) and starts > 1:
+        firsts.append(np.clip([ref[p.name] for p in pb.free], lo, hi))
+    rest = max(starts - len(firsts), 0)
+    pools = [_perturbed(base, lo, hi, rest, seed=i) for i, base in enumerate(firsts)]
+    # the guesses first, then their neighbourhoods in turn
+    candidates = firsts + [pools[j % len(pools)][j // len(pools)] for j in range(rest)]
     best, tried = None, 0
-    for start in [theta0, *_perturbed(theta0, lo, hi, starts - 1)]:
+    for start in candidates:
         if not np.all(np.isfinite(residual(start)) & (residual(start) < penalty)):
             continue
         tried += 1
@@ -179,7 +190,9 @@ def _nonlinear_fit(pb: Problem, s: Series, starts: int) -> tuple[np.ndarray, str
         )
     how = (
         f"bounded nonlinear least squares (scipy.optimize.least_squares, trust-region "
-        f"reflective), {tried} starts (data-driven guess and seeded perturbations), best kept"
+        f"reflective), {tried} starts (data-driven guess"
+        + (", the library's default parameters" if len(firsts) > 1 else "")
+        + " and seeded perturbations), best kept"
     )
     return best.x, how, tried, float(best.cost)
 
@@ -215,6 +228,15 @@ def jacobian(pb: Problem, theta: np.ndarray, s: Series) -> np.ndarray:
 def check_identifiable(pb: Problem, theta: np.ndarray, J: np.ndarray, s: Series) -> None:
     """Raise :class:`NotIdentifiableError` for parameters the data do not determine."""
     lo, hi = pb.bounds
+    r = s.y - pb.predict(theta, s)
+    sd = float(np.std(s.y)) or 1.0
+    quality = float(np.sqrt(np.mean(r**2))) / sd
+    hint = (
+        f"; note the fit is poor (normalised residual {quality:.2g}): the optimiser may have "
+        "stopped in a wrong optimum, try --init values near the expected parameters"
+        if quality > 0.05
+        else ""
+    )
     spread = float(np.linalg.norm(s.y - s.y.mean())) or float(np.linalg.norm(s.y)) or 1.0
     effect = np.linalg.norm(J, axis=0) * _scale(theta, lo, hi) / spread
     dead = [i for i in range(len(theta)) if effect[i] < EFFECT_TOL]
@@ -223,6 +245,7 @@ def check_identifiable(pb: Problem, theta: np.ndarray, J: np.ndarray, s: Series)
             "not identifiable from this excitation: "
             + "; ".join(_why(pb.free[i], theta[i], "has no effect on the output") for i in dead)
             + f"; hold {'it' if len(dead) == 1 else 'them'} with --fix NAME=VALUE or excite more"
+            + hint
         )
     if J.shape[1] < 2:
         return
@@ -238,6 +261,7 @@ def check_identifiable(pb: Problem, theta: np.ndarray, J: np.ndarray, s: Series)
             f"(smallest singular value {sv[-1] / sv[0]:.1e} of the scaled Jacobian)"
             + (f"; {needs}" if needs else "")
             + "; hold one with --fix NAME=VALUE or excite more"
+            + hint
         )
 
 
@@ -281,5 +305,3 @@ def fit(pb: Problem, s: Series, starts: int = STARTS) -> Fit:
         r = s.y - pb.predict(theta, s)
         stderr, corr, rms = np.zeros(0), np.zeros((0, 0)), float(np.sqrt(np.mean(r**2)))
     return Fit(theta, stderr, corr, rms, how, tried, cost)
-
-

@@ -73,6 +73,8 @@ class Law:
     structure: Callable[[Series, dict[str, str]], dict[str, object]] = lambda s, opts: {}
     scenario: Callable[[dict[str, float]], dict[str, str]] | None = None
     scenario_kind: str = ""
+    #: The library's default parameters (a second starting point), if it has them.
+    reference: dict[str, float] | None = None
 
 
 def _fmt(value: float) -> str:
@@ -198,18 +200,27 @@ BOUC_WEN = Law(
         v["k"], v["ratio"], v["A"], v["beta"], v["gamma"], v["n"], v["max_substep"]
     ).simulate(s.u),
     lambda s, st: {
-        "k": _reversal_slope(s), "ratio": 0.3, "n": 1.0,
-        "beta": 0.75 / (0.25 * np.ptp(s.u) or 1.0), "gamma": 0.25 / (0.25 * np.ptp(s.u) or 1.0),
+        "k": _reversal_slope(s),
+        "ratio": 0.3,
+        "n": 1.0,
+        "beta": 0.75 / (0.25 * np.ptp(s.u) or 1.0),
+        "gamma": 0.25 / (0.25 * np.ptp(s.u) or 1.0),
     },
     held={
-        "A": (_BW_DEFAULT.A, "the model is invariant under z → λz (A, β, γ, k(1 − ratio) scale "
-              "together), so A is held"),
+        "A": (
+            _BW_DEFAULT.A,
+            "the model is invariant under z → λz (A, β, γ, k(1 − ratio) scale "
+            "together), so A is held",
+        ),
         "max_substep": (_BW_DEFAULT.max_substep, "RK4 sub-step for n ≠ 1 (a numerical setting)"),
     },
+    reference={k: float(getattr(_BW_DEFAULT, k)) for k in ("k", "ratio", "beta", "gamma", "n")},
 )
 
 DAHL = Law(
-    "dahl", "Dahl dF/dx = σ (1 − (F/F_c) sgn ẋ)^α", "nonlinear",
+    "dahl",
+    "Dahl dF/dx = σ (1 − (F/F_c) sgn ẋ)^α",
+    "nonlinear",
     lambda st: (
         Param("sigma", 0.0, INF, "out/in", "rest (pre-sliding) stiffness σ"),
         Param("fc", 0.0, INF, "out", "Coulomb force F_c", "motion long enough to approach F_c"),
@@ -217,7 +228,9 @@ DAHL = Law(
     ),
     lambda v, s, st: Dahl(v["sigma"], v["fc"], v["alpha"]).simulate(s.u),
     lambda s, st: {
-        "sigma": _reversal_slope(s), "fc": 1.05 * float(np.max(np.abs(s.y))) or 1.0, "alpha": 1.0,
+        "sigma": _reversal_slope(s),
+        "fc": 1.05 * float(np.max(np.abs(s.y))) or 1.0,
+        "alpha": 1.0,
     },
 )
 
@@ -314,9 +327,7 @@ def _ms_initial(s: Series, st: dict[str, object]) -> dict[str, float]:
     n = int(st["elements"])  # type: ignore[arg-type]
     travel = float(np.ptp(s.u)) or 1.0
     slips = travel * np.geomspace(0.02, 0.3, n)
-    cols = [s.u] + [
-        MaxwellSlip.from_breakaway((1.0,), (float(d),)).simulate(s.u) for d in slips
-    ]
+    cols = [s.u] + [MaxwellSlip.from_breakaway((1.0,), (float(d),)).simulate(s.u) for d in slips]
     from scipy.optimize import nnls
 
     coef = nnls(np.column_stack(cols), s.y)[0]
@@ -341,6 +352,8 @@ MAXWELL_SLIP = Law(
 # --------------------------------------------------------------------------- extended (SMC)
 _EXT_DEFAULT = ExtendedHysteresis()
 _SMC = "SMC actuator (scenarios smc.*)"
+#: The SMC one-link actuator: a dimensionless command v delivering a torque u (unit inertia).
+_SMC_UNITS = ("1", "N m")
 _EXT_PARAMS = (
     Param("m_r", 0.0, INF, "out/in", "right line slope", "rising input on the right line"),
     Param("m_l", 0.0, INF, "out/in", "left line slope", "falling input on the left line"),
@@ -389,8 +402,10 @@ EXTENDED = Law(
     lambda st: _EXT_PARAMS,
     lambda v, s, st: ExtendedHysteresis(**v).simulate(s.u),
     _ext_initial,
-    scenario=_smc_overrides("extended", {}), scenario_kind=_SMC,
+    _SMC_UNITS, scenario=_smc_overrides("extended", {}), scenario_kind=_SMC,
+    reference={p.name: float(getattr(_EXT_DEFAULT, p.name)) for p in _EXT_PARAMS},
 )  # fmt: skip
+
 
 def _backlash_initial(s: Series, st: dict[str, object]) -> dict[str, float]:
     """Slope: the steep local slopes (engaged); gap edges: the extreme ``v − u/slope``."""
@@ -415,10 +430,12 @@ BACKLASH = Law(
         v["slope"], v["c_r"], v["c_l"], v["u_max"]
     ).simulate(s.u),
     _backlash_initial,
+    units=_SMC_UNITS,
     held={"u_max": (_BACKLASH_U_MAX, "the top/bottom lines ±u_max lie outside the data")},
     scenario=_smc_overrides("backlash", {"slope": "m_r", "u_max": "backlash_u_max"}),
     scenario_kind=_SMC,
 )  # fmt: skip
+
 
 def _zone_edge(s: Series, pick: Callable, default: float) -> float:
     """Extreme input at which the output is still (nearly) zero."""
@@ -427,22 +444,25 @@ def _zone_edge(s: Series, pick: Callable, default: float) -> float:
 
 
 DEAD_ZONE = Law(
-    "dead_zone", "dead-zone special case: u = m_s (v − c_r) above c_r, 0 inside, m_i (v − c_l) "
-    "below c_l", "nonlinear",
+    "dead_zone",
+    "dead-zone special case: u = m_s (v − c_r) above c_r, 0 inside, m_i (v − c_l) below c_l",
+    "nonlinear",
     lambda st: (
         Param("m_s", 0.0, INF, "out/in", "slope above the zone", "input above c_r"),
         Param("m_i", 0.0, INF, "out/in", "slope below the zone", "input below c_l"),
         Param("c_r", -INF, INF, "in", "upper edge of the zone", "input crossing c_r"),
         Param("c_l", -INF, INF, "in", "lower edge of the zone", "input crossing c_l"),
     ),
-    lambda v, s, st: ExtendedHysteresis.dead_zone(
-        v["m_s"], v["m_i"], v["c_r"], v["c_l"]
-    ).simulate(s.u),
+    lambda v, s, st: ExtendedHysteresis.dead_zone(v["m_s"], v["m_i"], v["c_r"], v["c_l"]).simulate(
+        s.u
+    ),
     lambda s, st: {
-        "m_s": max(_io_slope(s), 1e-6), "m_i": max(_io_slope(s), 1e-6),
+        "m_s": max(_io_slope(s), 1e-6),
+        "m_i": max(_io_slope(s), 1e-6),
         "c_r": _zone_edge(s, np.max, 0.25 * float(np.max(s.u))),
         "c_l": _zone_edge(s, np.min, 0.25 * float(np.min(s.u))),
     },
+    units=_SMC_UNITS,
     scenario=_smc_overrides("deadzone", {"m_s": "m_r", "m_i": "m_l"}),
     scenario_kind=_SMC,
 )
@@ -460,6 +480,4 @@ def get_law(name: str) -> Law:
     try:
         return LAWS[name]
     except KeyError:
-        raise IdentifyInputError(
-            f"unknown law '{name}'; choose one of {', '.join(LAWS)}"
-        ) from None
+        raise IdentifyInputError(f"unknown law '{name}'; choose one of {', '.join(LAWS)}") from None
