@@ -3,13 +3,20 @@
 from __future__ import annotations
 
 from ..errors import UnknownScenarioError
-from . import arm, joint, smc, vts
+from . import arm, excitation, joint, smc, vts
 from .base import Metrics, Scenario, Setup
 
 __all__ = ["REGISTRY", "Metrics", "Scenario", "Setup", "get", "names"]
 
 REGISTRY: dict[str, Scenario] = {
-    s.name: s for s in (*joint.SCENARIOS, *smc.SCENARIOS, *vts.SCENARIOS, *arm.SCENARIOS)
+    s.name: s
+    for s in (
+        *joint.SCENARIOS,
+        *excitation.SCENARIOS,
+        *smc.SCENARIOS,
+        *vts.SCENARIOS,
+        *arm.SCENARIOS,
+    )
 }
 
 
