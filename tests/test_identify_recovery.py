@@ -1,0 +1,52 @@
+"""Parameter recovery from simulated data with known parameters, for every law.
+
+Exact data → recovered to ≤ 1e-6 relative. Output noise (seeded, 2 % of the output's standard
+deviation, white) → every true value inside ±3 standard errors on several seeds: the standard
+errors come from the Jacobian at the optimum and the residual variance, so this checks the
+reported uncertainty as well as the estimate.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flexbed.identify import LAWS, Request, identify
+from identify_cases import CASES
+
+EXACT_RTOL = 1e-6
+NOISE = 0.02
+SEEDS = (1, 2, 3)
+
+
+def test_every_law_has_a_case() -> None:
+    assert set(CASES) == set(LAWS)
+
+
+def _identify(case, path, **kw):
+    return identify(Request(path, case.law, "x", "y", fix=dict(case.fix), **kw))
+
+
+@pytest.mark.parametrize("law", sorted(CASES))
+def test_exact_data_recovers_the_parameters(law, tmp_path) -> None:
+    case = CASES[law]
+    res = _identify(case, case.write(tmp_path / "d.npz"))
+    values = res.values
+    for name, true in case.true.items():
+        assert values[name] == pytest.approx(true, rel=EXACT_RTOL, abs=EXACT_RTOL * 1e-3), name
+    assert res.part_stats("validation")["normalised"] < 1e-6
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("law", sorted(CASES))
+def test_noisy_data_true_value_within_three_sigma(law, seed, tmp_path) -> None:
+    case = CASES[law]
+    res = _identify(case, case.write(tmp_path / "d.npz", NOISE, seed))
+    names = [p.name for p in res.problem.free]
+    for i, name in enumerate(names):
+        err, se = res.fit.theta[i] - case.true[name], res.fit.stderr[i]
+        assert se > 0, name
+        assert abs(err) <= 3.0 * se, f"{name}: {res.fit.theta[i]:.6g} vs {case.true[name]} ± {se:.3g}"
+    # the residual is the noise: its RMS matches the added standard deviation
+    sd = NOISE * float(np.std(case.data()["y"]))
+    assert res.part_stats("fit")["rms"] == pytest.approx(sd, rel=0.2)
