@@ -94,8 +94,16 @@ CASES = {
         ),
         Case(
             "extended",
-            {"m_r": 5.5, "m_l": 7.0, "m_t": 0.6, "m_b": 0.4, "c_t": 1.2, "c_r": 0.9,
-             "c_b": -0.8, "c_l": -1.1},  # fmt: skip
+            {
+                "m_r": 5.5,
+                "m_l": 7.0,
+                "m_t": 0.6,
+                "m_b": 0.4,
+                "c_t": 1.2,
+                "c_r": 0.9,
+                "c_b": -0.8,
+                "c_l": -1.1,
+            },
             lambda v: ExtendedHysteresis(**v),
             2.5,
         ),

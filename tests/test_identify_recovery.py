@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from identify_cases import CASES
 
 from flexbed.identify import LAWS, Request, identify
-from identify_cases import CASES
 
 EXACT_RTOL = 1e-6
 NOISE = 0.02
@@ -46,7 +46,8 @@ def test_noisy_data_true_value_within_three_sigma(law, seed, tmp_path) -> None:
     for i, name in enumerate(names):
         err, se = res.fit.theta[i] - case.true[name], res.fit.stderr[i]
         assert se > 0, name
-        assert abs(err) <= 3.0 * se, f"{name}: {res.fit.theta[i]:.6g} vs {case.true[name]} ± {se:.3g}"
+        what = f"{name}: {res.fit.theta[i]:.6g} vs {case.true[name]} ± {se:.3g}"
+        assert abs(err) <= 3.0 * se, what
     # the residual is the noise: its RMS matches the added standard deviation
     sd = NOISE * float(np.std(case.data()["y"]))
     assert res.part_stats("fit")["rms"] == pytest.approx(sd, rel=0.2)

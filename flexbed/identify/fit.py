@@ -39,6 +39,8 @@ RANK_TOL = 1e-7
 #: output's variation: the parameter does not act on the data.
 EFFECT_TOL = 1e-9
 MAX_FIT_SAMPLES = 4000
+#: A relative residual this small is an exact fit (no further starts are tried).
+EXACT = 1e-12
 STARTS = 4
 
 
@@ -183,6 +185,8 @@ def _nonlinear_fit(pb: Problem, s: Series, starts: int) -> tuple[np.ndarray, str
         )  # fmt: skip
         if best is None or res.cost < best.cost:
             best = res
+        if 2.0 * best.cost <= (EXACT * np.linalg.norm(s.y)) ** 2:
+            break  # the data are reproduced to rounding: other starts cannot do better
     if best is None:
         raise IdentifyInputError(
             f"no valid starting point for law {pb.law.name}: the initial guess "
@@ -238,7 +242,8 @@ def check_identifiable(pb: Problem, theta: np.ndarray, J: np.ndarray, s: Series)
         else ""
     )
     spread = float(np.linalg.norm(s.y - s.y.mean())) or float(np.linalg.norm(s.y)) or 1.0
-    effect = np.linalg.norm(J, axis=0) * _scale(theta, lo, hi) / spread
+    magnitude = np.maximum(_scale(theta, lo, hi), np.abs(pb.theta0))
+    effect = np.linalg.norm(J, axis=0) * magnitude / spread
     dead = [i for i in range(len(theta)) if effect[i] < EFFECT_TOL]
     if dead:
         raise NotIdentifiableError(

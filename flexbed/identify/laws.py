@@ -126,11 +126,25 @@ def _cubic_guess(s: Series, cubic: bool = True) -> tuple[dict[str, float], np.nd
 
 
 def _hyst_guess(s: Series, st: dict[str, object]) -> dict[str, float]:
-    guess, resid = _cubic_guess(s)
-    c = 0.5 * float(np.quantile(resid, 0.98) - np.quantile(resid, 0.02))
-    default_stick = JointTorqueLaw.hysteretic(guess["k"], guess["p"], c).torsion_map.parts[1]
-    guess.update(c=max(c, 0.0), k_stick=default_stick.stiffness)
-    return guess
+    """Best point of a small grid over ``(c, k_stick)`` (limits up to 1.5 × the torque range,
+    pre-sliding stiffness 1–1000 × the cubic guess's k), the stop force simulated by the law's
+    own stop element and ``k, p, D`` fitted linearly to the rest."""
+    guess, _ = _cubic_guess(s)
+    xd = np.zeros_like(s.u) if s.udot is None else s.udot
+    A = np.column_stack([s.u, s.u**3, xd])
+    half = 0.5 * float(np.ptp(s.y)) or 1.0
+    best = (math.inf, guess | {"c": 0.1 * half, "k_stick": 1000.0 * guess["k"]})
+    for c in (0.03 * half, 0.1 * half, 0.3 * half, half, 3.0 * half):
+        for factor in (1.0, 10.0, 100.0, 1000.0):
+            ks = factor * guess["k"]
+            stop = JointTorqueLaw.hysteretic(guess["k"], 0.0, c, 0.0, ks).torsion_map.parts[1]
+            rest = s.y - stop.simulate(s.u)
+            coef, *_ = np.linalg.lstsq(A, rest, rcond=None)
+            cost = float(np.sum((rest - A @ coef) ** 2))
+            if cost < best[0]:
+                k, p, D = (max(float(x), 0.0) for x in coef)
+                best = (cost, {"k": k or guess["k"], "p": p, "D": D, "c": c, "k_stick": ks})
+    return best[1]
 
 
 def _vts_overrides(law: str) -> Callable[[dict[str, float]], dict[str, str]]:
