@@ -39,8 +39,8 @@ RANK_TOL = 1e-7
 #: output's variation: the parameter does not act on the data.
 EFFECT_TOL = 1e-9
 MAX_FIT_SAMPLES = 4000
-#: A relative residual this small is an exact fit (no further starts are tried).
-EXACT = 1e-12
+#: A residual this small relative to the output is an exact fit: no further starts are tried.
+EXACT = 1e-9
 STARTS = 4
 
 
@@ -181,7 +181,7 @@ def _nonlinear_fit(pb: Problem, s: Series, starts: int) -> tuple[np.ndarray, str
         tried += 1
         res = least_squares(
             residual, start, bounds=(lo, hi), x_scale=_scale(start, lo, hi), method="trf",
-            ftol=1e-15, xtol=1e-15, gtol=1e-15, max_nfev=150 * (len(start) + 1),
+            ftol=1e-13, xtol=1e-13, gtol=1e-13, max_nfev=100 * (len(start) + 1),
         )  # fmt: skip
         if best is None or res.cost < best.cost:
             best = res
