@@ -51,3 +51,22 @@ def test_noisy_data_true_value_within_three_sigma(law, seed, tmp_path) -> None:
     # the residual is the noise: its RMS matches the added standard deviation
     sd = NOISE * float(np.std(case.data()["y"]))
     assert res.part_stats("fit")["rms"] == pytest.approx(sd, rel=0.2)
+
+
+@pytest.mark.parametrize("law", ["hysteretic", "maxwell_slip"])
+def test_long_records_fitted_on_reversals_then_polished(law, tmp_path, monkeypatch) -> None:
+    """Above ``MAX_FIT_SAMPLES`` the starts run on a subsequence that keeps every reversal
+    (exact for these operators) and the optimum is polished on every sample, so the estimate
+    is the one its standard errors describe."""
+    from flexbed.identify import fit as fit_module
+
+    monkeypatch.setattr(fit_module, "MAX_FIT_SAMPLES", 120)
+    case = CASES[law]
+    short = fit_module.reduced(
+        identify(Request(case.write(tmp_path / "e.npz"), law, "x", "y")).series
+    )
+    assert len(short) < 400
+    res = _identify(case, case.write(tmp_path / "d.npz", NOISE, 5))
+    assert "polished on all 300" in res.fit.method
+    for i, p in enumerate(res.problem.free):
+        assert abs(res.fit.theta[i] - case.true[p.name]) <= 3.0 * res.fit.stderr[i], p.name

@@ -22,7 +22,7 @@ the excitation: :class:`NotIdentifiableError` says which and why.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -99,9 +99,10 @@ def _scale(theta: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.where(mag > 0, mag, np.minimum(fallback, typical))
 
 
-def reduced(s: Series, limit: int = MAX_FIT_SAMPLES) -> Series:
+def reduced(s: Series, limit: int | None = None) -> Series:
     """``s`` itself, or a subsequence of at most about ``limit`` samples that keeps every input
-    reversal and the ends, filled evenly in time."""
+    reversal and the ends, filled evenly in time (``limit``: :data:`MAX_FIT_SAMPLES`)."""
+    limit = MAX_FIT_SAMPLES if limit is None else limit
     if len(s) <= limit:
         return s
     keep = turning_points(s.u)
@@ -303,7 +304,13 @@ def fit(pb: Problem, s: Series, starts: int = STARTS) -> Fit:
         theta, how = _linear_fit(pb, s)
         tried, cost = 1, math.nan
     else:
-        theta, how, tried, cost = _nonlinear_fit(pb, reduced(s), starts)
+        short = reduced(s)
+        theta, how, tried, cost = _nonlinear_fit(pb, short, starts)
+        if len(short) < len(s):  # polish on every sample: the estimate the statistics describe
+            theta, _, _, cost = _nonlinear_fit(replace(pb, init=pb.values(theta)), s, 1)
+            how += (
+                f"; starts on {len(short)} samples keeping every reversal, polished on all {len(s)}"
+            )
     if pb.free:
         stderr, corr, _, rms = statistics(pb, theta, s)
     else:

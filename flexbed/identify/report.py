@@ -28,7 +28,8 @@ def _unit(unit: str, units: tuple[str, str]) -> str:
     if not unit:
         return ""
     names = {"in": units[0] or "in", "out": units[1] or "out"}
-    return re.sub(r"\b(in|out)\b", lambda m: names[m.group(1)], unit)
+    text = re.sub(r"\b(in|out)\b", lambda m: names[m.group(1)], unit)
+    return re.sub(r"/1$", "", text)  # a dimensionless input divides nothing
 
 
 def set_line(overrides: dict[str, str]) -> str:
