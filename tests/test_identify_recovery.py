@@ -70,3 +70,17 @@ def test_long_records_fitted_on_reversals_then_polished(law, tmp_path, monkeypat
     assert "polished on all 300" in res.fit.method
     for i, p in enumerate(res.problem.free):
         assert abs(res.fit.theta[i] - case.true[p.name]) <= 3.0 * res.fit.stderr[i], p.name
+
+
+@pytest.mark.slow
+def test_bouc_wen_with_free_exponent(tmp_path) -> None:
+    """n ≠ 1 takes the library's RK4 path; the exponent is recovered with the rest."""
+    from identify_cases import Case
+
+    from hysteresis import BoucWen
+
+    true = {"k": 2.0, "ratio": 0.2, "beta": 3.0, "gamma": 1.0, "n": 2.0}
+    case = Case("bouc_wen", true, lambda v: BoucWen(A=1.0, **v))
+    res = identify(Request(case.write(tmp_path / "d.npz", n=300), "bouc_wen", "x", "y"))
+    for name, value in true.items():
+        assert res.values[name] == pytest.approx(value, rel=EXACT_RTOL), name
