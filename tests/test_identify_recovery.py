@@ -53,6 +53,25 @@ def test_noisy_data_true_value_within_three_sigma(law, seed, tmp_path) -> None:
     assert res.part_stats("fit")["rms"] == pytest.approx(sd, rel=0.2)
 
 
+@pytest.mark.parametrize("law", sorted(CASES))
+def test_quantised_noisy_output_true_value_within_three_sigma(law, tmp_path) -> None:
+    """Output quantised to a step of 3 % of its standard deviation after 1 % noise (a sensor
+    with a coarse ADC): the quantisation acts as extra, dithered noise."""
+    case = CASES[law]
+    d = case.data()
+    sd = float(np.std(d["y"]))
+    rng = np.random.default_rng(11)
+    step = 0.03 * sd
+    d["y"] = step * np.round((d["y"] + 0.01 * sd * rng.standard_normal(len(d["y"]))) / step)
+    np.savez(tmp_path / "q.npz", **d)
+    res = _identify(case, tmp_path / "q.npz")
+    for i, p in enumerate(res.problem.free):
+        err, se = res.fit.theta[i] - case.true[p.name], res.fit.stderr[i]
+        assert abs(err) <= 3.0 * se, (
+            f"{p.name}: {res.fit.theta[i]:.6g} vs {case.true[p.name]} ± {se:.3g}"
+        )
+
+
 @pytest.mark.parametrize("law", ["hysteretic", "maxwell_slip"])
 def test_long_records_fitted_on_reversals_then_polished(law, tmp_path, monkeypatch) -> None:
     """Above ``MAX_FIT_SAMPLES`` the starts run on a subsequence that keeps every reversal
