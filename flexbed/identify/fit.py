@@ -14,7 +14,8 @@ reversal (exact: the operators are exact for any monotone step, see :mod:`hyster
 
 Statistics (both): ``J = ∂ŷ/∂θ`` by central differences on every fitting sample,
 ``s² = ‖r‖²/(n − p)``, ``cov = s² (JᵀJ)⁻¹``, standard errors ``√diag cov`` and correlations.
-A parameter whose column has no effect, or a set whose columns are nearly dependent
+A parameter that changes no output sample however it is stepped, or a set whose columns are
+nearly dependent
 (smallest singular value of the unit-column ``J`` below ``RANK_TOL``), is not identifiable from
 the excitation: :class:`NotIdentifiableError` says which and why.
 """
@@ -35,9 +36,6 @@ __all__ = ["Fit", "NotIdentifiableError", "Problem", "fit"]
 
 #: Unit-column Jacobian: singular values below this mark dependent parameters.
 RANK_TOL = 1e-7
-#: A column whose effect (parameter changed by its own scale) is below this fraction of the
-#: output's variation: the parameter does not act on the data.
-EFFECT_TOL = 1e-9
 MAX_FIT_SAMPLES = 4000
 #: A residual this small relative to the output is an exact fit: no further starts are tried.
 EXACT = 1e-9
@@ -177,7 +175,7 @@ def _nonlinear_fit(pb: Problem, s: Series, starts: int) -> tuple[np.ndarray, str
     candidates = firsts + [pools[j % len(pools)][j // len(pools)] for j in range(rest)]
     best, tried = None, 0
     for start in candidates:
-        if not np.all(np.isfinite(residual(start)) & (residual(start) < penalty)):
+        if np.any(residual(start) == penalty):  # outside the law's validity
             continue
         tried += 1
         res = least_squares(
@@ -193,46 +191,60 @@ def _nonlinear_fit(pb: Problem, s: Series, starts: int) -> tuple[np.ndarray, str
             f"no valid starting point for law {pb.law.name}: the initial guess "
             f"{pb.init} violates the law's conditions; give --init values"
         )
+    kinds = ["the data-driven guess"] + (["the library's defaults"] if len(firsts) > 1 else [])
+    kinds += ["seeded perturbations"] if rest else []
     how = (
         f"bounded nonlinear least squares (scipy.optimize.least_squares, trust-region "
-        f"reflective), {tried} starts (data-driven guess"
-        + (", the library's default parameters" if len(firsts) > 1 else "")
-        + " and seeded perturbations), best kept"
+        f"reflective), {tried} of {len(candidates)} starts run ({', '.join(kinds)}), best kept"
     )
     return best.x, how, tried, float(best.cost)
 
 
-def jacobian(pb: Problem, theta: np.ndarray, s: Series) -> np.ndarray:
-    """``∂ŷ/∂θ`` by central differences (one-sided at a bound or where the law is invalid)."""
+def _column(pb: Problem, theta: np.ndarray, s: Series, i: int, y0: np.ndarray) -> np.ndarray:
+    """``∂ŷ/∂θ_i``: central difference with step ``1e-6 × scale``, one-sided at a bound or where
+    the law is invalid. A step that changes nothing is grown ×100 up to 1 % of the parameter's
+    magnitude (its value, initial guess or, near zero, the median free parameter) before the
+    column is declared zero: a parameter resting at ~0 is still probed, one with no effect is not
+    pushed into another regime."""
     lo, hi = pb.bounds
-    h = 1e-6 * _scale(theta, lo, hi)
-    cols = []
-    for i in range(len(theta)):
-        e = np.zeros_like(theta)
-        e[i] = h[i]
-        pts = []
+    scale = _scale(theta, lo, hi)
+    cap = 0.01 * max(abs(float(theta[i])), abs(float(pb.theta0[i])), float(np.median(scale)))
+    h = 1e-6 * float(scale[i])
+    col = np.zeros(len(s))
+    while True:
+        pts: dict[float, np.ndarray] = {}
         for sign in (1.0, -1.0):
-            cand = theta + sign * e
-            try:
-                pts.append((sign, pb.predict(cand, s)) if lo[i] <= cand[i] <= hi[i] else None)
-            except InvalidParameterError:
-                pts.append(None)
-        if pts[0] and pts[1]:
-            cols.append((pts[0][1] - pts[1][1]) / (2 * h[i]))
+            cand = theta.copy()
+            cand[i] += sign * h
+            if lo[i] <= cand[i] <= hi[i]:
+                try:
+                    pts[sign] = pb.predict(cand, s)
+                except InvalidParameterError:
+                    pass
+        if not pts:
+            raise IdentifyInputError(
+                f"{pb.free[i].name}={theta[i]:.6g} lies on the edge of the law's validity; "
+                "cannot estimate its uncertainty"
+            )
+        if len(pts) == 2:
+            col = (pts[1.0] - pts[-1.0]) / (2.0 * h)
         else:
-            one = pts[0] or pts[1]
-            if one is None:
-                raise IdentifyInputError(
-                    f"{pb.free[i].name}={theta[i]:.6g} lies on the edge of the law's validity; "
-                    "cannot estimate its uncertainty"
-                )
-            cols.append(one[0] * (one[1] - pb.predict(theta, s)) / h[i])
+            sign, y = next(iter(pts.items()))
+            col = sign * (y - y0) / h
+        if np.any(col != 0.0) or h >= cap:
+            return col
+        h = min(100.0 * h, cap)
+
+
+def jacobian(pb: Problem, theta: np.ndarray, s: Series) -> np.ndarray:
+    """``∂ŷ/∂θ`` on ``s`` (see :func:`_column`)."""
+    y0 = pb.predict(theta, s)
+    cols = [_column(pb, theta, s, i, y0) for i in range(len(theta))]
     return np.column_stack(cols) if cols else np.zeros((len(s), 0))
 
 
 def check_identifiable(pb: Problem, theta: np.ndarray, J: np.ndarray, s: Series) -> None:
     """Raise :class:`NotIdentifiableError` for parameters the data do not determine."""
-    lo, hi = pb.bounds
     r = s.y - pb.predict(theta, s)
     sd = float(np.std(s.y)) or 1.0
     quality = float(np.sqrt(np.mean(r**2))) / sd
@@ -242,10 +254,7 @@ def check_identifiable(pb: Problem, theta: np.ndarray, J: np.ndarray, s: Series)
         if quality > 0.05
         else ""
     )
-    spread = float(np.linalg.norm(s.y - s.y.mean())) or float(np.linalg.norm(s.y)) or 1.0
-    magnitude = np.maximum(_scale(theta, lo, hi), np.abs(pb.theta0))
-    effect = np.linalg.norm(J, axis=0) * magnitude / spread
-    dead = [i for i in range(len(theta)) if effect[i] < EFFECT_TOL]
+    dead = [i for i in range(len(theta)) if not np.any(J[:, i])]
     if dead:
         raise NotIdentifiableError(
             "not identifiable from this excitation: "

@@ -114,12 +114,14 @@ _KS = Param(
 
 
 def _cubic_guess(s: Series, cubic: bool = True) -> tuple[dict[str, float], np.ndarray]:
+    """Unbounded least squares on the columns ``x, x³, ẋ`` (clipped into the bounds) and its
+    residual."""
     cols = [s.u] + ([s.u**3] if cubic else []) + ([s.udot] if s.udot is not None else [])
     A = np.column_stack(cols)
     coef = np.linalg.lstsq(A, s.y, rcond=None)[0]
     names = ["k"] + (["p"] if cubic else []) + (["D"] if s.udot is not None else [])
     guess = dict(zip(names, map(float, coef), strict=True))
-    guess["k"] = max(guess["k"], 1e-6 * (np.ptp(s.y) / max(np.ptp(s.u), 1e-300)) or 1.0)
+    guess["k"] = max(guess["k"], 1e-6 * _io_slope(s))
     for key in ("p", "D"):
         guess[key] = max(guess.get(key, 0.0), 0.0)
     return guess, s.y - A @ coef
