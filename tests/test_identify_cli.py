@@ -179,6 +179,8 @@ def test_bad_fix_and_init_keys(tmp_path, capsys) -> None:
     assert "unknown parameter 'kk' in --fix" in _error_line(capsys)
     assert main([*base, "--init", "A=2"]) == 2
     assert "held fixed" in _error_line(capsys)
+    assert main([*base, "--law", "bouc-wen"]) == 2
+    assert "unknown law 'bouc-wen'; choose one of linear, cubic" in _error_line(capsys)
 
 
 def test_params_from_checks_the_scenario(tmp_path, capsys) -> None:

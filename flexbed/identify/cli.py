@@ -7,12 +7,6 @@ from pathlib import Path
 
 __all__ = ["add_parser", "run"]
 
-LAW_NAMES = (
-    "linear", "cubic", "hysteretic", "bouc_wen", "dahl", "prandtl_ishlinskii", "maxwell_slip",
-    "extended", "backlash", "dead_zone",
-)  # fmt: skip
-
-
 def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "identify",
@@ -21,7 +15,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "docs/identification.md). Writes DIR/identified.json and DIR/fit.png.",
     )
     p.add_argument("data", help="a flexbed trace.rrd, or a CSV/NPZ file with named columns")
-    p.add_argument("--law", required=True, choices=LAW_NAMES, help="the law to fit")
+    from .laws import LAWS
+
+    p.add_argument("--law", required=True, help=f"the law to fit: {', '.join(LAWS)}")
     p.add_argument(
         "--input", required=True, metavar="CHANNEL",
         help="input channel: entity/name in a trace (plant/sensors/torsion), a column in a file",
