@@ -131,6 +131,15 @@ def test_unknown_channel_lists_the_available_ones(tmp_path, capsys) -> None:
     assert not (tmp_path / "o").exists()  # nothing written for bad input
 
 
+def test_damping_needs_a_rate_or_a_time_column(tmp_path, capsys) -> None:
+    path = tmp_path / "notime.csv"
+    np.savetxt(path, np.ones((50, 2)).cumsum(axis=0), delimiter=",", header="x,y", comments="")
+    code = main(["identify", str(path), "--law", "linear", "--input", "x", "--output", "y",
+                 "--out", str(tmp_path / "o")])  # fmt: skip
+    assert code == 2
+    assert "needs the input rate" in _error_line(capsys)
+
+
 def test_too_few_samples(tmp_path, capsys) -> None:
     path = CASES["dahl"].write(tmp_path / "d.npz", n=16)
     code = main(["identify", str(path), "--law", "dahl", "--input", "x", "--output", "y",

@@ -130,8 +130,9 @@ def identify(req: Request) -> Result:
     law = get_law(req.law)
     if not (0.0 <= req.validate < 1.0):
         raise IdentifyInputError(f"need 0 <= --validate < 1, got {req.validate}")
-    t, table = load_table(req.data)
+    t_or_none, table = load_table(req.data)
     u, y = pick(table, "input", req.input), pick(table, "output", req.output)
+    t = np.arange(len(u), dtype=float) if t_or_none is None else t_or_none
     notes: list[str] = []
     velocity = req.velocity
     udot = None
@@ -141,10 +142,10 @@ def identify(req: Request) -> Result:
         if velocity is not None:
             udot = pick(table, "velocity", velocity)
         else:
-            if len(t) < 3 or not np.all(np.diff(t) > 0):
+            if t_or_none is None or len(t) < 3 or not np.all(np.diff(t) > 0):
                 raise IdentifyInputError(
-                    "the input rate is needed (damping D) but there is no --velocity channel and "
-                    "no increasing time column to differentiate along"
+                    f"law {law.name} needs the input rate (damping D): give --velocity CHANNEL "
+                    "or a strictly increasing time column t"
                 )
             udot = np.gradient(u, t)
             notes.append("input rate: numerical derivative of the input (np.gradient along t)")

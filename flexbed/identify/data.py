@@ -108,9 +108,9 @@ def default_delay(input_channel: str, output_channel: str) -> int:
     return 1 if is_cmd and not output_channel.startswith(COMMAND_ENTITY + "/") else 0
 
 
-def load_table(path: str | Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+def load_table(path: str | Path) -> tuple[np.ndarray | None, dict[str, np.ndarray]]:
     """``(t, {channel: values})`` from a ``.rrd`` trace (rows common to every channel, by step)
-    or a CSV/NPZ file with named columns."""
+    or a CSV/NPZ file with named columns (``t`` is ``None`` if it has no time column)."""
     path = Path(path)
     if not path.is_file():
         raise IdentifyInputError(f"no such data file: {path}")
@@ -132,8 +132,7 @@ def load_table(path: str | Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     if len(lengths) != 1:
         raise IdentifyInputError(f"{path}: the columns have different lengths {sorted(lengths)}")
     tname = next((n for n in TIME_NAMES if n in table), None)
-    t = table[tname] if tname else np.arange(lengths.pop(), dtype=float)
-    return t, table
+    return (table[tname] if tname else None), table
 
 
 def pick(table: dict[str, np.ndarray], kind: str, name: str) -> np.ndarray:
