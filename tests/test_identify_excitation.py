@@ -71,3 +71,18 @@ def test_params_lists_the_excitation_parameters(capsys) -> None:
     assert main(["params", "joint.excite"]) == 0
     text = capsys.readouterr().out
     assert "f_stop = 8.0" in text and "law = 'hysteretic'" in text
+
+
+def test_encoder_settings_reach_the_recorded_torsion(tmp_path) -> None:
+    """With a sensing layer (docs/sensing.md) the recorded torsion is the encoders' reading: a
+    coarse link encoder must change it (a setting that is silently ignored would fake data)."""
+    import dataclasses
+
+    from flexbed.scenarios.excitation import ExcitationParams
+
+    if "counts_link" not in {f.name for f in dataclasses.fields(ExcitationParams)}:
+        pytest.skip("no sensing layer in this version")
+    sets = {"duration": "0.05", "counts_link": "4096"}
+    traj = run_scenario("joint.excite", sets, out_dir=tmp_path).trajectory
+    x_enc = traj.channel("controller/internals", "torsion")
+    assert np.max(np.abs(x_enc - traj.channel("plant/sensors", "torsion"))) > 1e-4
