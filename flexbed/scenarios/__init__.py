@@ -9,15 +9,8 @@ from .base import Metrics, Scenario, Setup
 __all__ = ["REGISTRY", "Metrics", "Scenario", "Setup", "get", "names"]
 
 REGISTRY: dict[str, Scenario] = {
-    s.name: s
-    for s in (
-        *joint.SCENARIOS,
-        *excitation.SCENARIOS,
-        *smc.SCENARIOS,
-        *vts.SCENARIOS,
-        *arm.SCENARIOS,
-    )
-}
+    s.name: s for s in (*joint.SCENARIOS, *smc.SCENARIOS, *vts.SCENARIOS, *arm.SCENARIOS)
+} | {s.name: s for s in excitation.SCENARIOS}
 
 
 def names() -> list[str]:
