@@ -30,6 +30,7 @@ import multiprocessing
 import os
 import shlex
 import signal
+import socket
 import sys
 import time
 from collections.abc import Callable, Iterator, Mapping
@@ -273,6 +274,7 @@ def _run_ray(
         ) from None
     started = not ray.is_initialized()
     if started:
+        _check_reachable(address)
         try:
             ray.init(address=address, include_dashboard=False, log_to_driver=False)
         except (ConnectionError, ValueError, RuntimeError) as exc:
@@ -297,6 +299,21 @@ def _run_ray(
     finally:
         if started:
             ray.shutdown()
+
+
+def _check_reachable(address: str | None) -> None:
+    """Fail fast on a ``HOST:PORT`` where nothing listens (``ray.init`` would retry for
+    minutes); ``auto``, ``local``, ``ray://`` and ``RAY_ADDRESS`` are left to Ray."""
+    host, _, port = (address or "").rpartition(":")
+    if not host or "://" in host or not port.isdigit():
+        return
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=10).close()
+    except OSError as exc:
+        raise CampaignError(
+            f"cannot connect to Ray at {address}: {exc.strerror or exc} (is a head node "
+            f"started there with `ray start --head --port {port}`?)"
+        ) from None
 
 
 # ----------------------------------------------------------------------------- files
