@@ -24,7 +24,7 @@ from .arm_dynamics import (
     link_mass_matrix,
     motor_inertias,
 )
-from .scenarios.arm import PAYLOAD_RANGE, ArmParams, _elastic
+from .scenarios.arm import PAYLOAD_RANGE, ArmParams
 
 __all__ = ["coupled_eigen_margin", "stability_report"]
 
@@ -42,6 +42,7 @@ def coupled_eigen_margin(
     grid = np.linspace(-math.pi, math.pi, n_grid)
     vec = lambda name: np.array([getattr(params, f"{name}_{j}") for j in JOINTS])  # noqa: E731
     fb = [params.source(j) for j in JOINTS]
+    h = [params.elastic(j) for j in JOINTS]
     worst, where = -math.inf, None
     for mass in payloads:
         rigid = build_rigid_arm2(replace(params.arm, payload_mass=mass))
@@ -50,13 +51,8 @@ def coupled_eigen_margin(
             for q2 in grid:
                 q = (q1, q2)
                 g = gravity_torque(rigid, q)
-                x = [float(_elastic(params, j).inverse(g[j - 1])) for j in JOINTS]
-                K = np.array(
-                    [
-                        _elastic(params, j).k + 3 * _elastic(params, j).p * x[j - 1] ** 2
-                        for j in JOINTS
-                    ]
-                )
+                x = [float(hj.inverse(gj)) for hj, gj in zip(h, g, strict=True)]
+                K = np.array([hj.k + 3 * hj.p * xj**2 for hj, xj in zip(h, x, strict=True)])
                 A = coupled_closed_loop(
                     link_mass_matrix(rigid, q),
                     gravity_stiffness(rigid, q),
@@ -103,7 +99,7 @@ def stability_report(
     J = motor_inertias(build_rigid_arm2(params.arm))
     joints = {}
     for j in JOINTS:
-        el = _elastic(params, j)
+        el = params.elastic(j)
         u_max = getattr(params, f"u_max_{j}")
         x_max = float(el.inverse(u_max)) if u_max > 0 else 0.05
         k2 = max(el.p * x_max**2, 1e-9)

@@ -18,6 +18,7 @@ import math
 import numpy as np
 import pytest
 
+from flexbed import scenarios
 from flexbed.errors import OverrideError
 from flexbed.stability import (
     StabilityParams,
@@ -25,12 +26,16 @@ from flexbed.stability import (
     build_A,
     build_b,
     build_c,
+    build_report,
     frequency_response,
+    params_from_overrides,
+    report_figures,
     rhp_sweep,
     run_stability,
     state_space,
     transfer_function,
 )
+from flexbed.vts_table import TABLE_I
 from hysteresis import InvalidParameterError
 
 P = np.polynomial.polynomial  # coefficient arrays in increasing powers
@@ -212,3 +217,71 @@ def test_run_stability_writes_report(tmp_path) -> None:
         run_stability({"H": "-1"}, tmp_path)
     with pytest.raises(InvalidParameterError):
         run_stability({"H_min": "3"}, tmp_path)
+
+
+def test_table_i_is_read_by_the_scenarios_and_the_stability_command() -> None:
+    """The paper's values (Section V-C) once, in TABLE_I; the VTS scenarios and
+    ``flexbed stability`` default to the same numbers."""
+    paper = {"J": 1, "D": 5, "Kp": 1e4, "Kd": 200, "H_min": 0.5, "H_max": 2, "k": 1e4, "p": 1e4}
+    paper |= {"L": 10, "g": 2000, "c": 1000, "e0": 1, "B": 0}
+    assert {k: getattr(TABLE_I, k) for k in paper} == paper
+    st = StabilityParams()
+    assert (st.H, st.H_min, st.H_max, st.k2_gamma) == (2.0, 0.5, 2.0, TABLE_I.p)
+    for name in ("vts.nohyst_nograv", "vts.hyst_nograv", "vts.nohyst_grav", "vts.hyst_grav"):
+        sc = scenarios.get(name)
+        d = sc.defaults
+        ours = (d.J, d.H, d.D, d.kp, d.kd, d.k, d.L, d.B, d.p)
+        assert ours == (st.J, st.H, st.D, st.Kp, st.Kd, st.k, st.L, st.B, st.p), name
+        assert (d.theta0, d.c) == (-TABLE_I.e0, TABLE_I.c)
+        assert d.g == (TABLE_I.g if name.endswith("_grav") else 0.0)
+        assert sc.uncertainty.corners == {
+            "Hmin": {"H": repr(st.H_min)},
+            "Hmax": {"H": repr(st.H_max)},
+        }
+
+
+def _given_curve(fig, gid: str = "given") -> tuple[np.ndarray, np.ndarray]:
+    (line,) = [ln for ln in fig.axes[0].get_lines() if ln.get_gid() == gid]
+    return np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)
+
+
+@pytest.mark.parametrize("loop", ["G", "sG"])
+def test_popov_plots_draw_the_given_H(loop: str) -> None:
+    """``flexbed stability --set H=...``: the bold curve is that H's Popov plot, checked against
+    the independent Laplace-domain G(jω) on the report's own ω grid; two H give two curves."""
+    name = f"popov_{loop}.png"
+    curves = {}
+    for H in (1.0, 1.5):
+        params = params_from_overrides({"H": repr(H), "n_sweep": "3", **_FAST_STR})
+        report = build_report(params)
+        fig = report_figures(report)[name]
+        X, Y = _given_curve(fig)
+        g = report.given.grid
+        w = np.logspace(math.log10(g["w_min"]), math.log10(g["w_max"]), g["points"])
+        F = G_direct(params, w) * (1j * w if loop == "sG" else 1.0)
+        np.testing.assert_allclose(X, F.real, rtol=1e-7, atol=1e-12 * np.max(np.abs(F.real)))
+        np.testing.assert_allclose(Y, w * F.imag, rtol=1e-7, atol=1e-12 * np.max(np.abs(w * F)))
+        bounds = {ln.get_gid() for ln in fig.axes[0].get_lines()} & {"H_min", "H_max"}
+        assert bounds == {"H_min", "H_max"}
+        assert f"H = {H:g}" in fig.axes[0].get_title()
+        curves[H] = (X, Y)
+    (X1, Y1), (X2, Y2) = curves[1.0], curves[1.5]
+    for a, b in ((X1.min(), X2.min()), (Y1.min(), Y2.min()), (Y1.max(), Y2.max())):
+        assert abs(a - b) > 0.01 * max(abs(a), abs(b)), (a, b)  # different curves, not a relabel
+
+
+def test_rhp_plot_marks_the_given_H_and_a_bound_is_not_drawn_twice() -> None:
+    marks = {}
+    for H in (0.5, 1.25):
+        report = build_report(params_from_overrides({"H": repr(H), "n_sweep": "3", **_FAST_STR}))
+        figs = report_figures(report)
+        marks[H] = _given_curve(figs["popov_sG_rhp_vs_H.png"])
+        assert marks[H][0].tolist() == [H]
+        assert marks[H][1].tolist() == [report.given.delta.min_re]
+        gids = [ln.get_gid() for ln in figs["popov_G.png"].axes[0].get_lines()]
+        want = ["H_max", "given"] if H == 0.5 else ["H_min", "H_max", "given"]
+        assert [g for g in gids if g in ("H_min", "H_max", "given")] == want
+    assert marks[0.5][1][0] >= 0 > marks[1.25][1][0]  # the right-half-plane claim at each H
+
+
+_FAST_STR = {k: str(v) for k, v in FAST.items()}

@@ -149,6 +149,12 @@ class ArmParams(Arm2Params):
     def arm(self) -> Arm2Params:
         return Arm2Params(**{f.name: getattr(self, f.name) for f in fields(Arm2Params)})
 
+    def elastic(self, j: int) -> Polynomial:
+        """Joint j's elastic part h_j(x) = k_j x + p_j x³ (p_j = 0 for a linear law): the
+        static torsion–torque map that equilibria, inverses and linearisations use."""
+        p = 0.0 if getattr(self, f"law_{j}") == "linear" else getattr(self, f"p_{j}")
+        return Polynomial(getattr(self, f"k_{j}"), p)
+
     def source(self, j: int) -> Feedback:
         own = getattr(self, f"torsion_feedback_{j}")
         return self.torsion_feedback if own == "inherit" else own
@@ -175,17 +181,12 @@ def make_law(params: ArmParams, j: int) -> JointTorqueLaw:
     return JointTorqueLaw.hysteretic(k, p, c, D, ks)
 
 
-def _elastic(params: ArmParams, j: int) -> Polynomial:
-    p = 0.0 if getattr(params, f"law_{j}") == "linear" else getattr(params, f"p_{j}")
-    return Polynomial(getattr(params, f"k_{j}"), p)
-
-
 def make_arm_plant(params: ArmParams) -> tuple[Plant, np.ndarray]:
     """Plant at rest in the static equilibrium of ``q_start``; returns it and g(q_start)."""
     arm = params.arm
     rigid = build_rigid_arm2(arm)  # compiled before any callback is installed
     g0 = gravity_torque(rigid, params.q_start)
-    x0 = np.array([float(_elastic(params, j).inverse(g0[j - 1])) for j in JOINTS])
+    x0 = np.array([float(params.elastic(j).inverse(g0[j - 1])) for j in JOINTS])
     plant = Plant(
         build_arm2(arm),
         [CompliantJoint(f"torsion_{j}", make_law(params, j)) for j in JOINTS],
@@ -226,7 +227,7 @@ def make_table(params: ArmParams, kind: str) -> ReferenceTable:
     xd_ff = np.zeros_like(q)
     if params.deflection_ff and params.feedforward:
         for j in JOINTS:
-            h = _elastic(params, j)
+            h = params.elastic(j)
             x_ff[:, j - 1] = h.inverse(ff.tau[:, j - 1])
             if n > 1:
                 slope = h.k + 3 * h.p * x_ff[:, j - 1] ** 2  # dh/dx at x_ff
@@ -240,7 +241,7 @@ def make_controller(params: ArmParams, kind: str, g0: np.ndarray) -> ArmControll
     servos = []
     for j in JOINTS:
         hyst = getattr(params, f"law_{j}") in ("hysteretic", "dahl")
-        el = _elastic(params, j)
+        el = params.elastic(j)
         inverse = TorsionInverse(
             el.k,
             el.p,

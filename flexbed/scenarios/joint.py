@@ -1,8 +1,8 @@
 """Single flexible-joint scenarios: open-loop excitation and plain PD regulation.
 
-Shared physical parameters follow the VTS paper's numerical example (Table I): J = 1, H = 2,
-D = 5, k = 10⁴, p = 10⁴, c = 10³, with the hysteretic law (39) whose Coulomb term sticks
-through a stop element of pre-sliding stiffness ``k_stick``.
+Shared physical parameters default to the VTS paper's numerical example (Table I,
+:data:`flexbed.vts_table.TABLE_I`: J, H = Hmax, D, k, p, c), with the hysteretic law (39) whose
+Coulomb term sticks through a stop element of pre-sliding stiffness ``k_stick``.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from ..models import FlexibleJointParams, Integrator, build_flexible_joint
 from ..plant import CompliantJoint, Plant
 from ..recording import Loop2D, Trajectory
 from ..simulation import ClosedLoop
+from ..vts_table import TABLE_I
 from .base import Metrics, Scenario, Setup
 from .metrics import time_to_band
 
@@ -39,14 +40,14 @@ Law = Literal["linear", "cubic", "hysteretic"]
 class JointPlantParams:
     """One flexible joint and its torsion–torque law (see :mod:`hysteresis.joint_law`)."""
 
-    J: float = 1.0
-    H: float = 2.0
-    B: float = 0.0
-    D: float = 5.0
+    J: float = TABLE_I.J
+    H: float = TABLE_I.H_max
+    B: float = TABLE_I.B
+    D: float = TABLE_I.D
     law: Law = "hysteretic"
-    k: float = 1e4
-    p: float = 1e4
-    c: float = 1e3
+    k: float = TABLE_I.k
+    p: float = TABLE_I.p
+    c: float = TABLE_I.c
     k_stick: float = 1e7
     g: float = 0.0
     theta0: float = 0.0

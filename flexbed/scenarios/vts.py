@@ -1,8 +1,9 @@
 """VTS paper, Section V-C (Table I): PD regulation of one flexible joint with torsion feedback.
 
-Four cases {no hysteresis (34), hysteresis (39)} × {no gravity, gravity}, H = Hmax = 2, from
-θ(0) = q(0) = −1 at rest to θ_r = 0 (e(0) = 1), r(0) = 0. Gravity is the constant link load
-g = 2000 switched on at t = 0, compensated by u_ff = g when ``gravity_ff`` is on.
+Four cases {no hysteresis (34), hysteresis (39)} × {no gravity, gravity}, H = Hmax, from
+θ(0) = q(0) = −e(0) at rest to θ_r = 0, r(0) = 0. Gravity is the constant link load g
+switched on at t = 0, compensated by u_ff = g when ``gravity_ff`` is on. The values (Hmin,
+Hmax, e(0), g, the gains) are read from :data:`flexbed.vts_table.TABLE_I`.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from hysteresis import require
 
 from ..recording import Trajectory
 from ..simulation import ClosedLoop
+from ..vts_table import TABLE_I
 from .base import Metrics, Scenario, Setup, Uncertainty
 from .joint import JOINT_LOOPS, JointPlantParams, joint_metrics, make_plant
 
@@ -32,11 +34,11 @@ class VTSParams(JointPlantParams):
     is computed; L: observer gain; control_every: control period in physics steps.
     """
 
-    theta0: float = -1.0
+    theta0: float = -TABLE_I.e0  # θ_r = 0
     duration: float = 5.0
-    kp: float = 1e4
-    kd: float = 200.0
-    L: float = 10.0
+    kp: float = TABLE_I.Kp
+    kd: float = TABLE_I.Kd
+    L: float = TABLE_I.L
     torsion_feedback: Literal["none", "vts", "encoder"] = "vts"
     gravity_ff: bool = True
     inverse: Literal["memoryless", "hysteretic"] = "memoryless"
@@ -118,14 +120,15 @@ def build_vts(params: VTSParams, seed: int) -> Setup:
 
 
 _BASE = VTSParams()
+_G = TABLE_I.g
 _CASES = {
     "vts.nohyst_nograv": ("cubic", 0.0, "no hysteresis (34), no gravity"),
     "vts.hyst_nograv": ("hysteretic", 0.0, "hysteresis (39), no gravity"),
-    "vts.nohyst_grav": ("cubic", 2000.0, "no hysteresis (34), gravity g = 2000"),
-    "vts.hyst_grav": ("hysteretic", 2000.0, "hysteresis (39), gravity g = 2000"),
+    "vts.nohyst_grav": ("cubic", _G, f"no hysteresis (34), gravity g = {_G:g}"),
+    "vts.hyst_grav": ("hysteretic", _G, f"hysteresis (39), gravity g = {_G:g}"),
 }
 
-H_MIN, H_MAX = 0.5, 2.0
+H_MIN, H_MAX = TABLE_I.H_min, TABLE_I.H_max
 
 
 def _sample_inertia(seed: int) -> dict[str, str]:
@@ -136,7 +139,7 @@ def _sample_inertia(seed: int) -> dict[str, str]:
 INERTIA_UNCERTAINTY = Uncertainty(
     _sample_inertia,
     {"Hmin": {"H": repr(H_MIN)}, "Hmax": {"H": repr(H_MAX)}},
-    "link inertia H uniform in [0.5, 2] (Table I's Hmin, Hmax)",
+    f"link inertia H uniform in [{H_MIN:g}, {H_MAX:g}] (Table I's Hmin, Hmax)",
 )
 
 SCENARIOS = tuple(

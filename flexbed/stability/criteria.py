@@ -1,17 +1,7 @@
-"""Absolute-stability (Popov / circle) analysis of VTS torsion feedback, VTS paper Section V.
+"""Absolute-stability criteria (Popov / circle) for the loops of :mod:`.model`, VTS paper Section V.
 
-Linear part (eqs. 33, 35, 36), state ``x = [q, q̇, θ, θ̇, x̃]``, regulation to θ_r = 0, f = Bθ̇::
-
-    ẋ = A x − b ψ,   y = cᵀ x = θ − q,   G(s) = cᵀ (sI − A)⁻¹ b,
-
-    H q̈ = k y + D ẏ + ψ                                    (1), h(y) = k y + ψ
-    J θ̈ = −Kp θ − Kd θ̇ + Kp x̃ − B θ̇ − k y − D ẏ − ψ         (2), (4), (12)
-    x̃̇  = L (y − x̃)                                         (32)  [observer="lag", paper]
-    x̃̇  = L (y − x̃) + (L D / k) ẏ + (L / k) ψ                (10), x̃ = r/k  [="linear_inverse"]
-
-ψ = γ(y) = p y³ (sector [0, k2]) closes the loop through G(s); the hysteresis term ψ = δ(ẏ) =
-c·sign(ẏ) (sector [0, ∞]) closes it through s·G(s) = cᵀA (sI − A)⁻¹ b + cᵀb (Fig. 5).
-
+For F = G (nonlinearity γ) or F = sG (hysteresis δ), with the linear part ``A, b, c`` of
+:mod:`flexbed.stability.model`.
 Popov (38): find σ > 0 with Re[(1 + jωσ) F(jω)] + 1/k2 > 0 for all ω ≥ 0, i.e. on the Popov
 plot X = Re F, Y = ω Im F every point lies right of the line X − σY + 1/k2 = 0 (slope 1/σ
 through −1/k2). For each ω this is linear in σ, so the admissible σ form the interval
@@ -28,180 +18,42 @@ The circle criterion for the sector [0, k2] is the σ = 0 case: k2 < −1 / min_
 from __future__ import annotations
 
 import itertools
-import json
 import math
-from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
-from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import control
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq, minimize_scalar
 
-from hysteresis import require
-
-from .overrides import apply_overrides
+from .model import (
+    Array,
+    LoopName,
+    StabilityParams,
+    build_A,
+    build_b,
+    build_c,
+    frequency_response,
+    loop_output_vector,
+    state_space,
+    transfer_function,
+)
 
 __all__ = [
-    "LoopName",
+    "LoopData",
     "LoopResult",
-    "ObserverModel",
-    "StabilityParams",
     "StabilityResult",
     "analyze",
-    "build_A",
-    "build_b",
-    "build_c",
-    "frequency_response",
-    "loop_output_vector",
-    "plot_popov",
+    "jsonable",
+    "loop_data",
     "popov_loop",
     "rhp_sweep",
-    "run_stability",
-    "state_space",
-    "transfer_function",
 ]
-
-ObserverModel = Literal["lag", "linear_inverse"]
-LoopName = Literal["G", "sG"]
-Array = NDArray[np.float64]
-_INF_WORDS = {"inf", "infinity", "+inf", "∞"}
-_K2_FIELDS = ("k2_gamma", "k2_delta")
-
-
-@dataclass(frozen=True)
-class StabilityParams:
-    """Parameters of the linear part (Table I defaults, H = Hmax) and of the Popov tests.
-
-    J, H, D, Kp, Kd, k, L, B: eqs. (1)–(4), (10), (12); p: cubic γ(y) = p y³ (34);
-    H_min, H_max: link-inertia bounds (reported in addition to H);
-    k2_gamma: sector bound of γ (default p·1² = 10000, i.e. |y| ≤ 1 since p y² ≤ k2);
-    k2_delta: sector bound of δ = c·sign(ẏ) (default ∞, the paper's [0, ∞]; override ``inf``);
-    observer: "lag" = eq. (32) as in the paper's A (35); "linear_inverse" = eq. (10) with
-    x̃ = r/k (adds the damping term (LD/k)ẏ and ψ·L/k to the x̃ row);
-    points_per_decade, span: the ω grid; n_sweep: H values in the [H_min, H_max] RHP sweep.
-    """
-
-    J: float = 1.0
-    H: float = 2.0
-    D: float = 5.0
-    Kp: float = 10000.0
-    Kd: float = 200.0
-    k: float = 10000.0
-    L: float = 10.0
-    B: float = 0.0
-    p: float = 10000.0
-    H_min: float = 0.5
-    H_max: float = 2.0
-    k2_gamma: float = 10000.0
-    k2_delta: float = math.inf
-    observer: ObserverModel = "lag"
-    points_per_decade: int = 1000
-    span: float = 1e4
-    n_sweep: int = 61
-
-    def __post_init__(self) -> None:
-        for name in ("J", "H", "k", "L", "Kp", "H_min", "H_max"):
-            value = getattr(self, name)
-            require(math.isfinite(value) and value > 0, f"need {name} > 0, got {name}={value}")
-        for name in ("D", "Kd", "B", "p"):
-            value = getattr(self, name)
-            require(math.isfinite(value) and value >= 0, f"need {name} >= 0, got {name}={value}")
-        for name in _K2_FIELDS:
-            value = getattr(self, name)
-            require(value > 0 and not math.isnan(value), f"need {name} > 0, got {name}={value}")
-        require(self.H_min <= self.H_max, f"need H_min <= H_max, got {self.H_min} > {self.H_max}")
-        require(
-            self.observer in ("lag", "linear_inverse"),
-            f"unknown observer '{self.observer}'; choose lag or linear_inverse",
-        )
-        require(
-            50 <= self.points_per_decade <= 100_000,
-            f"need 50 <= points_per_decade <= 100000, got {self.points_per_decade}",
-        )
-        require(
-            math.isfinite(self.span) and 10.0 <= self.span <= 1e8,
-            f"need 10 <= span <= 1e8, got span={self.span}",
-        )
-        require(2 <= self.n_sweep <= 1001, f"need 2 <= n_sweep <= 1001, got {self.n_sweep}")
-
-
-# --------------------------------------------------------------------------- linear model
-
-
-def build_A(params: StabilityParams) -> Array:
-    """System matrix (35); x̃ row per ``params.observer``. B adds to the θ̇ damping."""
-    J, H, D, k, L = params.J, params.H, params.D, params.k, params.L
-    Kp, Kd, B = params.Kp, params.Kd, params.B
-    A = np.array(
-        [
-            [0.0, 1.0, 0.0, 0.0, 0.0],
-            [-k / H, -D / H, k / H, D / H, 0.0],
-            [0.0, 0.0, 0.0, 1.0, 0.0],
-            [k / J, D / J, -(k + Kp) / J, -(D + Kd + B) / J, Kp / J],
-            [-L, 0.0, L, 0.0, -L],
-        ]
-    )
-    if params.observer == "linear_inverse":
-        A[4, 1] = -L * D / k
-        A[4, 3] = L * D / k
-    return A
-
-
-def build_b(params: StabilityParams) -> Array:
-    """Input vector (36) of ẋ = Ax − bψ: b = [0, −1/H, 0, 1/J, 0 (or −L/k)]ᵀ."""
-    b5 = -params.L / params.k if params.observer == "linear_inverse" else 0.0
-    return np.array([0.0, -1.0 / params.H, 0.0, 1.0 / params.J, b5])
-
-
-def build_c() -> Array:
-    """Output vector (36): y = cᵀx = θ − q, cᵀ = [−1, 0, 1, 0, 0]."""
-    return np.array([-1.0, 0.0, 1.0, 0.0, 0.0])
-
-
-def loop_output_vector(A: Array, b: Array, c: Array, loop: LoopName) -> tuple[Array, float]:
-    """(c_F, d_F) with F(s) = c_Fᵀ(sI − A)⁻¹b + d_F: G → (c, 0); sG → (Aᵀc, cᵀb)."""
-    if loop == "G":
-        return c.copy(), 0.0
-    return A.T @ c, float(c @ b)
-
-
-def state_space(params: StabilityParams, loop: LoopName = "G") -> control.StateSpace:
-    """G(s) (or s·G(s)) as a python-control StateSpace (A, b, c_F, d_F)."""
-    A, b, c = build_A(params), build_b(params), build_c()
-    cF, dF = loop_output_vector(A, b, c, loop)
-    return control.ss(A, b.reshape(-1, 1), cF.reshape(1, -1), [[dF]])
-
-
-def transfer_function(params: StabilityParams, loop: LoopName = "G") -> control.TransferFunction:
-    """G(s) (or s·G(s) = G(s) times s, exactly) as a TransferFunction from ss2tf; numerator
-    coefficients below 1e-12·max are zeroed (round-off where cᵀb = 0 makes them exactly zero)."""
-    tf = control.ss2tf(state_space(params, "G"))
-    num = np.array(tf.num[0][0], dtype=float)
-    den = np.array(tf.den[0][0], dtype=float)
-    num[np.abs(num) < 1e-12 * np.max(np.abs(num))] = 0.0
-    num = np.trim_zeros(num, "f")
-    if loop == "sG":
-        num = np.append(num, 0.0)
-    return control.tf(num, den)
-
-
-def frequency_response(A: Array, b: Array, cF: Array, dF: float, w: Array) -> NDArray:
-    """F(jω) = c_Fᵀ(jωI − A)⁻¹b + d_F by a batched LU solve (no inversion)."""
-    w = np.atleast_1d(np.asarray(w, dtype=float))
-    n = A.shape[0]
-    M = 1j * w[:, None, None] * np.eye(n)[None] - A[None]
-    rhs = np.broadcast_to(b.astype(complex)[None, :, None], (w.size, n, 1))
-    return np.linalg.solve(M, rhs)[:, :, 0] @ cF + dF
-
-
-# --------------------------------------------------------------------------- Popov machinery
 
 
 @dataclass(frozen=True, eq=False)
-class _Loop:
+class LoopData:
     """A loop F(s) = c_Fᵀ(sI − A)⁻¹b + d_F with its grid data and asymptotic coefficients."""
 
     A: Array
@@ -219,7 +71,7 @@ class _Loop:
         return float(F.real), float(w * F.imag)
 
 
-def _make_loop(A: Array, b: Array, cF: Array, dF: float, w: Array) -> _Loop:
+def _make_loop(A: Array, b: Array, cF: Array, dF: float, w: Array) -> LoopData:
     F = frequency_response(A, b, cF, dF, w)
     Ainv = np.linalg.inv(A)
     t0 = -cF @ Ainv @ b + dF
@@ -232,7 +84,7 @@ def _make_loop(A: Array, b: Array, cF: Array, dF: float, w: Array) -> _Loop:
     def clean(v: float, scale: float) -> float:  # structural zeros (e.g. cᵀb = 0)
         return 0.0 if abs(v) < 1e-12 * scale else float(v)
 
-    return _Loop(
+    return LoopData(
         A=A,
         b=b,
         cF=cF,
@@ -245,7 +97,7 @@ def _make_loop(A: Array, b: Array, cF: Array, dF: float, w: Array) -> _Loop:
     )
 
 
-def _limit_constraints(lp: _Loop, eps: float) -> list[tuple[float, float]]:
+def _limit_constraints(lp: LoopData, eps: float) -> list[tuple[float, float]]:
     """(ratio N/Y, sign Y) of the ω → 0 and ω → ∞ limits, N = X + eps; ±inf ratios encode
     'no constraint' (N > 0, Y → 0) or 'infeasible' (N < 0, Y → 0)."""
     out: list[tuple[float, float]] = []
@@ -271,7 +123,7 @@ def _limit_constraints(lp: _Loop, eps: float) -> list[tuple[float, float]]:
 
 
 def _refine(
-    lp: _Loop, fn: Any, idx: NDArray, sign: float, side: float = 0.0, n_keep: int = 6
+    lp: LoopData, fn: Any, idx: NDArray, sign: float, side: float = 0.0, n_keep: int = 6
 ) -> tuple[float, float]:
     """(extremum, ω) of fn(ω, X, Y) (maximum if sign > 0) over grid indices idx, each of the
     n_keep strongest candidates refined by bounded minimisation in log ω between neighbours;
@@ -315,7 +167,7 @@ def _local_extrema(values: Array, mask: NDArray, sign: float) -> NDArray:
     return np.flatnonzero(mask & (s >= left) & (s >= right))
 
 
-def _sigma_bounds(lp: _Loop, eps: float) -> tuple[float, float]:
+def _sigma_bounds(lp: LoopData, eps: float) -> tuple[float, float]:
     """(σ_lo, σ_hi) for 1/k2 = eps: admissible σ are max(σ_lo, 0) < σ < σ_hi."""
     N = lp.X + eps
     neg, pos, zero = lp.Y < 0, lp.Y > 0, lp.Y == 0
@@ -337,12 +189,12 @@ def _sigma_bounds(lp: _Loop, eps: float) -> tuple[float, float]:
     return lo, hi
 
 
-def _feasible(lp: _Loop, eps: float) -> bool:
+def _feasible(lp: LoopData, eps: float) -> bool:
     lo, hi = _sigma_bounds(lp, eps)
     return max(lo, 0.0) < hi
 
 
-def _min_re(lp: _Loop) -> tuple[float, float]:
+def _min_re(lp: LoopData) -> tuple[float, float]:
     """(min over ω ∈ [0, ∞] of Re F(jω), argmin ω), refined; includes the limits F0 and d_F."""
     every = np.ones(lp.w.size, dtype=bool)
     best, w_at = _refine(lp, lambda w, X, Y: X, _local_extrema(lp.X, every, -1.0), -1.0)
@@ -352,7 +204,7 @@ def _min_re(lp: _Loop) -> tuple[float, float]:
     return float(best), float(w_at)
 
 
-def _normalised_min_re(lp: _Loop) -> float:
+def _normalised_min_re(lp: LoopData) -> float:
     """min_ω Re F(jω)·(1 + u²)²/u², u = ω/ω0 (ω0 = grid centre): same sign as min Re F on
     ω ∈ (0, ∞) but finite and non-zero at the ends where Re sG → 0, so it is a continuous
     root-finding target for the H where the right-half-plane property is lost."""
@@ -365,9 +217,6 @@ def _normalised_min_re(lp: _Loop) -> float:
     every = np.ones(lp.w.size, dtype=bool)
     vals = fn(lp.w, lp.X, lp.Y)
     return _refine(lp, fn, _local_extrema(vals, every, -1.0), -1.0)[0]
-
-
-# --------------------------------------------------------------------------- results
 
 
 @dataclass(frozen=True)
@@ -407,7 +256,7 @@ class LoopResult:
         return math.sqrt(lo * hi) if lo > 0 else 0.5 * hi
 
     def to_json(self) -> dict[str, Any]:
-        return _jsonable(asdict(self) | {"sigma_plot": self.sigma_plot})
+        return jsonable(asdict(self) | {"sigma_plot": self.sigma_plot})
 
 
 def _admissible(lo: float, hi: float) -> tuple[float, float] | None:
@@ -416,7 +265,7 @@ def _admissible(lo: float, hi: float) -> tuple[float, float] | None:
     return (lo, hi) if lo < hi else None
 
 
-def popov_loop(lp: _Loop, loop: LoopName, k2: float) -> LoopResult:
+def popov_loop(lp: LoopData, loop: LoopName, k2: float) -> LoopResult:
     """σ-range for k2, k2_max (bisection on 1/k2, rtol 1e-10), circle bound, min Re F."""
     eps = 0.0 if math.isinf(k2) else 1.0 / k2
     sigma_range = _admissible(*_sigma_bounds(lp, eps))
@@ -496,7 +345,7 @@ class StabilityResult:
 
     def to_json(self) -> dict[str, Any]:
         p = self.params
-        return _jsonable(
+        return jsonable(
             {
                 "params": asdict(p),
                 "A": self.A.tolist(),
@@ -533,12 +382,12 @@ def _tf_json(tf: control.TransferFunction) -> dict[str, list[float]]:
     return {"num": list(map(float, tf.num[0][0])), "den": list(map(float, tf.den[0][0]))}
 
 
-def _jsonable(obj: Any) -> Any:
+def jsonable(obj: Any) -> Any:
     """Floats → JSON (inf → "inf"), tuples → lists, numpy scalars → Python."""
     if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
+        return {str(k): jsonable(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
+        return [jsonable(v) for v in obj]
     if isinstance(obj, np.generic):
         obj = obj.item()
     if isinstance(obj, float):
@@ -570,7 +419,8 @@ def _pbh_min(A: Array, v: Array, rows: bool) -> float:
     return out
 
 
-def _loops(params: StabilityParams) -> tuple[_Loop, _Loop, Array]:
+def loop_data(params: StabilityParams) -> tuple[LoopData, LoopData, Array]:
+    """The G and sG loops of ``params`` on their ω grid, and the grid."""
     A, b, c = build_A(params), build_b(params), build_c()
     w = _grid(A, params)
     return (
@@ -589,7 +439,7 @@ def analyze(params: StabilityParams) -> StabilityResult:
     Ob = control.obsv(A, c.reshape(1, -1))
     sv_c = np.linalg.svd(C, compute_uv=False)
     sv_o = np.linalg.svd(Ob, compute_uv=False)
-    lg, ls, w = _loops(params)
+    lg, ls, w = loop_data(params)
     for arr in (A, b, c, eig):
         arr.flags.writeable = False
     return StabilityResult(
@@ -631,7 +481,7 @@ def rhp_sweep(params: StabilityParams) -> dict[str, Any]:
     rows = []
     for H in Hs:
         pH = replace(params, H=float(H))
-        _, ls, _ = _loops(pH)
+        _, ls, _ = loop_data(pH)
         res = popov_loop(ls, "sG", params.k2_delta)
         rows.append(
             {
@@ -646,13 +496,13 @@ def rhp_sweep(params: StabilityParams) -> dict[str, Any]:
         )
 
     def margin(H: float) -> float:
-        return _normalised_min_re(_loops(replace(params, H=H))[1])
+        return _normalised_min_re(loop_data(replace(params, H=H))[1])
 
     crossings = []
     for a, b_ in itertools.pairwise(rows):
         if a["rhp"] != b_["rhp"]:
             crossings.append(float(brentq(margin, a["H"], b_["H"], xtol=1e-10)))
-    return _jsonable(
+    return jsonable(
         {
             "claim": "Popov plot of G(s)·s lies always in the right half-plane",
             "holds_for_all_H": all(r["rhp"] for r in rows),
@@ -661,173 +511,3 @@ def rhp_sweep(params: StabilityParams) -> dict[str, Any]:
             "rows": rows,
         }
     )
-
-
-# --------------------------------------------------------------------------- plots & runner
-
-
-def _popov_line(ax: Any, eps: float, sigma: float, x_max: float, **kw: Any) -> None:
-    """The line X − σY + eps = 0 (slope 1/σ through (−eps, 0); vertical if σ = 0)."""
-    if sigma > 0:
-        xs = np.array([-eps - x_max, x_max])
-        ax.plot(xs, (xs + eps) / sigma, **kw)
-    else:
-        ax.axvline(-eps, **kw)
-
-
-def plot_popov(results: Sequence[StabilityResult], loop: LoopName, path: Path) -> Path:
-    """Popov plot (Re F vs ω·Im F) of F = G or sG for each result, with the Popov line
-    X − σY + 1/k2 = 0 for an admissible σ (dashed) or, if none exists for k2, the critical line
-    at k2_max (dotted). Right panel: zoom on the origin, where the lines are decided."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(13, 5.5))
-    xs_all, ys_all = [], []
-    for res in results:
-        lg, ls, _ = _loops(res.params)
-        lp, lr = (lg, res.gamma) if loop == "G" else (ls, res.delta)
-        xs_all.append(lp.X)
-        ys_all.append(lp.Y)
-        x_max = float(np.max(np.abs(lp.X)))
-        label = f"H={res.params.H:g}"
-        k2txt = "∞" if math.isinf(lr.k2) else f"{lr.k2:g}"
-        for j, ax in enumerate(axes):
-            (line,) = ax.plot(lp.X, lp.Y, label=label)
-            col = line.get_color()
-            ax.plot(
-                lr.min_re,
-                lp.XY(lr.w_min_re)[1] if 0 < lr.w_min_re < math.inf else 0.0,
-                "x",
-                color=col,
-            )
-            sigma = lr.sigma_plot
-            eps = 0.0 if math.isinf(lr.k2) else 1.0 / lr.k2
-            if sigma is not None:
-                _popov_line(
-                    ax,
-                    eps,
-                    sigma,
-                    x_max,
-                    ls="--",
-                    color=col,
-                    lw=1,
-                    label=None if j else f"{label}: admissible σ={sigma:.3g}, k2={k2txt}",
-                )
-            elif math.isfinite(lr.k2_max) and lr.sigma_at_k2_max is not None:
-                e2 = 1.0 / lr.k2_max
-                _popov_line(
-                    ax,
-                    e2,
-                    lr.sigma_at_k2_max,
-                    x_max,
-                    ls=":",
-                    color=col,
-                    lw=1.5,
-                    label=None
-                    if j
-                    else (
-                        f"{label}: no σ>0 for k2={k2txt}; critical line "
-                        f"k2_max={lr.k2_max:.4g}, σ={lr.sigma_at_k2_max:.3g}"
-                    ),
-                )
-    name = "G(jω)" if loop == "G" else "jω·G(jω)"
-    X = np.concatenate(xs_all)
-    Y = np.concatenate(ys_all)
-    for ax in axes:
-        ax.axhline(0, color="k", lw=0.5)
-        ax.axvline(0, color="k", lw=0.5)
-        ax.set_xlabel(f"Re {name}")
-        ax.set_ylabel(f"ω · Im {name}")
-        ax.grid(True, alpha=0.3)
-    axes[0].set_xlim(1.1 * min(float(X.min()), 0.0) - 0.05 * np.ptp(X), 1.05 * float(X.max()))
-    axes[0].set_ylim(float(Y.min()) - 0.05 * np.ptp(Y), float(Y.max()) + 0.05 * np.ptp(Y))
-    xneg = float(-X.min()) if X.min() < 0 else 0.05 * float(X.max())
-    axes[1].set_xlim(-2.5 * xneg, 2.5 * xneg)
-    near = np.abs(X) < 2.5 * xneg
-    yr = float(np.max(np.abs(Y[near]))) if np.any(near) else float(np.max(np.abs(Y)))
-    axes[1].set_ylim(-1.1 * yr, 1.1 * yr)
-    title = "G(s)" if loop == "G" else "G(s)·s"
-    axes[0].set_title(f"Popov plot of {title} (x: min Re)")
-    axes[1].set_title("zoom near the origin")
-    axes[0].legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
-
-
-def plot_rhp_sweep(sweep: Mapping[str, Any], path: Path) -> Path:
-    """min_ω Re[jωG(jω)] against H (the right-half-plane claim)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    H = [r["H"] for r in sweep["rows"]]
-    m = [r["min_re_sG"] for r in sweep["rows"]]
-    fig, ax = plt.subplots(figsize=(6, 4))
-    ax.plot(H, m, "o-", ms=3)
-    ax.axhline(0, color="k", lw=0.5)
-    for hc in sweep["H_critical"]:
-        ax.axvline(hc, color="r", ls="--", label=f"H = {hc:.4f}")
-    ax.set_xlabel("link inertia H")
-    ax.set_ylabel("min_ω Re[jω G(jω)]")
-    ax.set_title("Popov plot of G(s)·s: leftmost point vs H")
-    ax.grid(True, alpha=0.3)
-    if sweep["H_critical"]:
-        ax.legend()
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
-
-
-def _params_from(overrides: Mapping[str, str]) -> StabilityParams:
-    plain = dict(overrides)
-    k2_inf = {}
-    for key in _K2_FIELDS:
-        if key in plain and plain[key].strip().lower() in _INF_WORDS:
-            k2_inf[key] = math.inf
-            del plain[key]
-    params = apply_overrides(StabilityParams(), plain)
-    return replace(params, **k2_inf) if k2_inf else params
-
-
-def run_stability(overrides: Mapping[str, str], out_dir: Path) -> dict:
-    """Analyse H (default H_max), H_min and H_max; write ``stability.json`` and the Popov PNGs.
-
-    Raises OverrideError (unknown key / unparsable value) or InvalidParameterError (invalid
-    value). Returns the JSON document.
-    """
-    params = _params_from(overrides)
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    main_res = analyze(params)
-    extremes = {
-        "H_min": analyze(replace(params, H=params.H_min)),
-        "H_max": analyze(replace(params, H=params.H_max)),
-    }
-    sweep = rhp_sweep(params)
-    plotted = [extremes["H_min"], extremes["H_max"]]
-    if params.H not in (params.H_min, params.H_max):
-        plotted.append(main_res)
-    figures = [
-        plot_popov(plotted, "G", out_dir / "popov_G.png"),
-        plot_popov(plotted, "sG", out_dir / "popov_sG.png"),
-        plot_rhp_sweep(sweep, out_dir / "popov_sG_rhp_vs_H.png"),
-    ]
-    doc = {
-        "overrides": dict(overrides),
-        "result": main_res.to_json(),
-        "H_min": extremes["H_min"].to_json(),
-        "H_max": extremes["H_max"].to_json(),
-        "sG_right_half_plane": sweep,
-        "figures": [p.name for p in figures],
-    }
-    (out_dir / "stability.json").write_text(json.dumps(doc, indent=2, ensure_ascii=False) + "\n")
-    return doc
