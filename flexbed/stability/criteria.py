@@ -1,7 +1,9 @@
-"""Absolute-stability criteria (Popov / circle) for the loops of :mod:`.model`, VTS paper Section V.
+"""Absolute-stability criteria (Popov / circle), VTS paper Section V.
 
-For F = G (nonlinearity γ) or F = sG (hysteresis δ), with the linear part ``A, b, c`` of
-:mod:`flexbed.stability.model`.
+F is G (loop of the cubic γ) or s·G (loop of the hysteresis δ), built from the linear part
+``A, b, c`` of :mod:`flexbed.stability.model`; the results also carry the eigenvalues and the
+controllability/observability of (A, b, c).
+
 Popov (38): find σ > 0 with Re[(1 + jωσ) F(jω)] + 1/k2 > 0 for all ω ≥ 0, i.e. on the Popov
 plot X = Re F, Y = ω Im F every point lies right of the line X − σY + 1/k2 = 0 (slope 1/σ
 through −1/k2). For each ω this is linear in σ, so the admissible σ form the interval
