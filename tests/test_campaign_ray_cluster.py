@@ -13,6 +13,7 @@ still alive in the sessions this fixture created is killed by its process id.
 
 from __future__ import annotations
 
+import hashlib
 import os
 import shutil
 import signal
@@ -203,7 +204,8 @@ def test_campaign_on_a_two_node_cluster_equals_the_local_table(ray_cluster, tmp_
         if sum(counts) == N_ROWS or time.monotonic() > deadline:
             break
         time.sleep(0.2)
-    print(f"ray campaign: {wall:.1f} s, samples per node {counts}")
+    digest = hashlib.sha256(got).hexdigest()[:16]
+    print(f"ray campaign {wall:.1f} s, samples per node {counts}, results.csv sha256 {digest}")
     assert sum(counts) == N_ROWS and all(c > 0 for c in counts), counts
 
 
