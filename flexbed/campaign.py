@@ -263,9 +263,15 @@ def _run_local(spec: CampaignSpec, todo: list[Sample], workers: int, task: Task)
 
 
 def _run_ray(
-    spec: CampaignSpec, todo: list[Sample], workers: int | None, address: str | None, task: Task
+    spec: CampaignSpec,
+    todo: list[Sample],
+    workers: int | None,
+    address: str | None,
+    task: Task,
+    runtime_env: Mapping[str, Any] | None = None,
 ) -> Iterator[Row]:
-    """Rows as samples finish on Ray (a local instance, or the cluster at ``address``)."""
+    """Rows as samples finish on Ray (a local instance, or the cluster at ``address``), every
+    task in the Ray ``runtime_env`` if one is given."""
     try:
         import ray
     except ImportError:
@@ -276,9 +282,17 @@ def _run_ray(
     if started:
         _check_reachable(address)
         try:
-            ray.init(address=address, include_dashboard=False, log_to_driver=False)
-        except (ConnectionError, ValueError, RuntimeError) as exc:
-            raise CampaignError(f"cannot connect to Ray at {address or 'local'}: {exc}") from None
+            ray.init(
+                address=address,
+                include_dashboard=False,
+                log_to_driver=False,
+                runtime_env=dict(runtime_env) if runtime_env else None,
+            )
+        except (ConnectionError, ValueError, RuntimeError, TypeError) as exc:
+            what = " with --runtime-env" if runtime_env else ""
+            raise CampaignError(
+                f"cannot connect to Ray at {address or 'local'}{what}: {exc}"
+            ) from None
     try:
         remote = ray.remote(num_cpus=1, max_retries=0)(task)
         window = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
@@ -299,6 +313,21 @@ def _run_ray(
     finally:
         if started:
             ray.shutdown()
+
+
+def parse_runtime_env(text: str | None) -> dict[str, Any] | None:
+    """``--runtime-env JSON``: a Ray runtime environment, e.g. ``{"working_dir": "."}``."""
+    if text is None:
+        return None
+    try:
+        env = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise CampaignError(f"--runtime-env is not valid JSON ({exc}): {text!r}") from None
+    if not isinstance(env, dict):
+        raise CampaignError(
+            f'--runtime-env must be a JSON object such as {{"working_dir": "."}}, got {text!r}'
+        )
+    return env
 
 
 def _check_reachable(address: str | None) -> None:
@@ -523,6 +552,7 @@ def run_campaign(
     workers: int | None = None,
     backend: Backend = "local",
     address: str | None = None,
+    runtime_env: Mapping[str, Any] | None = None,
     progress: bool = False,
     limit: int | None = None,
     plots: bool = True,
@@ -539,6 +569,8 @@ def run_campaign(
         raise CampaignError(f"unknown backend '{backend}'; choose local or ray")
     if address is not None and backend != "ray":
         raise CampaignError("--address needs --backend ray")
+    if runtime_env is not None and backend != "ray":
+        raise CampaignError("--runtime-env needs --backend ray")
     if workers is not None and workers < 1:
         raise CampaignError(f"need --workers >= 1, got {workers}")
     scenario = _scenario_with_uncertainty(spec.scenario)
@@ -567,7 +599,7 @@ def run_campaign(
             rows_iter = (
                 _run_local(spec, todo, min(n, len(todo)), task)
                 if backend == "local"
-                else _run_ray(spec, todo, workers, address, task)
+                else _run_ray(spec, todo, workers, address, task, runtime_env)
             )
             with (out / "results.jsonl").open("a", encoding="utf-8") as log:
                 for row in rows_iter:

@@ -102,6 +102,9 @@ def _parser() -> argparse.ArgumentParser:
     camp.add_argument("--backend", choices=("local", "ray"), default="local")
     camp.add_argument("--address", help="Ray cluster address (with --backend ray)")
     camp.add_argument(
+        "--runtime-env", help='Ray runtime environment as JSON, e.g. \'{"working_dir": "."}\''
+    )
+    camp.add_argument(
         "--corners",
         action=argparse.BooleanOptionalAction,
         default=True,
@@ -273,7 +276,7 @@ def _cmd_stability(args: argparse.Namespace) -> int:
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
-    from .campaign import CampaignSpec, run_campaign
+    from .campaign import CampaignSpec, parse_runtime_env, run_campaign
 
     overrides = parse_assignments(args.overrides)
     spec = CampaignSpec(
@@ -282,7 +285,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     try:
         result = run_campaign(
             spec, args.out, workers=args.workers, backend=args.backend, address=args.address,
-            progress=True,
+            runtime_env=parse_runtime_env(args.runtime_env), progress=True,
         )  # fmt: skip
     except KeyboardInterrupt:
         print(

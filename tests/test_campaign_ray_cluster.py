@@ -14,6 +14,7 @@ still alive in the sessions this fixture created is killed by its process id.
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 import shutil
 import signal
@@ -184,9 +185,16 @@ def _flexbed(*args: str) -> subprocess.CompletedProcess:
     )  # fmt: skip
 
 
-def test_campaign_on_a_two_node_cluster_equals_the_local_table(ray_cluster, tmp_path):
-    local = _flexbed(*ARGV, "--workers", "1", "--out", str(tmp_path / "local"))
+@pytest.fixture(scope="module")
+def local_table(tmp_path_factory) -> bytes:
+    """results.csv of the same campaign on the local backend, one worker."""
+    out = tmp_path_factory.mktemp("local")
+    local = _flexbed(*ARGV, "--workers", "1", "--out", str(out))
     assert local.returncode == 0, local.stderr
+    return (out / "results.csv").read_bytes()
+
+
+def test_campaign_on_a_two_node_cluster_equals_the_local_table(ray_cluster, local_table, tmp_path):
     t0 = time.monotonic()
     ray = _flexbed(
         *ARGV, "--backend", "ray", "--address", ray_cluster.address, "--out", str(tmp_path / "ray")
@@ -195,8 +203,7 @@ def test_campaign_on_a_two_node_cluster_equals_the_local_table(ray_cluster, tmp_
     assert ray.returncode == 0, ray.stderr
     assert f"{N_ROWS} ok" in ray.stdout, ray.stdout
     got = (tmp_path / "ray" / "results.csv").read_bytes()
-    want = (tmp_path / "local" / "results.csv").read_bytes()
-    assert got == want
+    assert got == local_table
     assert got.count(b"\n") == N_ROWS + 1
     deadline = time.monotonic() + 10  # worker stdout reaches its log file asynchronously
     while True:
@@ -207,6 +214,44 @@ def test_campaign_on_a_two_node_cluster_equals_the_local_table(ray_cluster, tmp_
     digest = hashlib.sha256(got).hexdigest()[:16]
     print(f"ray campaign {wall:.1f} s, samples per node {counts}, results.csv sha256 {digest}")
     assert sum(counts) == N_ROWS and all(c > 0 for c in counts), counts
+
+
+def test_runtime_env_working_dir_reaches_every_node(ray_cluster, local_table, tmp_path):
+    """``--runtime-env '{"working_dir": D}'``: Ray ships D to each node that runs samples."""
+    marker = "flexbed-runtime-env-marker.txt"
+    wd = tmp_path / "wd"
+    wd.mkdir()
+    (wd / marker).write_text("shipped by ray\n")
+    env = json.dumps({"working_dir": str(wd)})
+    out = tmp_path / "ray"
+    done = _flexbed(
+        *ARGV, "--backend", "ray", "--address", ray_cluster.address, "--runtime-env", env,
+        "--out", str(out),
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert (out / "results.csv").read_bytes() == local_table
+    for node in ray_cluster.nodes:
+        shipped = [
+            p
+            for d in node.temp_dir.glob("session_*")
+            if not d.is_symlink()
+            for p in d.glob(f"runtime_resources/working_dir_files/*/{marker}")
+        ]
+        assert shipped, f"working_dir not unpacked on {node.temp_dir.name}"
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--backend", "ray", "--runtime-env", "{bad"], "--runtime-env is not valid JSON"),
+        (["--backend", "ray", "--runtime-env", "[1]"], "--runtime-env must be a JSON object"),
+        (["--runtime-env", "{}"], "--runtime-env needs --backend ray"),
+    ],
+)
+def test_bad_runtime_env_exits_2_with_one_line(args, needle, tmp_path):
+    done = _flexbed(*ARGV, *args, "--out", str(tmp_path))
+    err = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and len(err) == 1 and needle in err[0], done.stderr
 
 
 def test_an_address_with_nothing_listening_fails_in_one_line(tmp_path):
