@@ -118,9 +118,10 @@ def _wait_for_nodes(address: str, n: int, timeout: float) -> None:
 
 
 def _pids_in_sessions(sids: set[int]) -> list[int]:
-    """Live processes whose session id is one of ``sids`` (read from /proc)."""
-    out = []
-    for entry in Path("/proc").iterdir():
+    """Live processes whose session id is one of ``sids`` (read from /proc; none without it)."""
+    out: list[int] = []
+    proc = Path("/proc")
+    for entry in proc.iterdir() if proc.is_dir() else ():
         if not entry.name.isdigit():
             continue
         try:
