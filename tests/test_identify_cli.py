@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from identify_cases import CASES, Case
 
+from flexbed import scenarios
 from flexbed.cli import main
 from flexbed.trace import read_trace
 from hysteresis import JointTorqueLaw
@@ -55,7 +56,8 @@ def test_hysteretic_law_from_an_excitation_trace_is_exact(excitation_run, tmp_pa
     doc = json.loads((out / "identified.json").read_text())
     assert (out / "fit.png").stat().st_size > 10_000
     assert doc["data"]["velocity"] == "controller/internals/torsion_velocity"
-    truth = {"k": 1e4, "p": 1e4, "c": 1e3, "D": 5.0, "k_stick": 1e7}  # JointPlantParams
+    defaults = scenarios.get("joint.excite").defaults
+    truth = {k: getattr(defaults, k) for k in ("k", "p", "c", "D", "k_stick")}
     for name, value in truth.items():
         assert doc["parameters"][name]["value"] == pytest.approx(value, rel=1e-6), name
     assert doc["scenario"]["set"].startswith("--set law=hysteretic --set k=")
