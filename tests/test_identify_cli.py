@@ -212,3 +212,25 @@ def test_params_from_checks_the_scenario(tmp_path, capsys) -> None:
     capsys.readouterr()
     assert main(["run", "joint.sine", "--params-from", str(dahl / "identified.json")]) == 2
     assert "law 'dahl' is not taken by any scenario" in _error_line(capsys)
+
+
+def test_params_from_a_joint_of_the_arm(tmp_path) -> None:
+    from flexbed.identify.apply import params_from
+    from flexbed.identify.data import IdentifyInputError
+
+    case = CASES["hysteretic"]
+    out = tmp_path / "id"
+    assert main(["identify", str(case.write(tmp_path / "h.npz")), "--law", "hysteretic",
+                 "--input", "x", "--output", "y", "--out", str(out)]) == 0  # fmt: skip
+    path = out / "identified.json"
+    sets = params_from("arm.regulate", f"{path}:2")
+    assert sets["law_2"] == "hysteretic"
+    assert float(sets["k_stick_2"]) == pytest.approx(case.true["k_stick"], rel=1e-9)
+    assert set(sets) == {"law_2", "k_2", "p_2", "c_2", "D_2", "k_stick_2"}
+    with pytest.raises(IdentifyInputError, match="name the joint"):
+        params_from("arm.regulate", path)
+    with pytest.raises(IdentifyInputError, match="has no joint 3"):
+        params_from("arm.regulate", f"{path}:3")
+    with pytest.raises(IdentifyInputError, match="has no joint 1"):
+        params_from("joint.sine", f"{path}:1")
+    assert params_from("joint.sine", path)["law"] == "hysteretic"

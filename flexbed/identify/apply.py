@@ -1,7 +1,8 @@
 """``flexbed run SCENARIO --params-from DIR/identified.json``: an identified law as overrides.
 
 The law must be one the scenario takes (its parameter dataclass has every key of the law's
-overrides); anything else is bad input, said in one line.
+overrides); anything else is bad input, said in one line. Scenarios with per-joint laws (the arm:
+``law_1``, ``k_1``, …) take ``FILE:J``, the law for joint J.
 """
 
 from __future__ import annotations
@@ -18,9 +19,19 @@ from .report import FORMAT
 __all__ = ["params_from"]
 
 
-def params_from(scenario: str, path: str | Path) -> dict[str, str]:
-    """The ``--set`` overrides stored in ``path``, checked against ``scenario``'s parameters."""
-    path = Path(path)
+def _split_joint(spec: str | Path) -> tuple[Path, int | None]:
+    """``FILE`` or ``FILE:J`` (an existing file's name is never split)."""
+    text = str(spec)
+    head, sep, tail = text.rpartition(":")
+    if sep and tail.isdigit() and not Path(text).exists():
+        return Path(head), int(tail)
+    return Path(text), None
+
+
+def params_from(scenario: str, spec: str | Path) -> dict[str, str]:
+    """The ``--set`` overrides stored in ``spec`` (``FILE`` or ``FILE:J``), checked against
+    ``scenario``'s parameters."""
+    path, joint = _split_joint(spec)
     try:
         doc = json.loads(path.read_text())
     except OSError as exc:
@@ -42,6 +53,18 @@ def params_from(scenario: str, path: str | Path) -> dict[str, str]:
     overrides = {str(k): str(v) for k, v in entry["overrides"].items()}
     target = scenarios.get(scenario)
     fields = {f.name for f in dataclasses.fields(target.defaults)}
+    per_joint = sorted(f for f in fields if f.startswith("law_"))
+    if joint is not None:
+        if f"law_{joint}" not in fields:
+            joints = ", ".join(p[4:] for p in per_joint)
+            where = f"its joints: {joints}" if per_joint else f"write --params-from {path}"
+            raise IdentifyInputError(f"scenario '{scenario}' has no joint {joint} ({where})")
+        overrides = {f"{k}_{joint}": v for k, v in overrides.items()}
+    elif per_joint and "law" not in fields:
+        raise IdentifyInputError(
+            f"scenario '{scenario}' has a law per joint ({', '.join(per_joint)}): name the joint, "
+            f"e.g. --params-from {path}:{per_joint[0][4:]}"
+        )
     missing = sorted(set(overrides) - fields)
     if missing:
         raise IdentifyInputError(
