@@ -589,6 +589,8 @@ def _scored(row: Row, crit: Callable[[Metrics], bool] | None) -> Row:
 def _validate_inputs(spec: CampaignSpec) -> None:
     """Bad ``--set`` keys or values fail here, before any worker starts; a drawn value the
     scenario rejects is recorded as that sample's failure instead."""
+    from .plugins import check
     from .runner import resolve
 
     resolve(spec.scenario, dict(spec.overrides), spec.duration)
+    check(spec.scenario, dict(spec.overrides), spec.duration)  # a bad plug-in: one line

@@ -19,6 +19,8 @@ __all__ = ["main"]
 
 DEFAULT_SCENARIO = "vts.hyst_grav"
 
+_CONTROLLER_HELP = "run this controller plug-in instead of the scenario's (see docs/plugins.md)"
+
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -39,6 +41,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--duration", type=float, help="simulated time [s]")
     run.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     run.add_argument("--out", help="run directory (default runs/<name>-<time>)")
+    run.add_argument("--controller", metavar="PKG.MODULE:FACTORY", help=_CONTROLLER_HELP)
     viewer = run.add_argument_group("Rerun (the .rrd file is always written)")
     viewer.add_argument("--spawn", action="store_true", help="also stream to a new local viewer")
     viewer.add_argument("--connect", metavar="URL", help="also stream to a viewer at URL")
@@ -73,6 +76,7 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("names", nargs="*", help="scenarios (default: every paper scenario)")
     bench.add_argument("--steps", type=int, default=20_000, help="steps timed per variant")
     bench.add_argument("--out", default="runs/bench", help="output directory (bench.json)")
+    bench.add_argument("--controller", metavar="PKG.MODULE:FACTORY", help=_CONTROLLER_HELP)
 
     stab = sub.add_parser("stability", help="VTS stability analysis (eqs. 35-38, Popov plots)")
     stab.add_argument(
@@ -118,6 +122,7 @@ def _parser() -> argparse.ArgumentParser:
     camp.add_argument("--duration", type=float, help="simulated time per sample [s]")
     camp.add_argument("--seed", type=int, default=0, help="campaign seed (default 0)")
     camp.add_argument("--out", required=True, help="campaign directory (rerun to resume)")
+    camp.add_argument("--controller", metavar="PKG.MODULE:FACTORY", help=_CONTROLLER_HELP)
     return parser
 
 
@@ -146,6 +151,13 @@ class _Progress:
             self._bar.close()
 
 
+def _with_controller(overrides: dict[str, str], spec: str | None) -> dict[str, str]:
+    """``--controller X`` travels with the overrides (see :data:`flexbed.plugins.OVERRIDE_KEY`)."""
+    from .plugins import OVERRIDE_KEY
+
+    return {**overrides, OVERRIDE_KEY: spec} if spec else overrides
+
+
 def _cmd_list() -> int:
     width = max(len(n) for n in scenarios.names())
     for name in scenarios.names():
@@ -166,7 +178,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .runner import run_scenario
     from .trace import Viewer
 
-    overrides = parse_assignments(args.overrides)
+    overrides = _with_controller(parse_assignments(args.overrides), args.controller)
     progress = _Progress()
     try:
         result = run_scenario(
@@ -189,6 +201,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
+    from .plugins import change_note
     from .replay import format_report, replay_controller, resimulate
 
     overrides = parse_assignments(args.overrides)
@@ -198,6 +211,9 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     else:
         deviations, meta = replay_controller(args.trace, overrides, args.atol, args.rtol)
         print(f"replayed {meta['scenario']} through the current controller")
+    note = change_note(meta)
+    if note:
+        print(note)
     print(format_report(deviations))
     return 1 if args.check and not all(d.ok for d in deviations) else 0
 
@@ -217,17 +233,24 @@ def _cmd_diff(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
+    from contextlib import ExitStack
     from pathlib import Path
 
     from .bench import format_table, run_bench
+    from .plugins import substituted
     from .runner import prepare_out_dir
 
     if args.steps < 1:
         raise OverrideError(f"need --steps >= 1, got {args.steps}")
     for name in args.names:
         scenarios.get(name)  # unknown names fail before anything is timed
-    prepare_out_dir(Path(args.out))
-    report = run_bench(Path(args.out), args.names or None, args.steps)
+    if args.controller and not args.names:
+        raise OverrideError("bench --controller needs the scenario names to run it on")
+    with ExitStack() as stack:
+        for name in args.names if args.controller else ():
+            stack.enter_context(substituted(name, args.controller))
+        prepare_out_dir(Path(args.out))
+        report = run_bench(Path(args.out), args.names or None, args.steps)
     print(format_table(report))
     print(f"wrote {Path(args.out) / 'bench.json'}")
     return 0
@@ -275,7 +298,7 @@ def _cmd_stability(args: argparse.Namespace) -> int:
 def _cmd_campaign(args: argparse.Namespace) -> int:
     from .campaign import CampaignSpec, run_campaign
 
-    overrides = parse_assignments(args.overrides)
+    overrides = _with_controller(parse_assignments(args.overrides), args.controller)
     spec = CampaignSpec(
         args.name, args.samples, args.seed, args.corners, tuple(overrides.items()), args.duration
     )

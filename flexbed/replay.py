@@ -24,6 +24,7 @@ import numpy as np
 from . import scenarios
 from .errors import FlexbedError
 from .overrides import apply_overrides
+from .plugins import OVERRIDE_KEY, recorded_plugin, with_plugin
 from .trace import POSE_GROUP, TIME_ENTITY, read_trace
 
 __all__ = [
@@ -130,6 +131,7 @@ def replay_controller(
     """Recorded sensors → current controller → deviation of commands and internals."""
     meta, groups = read_trace(path)
     scenario, params = _params_from_metadata(meta, overrides or {})
+    scenario, _ = with_plugin(scenario, recorded_plugin(meta))
     setup = scenario.build(params, int(meta.get("seed", 0)))
     loop = setup.loop
     ctl = loop.controller
@@ -184,6 +186,8 @@ def resimulate(
     meta, recorded = read_trace(path)
     scenario, params = _params_from_metadata(meta, overrides or {})
     sets = {f.name: _as_text(getattr(params, f.name)) for f in dataclasses.fields(params)}
+    if recorded_plugin(meta):
+        sets[OVERRIDE_KEY] = recorded_plugin(meta)
     out = Path(out_dir) if out_dir else Path(tempfile.mkdtemp(prefix="flexbed-resim-"))
     run_scenario(scenario.name, sets, seed=int(meta.get("seed", 0)), out_dir=out)
     _, fresh = read_trace(out / "trace.rrd")

@@ -30,6 +30,7 @@ import numpy as np
 from . import __version__, scenarios
 from .errors import DivergenceError, FlexbedError, OverrideError
 from .overrides import apply_overrides
+from .plugins import split_plugin, with_plugin
 from .recording import Trajectory
 from .scenarios import Metrics
 
@@ -101,6 +102,7 @@ def resolve(name: str, overrides: Mapping[str, str] | None = None, duration: flo
     """The scenario and its validated parameters after overrides (and ``--duration``)."""
     scenario = scenarios.get(name)
     _, overrides = split_backend(overrides)
+    _, overrides = split_plugin(overrides)
     params = apply_overrides(scenario.defaults, dict(overrides or {}))
     if duration is not None:
         params = dataclasses.replace(params, duration=duration)
@@ -158,6 +160,7 @@ def run_scenario(
         if out_dir is not None
         else Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
     )
+    scenario, plugin = with_plugin(scenario, split_plugin(overrides)[0])
     setup = scenario.build(params, seed)
     loop = setup.loop
     plant = setup.plant
@@ -171,6 +174,7 @@ def run_scenario(
         "parameters": dataclasses.asdict(params),
         "laws": [cj.law.describe() for cj in plant.joints],
         "controller": type(loop.controller).__name__,
+        **({"controller_plugin": plugin.describe()} if plugin else {}),
         "seed": seed,
         "backend": backend,
         "steps": n_steps,
@@ -240,6 +244,7 @@ class Evaluation:
     metrics: Metrics
     error: str | None
     parameters: dict[str, Any]
+    trajectory: Trajectory | None = None
 
 
 def evaluate(
@@ -256,6 +261,7 @@ def evaluate(
     """
     backend, _ = split_backend(overrides)
     scenario, params = resolve(name, overrides, duration)
+    scenario, _ = with_plugin(scenario, split_plugin(overrides)[0])
     setup = scenario.build(params, seed)
     loop, plant = setup.loop, setup.plant
     active = active_loop(loop, backend)  # an unsupported part is bad input, raised
@@ -276,4 +282,4 @@ def evaluate(
     except Exception as exc:  # metrics of a partial run may be undefined
         metrics = {}
         error = error or f"metrics failed: {type(exc).__name__}: {exc}"
-    return Evaluation(status, metrics, error, dataclasses.asdict(params))
+    return Evaluation(status, metrics, error, dataclasses.asdict(params), traj)
