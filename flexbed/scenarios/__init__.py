@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 from ..errors import UnknownScenarioError
 from . import arm, joint, smc, vts
 from .base import Metrics, Scenario, Setup
@@ -24,3 +26,13 @@ def get(name: str) -> Scenario:
         raise UnknownScenarioError(
             f"unknown scenario '{name}'; run 'flexbed list' to see them: {', '.join(names())}"
         ) from None
+
+
+class _Registry(type(sys.modules[__name__])):
+    """This module, callable: ``flexbed.scenarios()`` is :func:`names`."""
+
+    def __call__(self) -> list[str]:
+        return names()
+
+
+sys.modules[__name__].__class__ = _Registry
