@@ -174,4 +174,3 @@ def run(
         scenario, info["status"], info.get("error"), {}, info["parameters"], time, signals,
         out_dir, plugin,
     )  # fmt: skip
-
