@@ -1,35 +1,71 @@
-"""Every paper scenario against its golden trace and metrics (tests/golden/)."""
+"""Every paper scenario against its golden data (tests/test_golden/<scenario>.npz), through the
+same ``flexbed_regression`` fixture users get from flexbed's pytest plugin."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import numpy as np
 import pytest
 
-from flexbed.golden import GOLDEN_DIR, compare_golden, paper_scenarios
+import flexbed
+from flexbed.golden import GROUPS, ROWS, RTOL, paper_scenarios
+from flexbed.pytest_plugin import regression_tolerances
+
+DATA = Path(__file__).resolve().parent / "test_golden"
+
+
+def _check(flexbed_regression, name: str, **where) -> None:
+    result = flexbed.run(name)
+    flexbed_regression.check(result, groups=GROUPS, rows=ROWS, rtol=RTOL, **where)
 
 
 @pytest.mark.parametrize("name", paper_scenarios())
-def test_scenario_matches_golden(name):
-    assert (GOLDEN_DIR / f"{name}.json").is_file(), (
-        f"no golden data for {name}: run python tools/regenerate_golden.py {name}"
-    )
-    problems = compare_golden(name)
-    assert not problems, "\n".join(problems)
+def test_scenario_matches_golden(name, flexbed_regression):
+    """A scenario without data fails too (pytest-regressions writes the file it lacked)."""
+    _check(flexbed_regression, name, basename=name)
 
 
-def test_golden_comparison_detects_a_change(tmp_path):
-    """A golden file whose stored signal is nudged by 10 tolerances must fail."""
-    import json
-    import shutil
-
-    import numpy as np
-
+def test_golden_comparison_detects_a_change(tmp_path, flexbed_regression):
+    """Golden data whose stored signal is nudged by 10 tolerances must fail on that signal."""
     name = "vts.nohyst_nograv"
-    for ext in ("json", "npz"):
-        shutil.copy(GOLDEN_DIR / f"{name}.{ext}", tmp_path / f"{name}.{ext}")
-    doc = json.loads((tmp_path / f"{name}.json").read_text())
-    data = dict(np.load(tmp_path / f"{name}.npz"))
+    data = dict(np.load(DATA / f"{name}.npz"))
     key = "plant/sensors/link_angle"
-    data[key] = data[key] + 10 * doc["tolerances"][key]
+    data[key] = data[key] + 10 * regression_tolerances(data, RTOL)[key]["atol"]
     np.savez_compressed(tmp_path / f"{name}.npz", **data)
-    problems = compare_golden(name, tmp_path)
-    assert any(key in p for p in problems)
+    with pytest.raises(AssertionError, match="Values are not sufficiently close") as info:
+        _check(flexbed_regression, name, fullpath=tmp_path / f"{name}.npz")
+    text = str(info.value)
+    assert key in text and "plant/sensors/motor_angle" not in text
+
+
+def test_golden_data_sits_in_the_source_tree_not_in_the_package():
+    import flexbed.golden
+
+    assert not hasattr(flexbed.golden, "GOLDEN_DIR")
+    assert DATA.is_dir() and not (Path(flexbed.__file__).parent / "test_golden").exists()
+
+
+def test_regenerate_tool_refuses_outside_a_checkout_and_with_foreign_code(tmp_path):
+    import shutil
+    import subprocess
+    import sys
+
+    tool = Path(__file__).resolve().parents[1] / "tools" / "regenerate_golden.py"
+    alone = tmp_path / "alone" / "tools"
+    alone.mkdir(parents=True)
+    shutil.copy(tool, alone)
+    fake = tmp_path / "fake"
+    (fake / "tools").mkdir(parents=True)
+    (fake / "tests").mkdir()
+    (fake / "pyproject.toml").write_text("")
+    (fake / "tests" / "test_golden.py").write_text("")
+    shutil.copy(tool, fake / "tools")
+    for where, needle in ((alone, "not a flexbed source checkout"), (fake / "tools", "imported")):
+        proc = subprocess.run(
+            [sys.executable, str(where / "regenerate_golden.py")],
+            capture_output=True, text=True, check=False,
+        )  # fmt: skip
+        assert proc.returncode == 2 and needle in proc.stderr, proc.stderr
+        assert len(proc.stderr.strip().splitlines()) == 1
+    assert not (fake / "tests" / "test_golden").exists()
