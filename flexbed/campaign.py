@@ -320,6 +320,7 @@ def _read_log(path: Path) -> dict[int, Row]:
 
 def _open_campaign(spec: CampaignSpec, out: Path, scenario: Scenario) -> dict[int, Row]:
     """Create ``out`` with ``campaign.json``, or check that it holds this same campaign."""
+    from .plugins import plugin_changed, plugin_record
     from .runner import resolve, versions
 
     meta_path = out / "campaign.json"
@@ -335,6 +336,7 @@ def _open_campaign(spec: CampaignSpec, out: Path, scenario: Scenario) -> dict[in
                 f"{out} holds a different campaign ({'; '.join(diff)}); "
                 "rerun with its arguments to resume, or choose another --out"
             )
+        plugin_changed(json.loads(meta_path.read_text()), out)
         return _read_log(out / "results.jsonl")
     if (out / "results.jsonl").exists():
         raise CampaignError(f"{out} has results.jsonl but no campaign.json; choose another --out")
@@ -348,6 +350,7 @@ def _open_campaign(spec: CampaignSpec, out: Path, scenario: Scenario) -> dict[in
             "parameters": dataclasses.asdict(params),
             "versions": versions(),
             "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            **plugin_record(dict(spec.overrides)),
         }
         tmp = meta_path.with_suffix(".tmp")
         tmp.write_text(json.dumps(meta, indent=2, default=str) + "\n")

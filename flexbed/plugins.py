@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import hashlib
 import importlib
 import importlib.metadata
@@ -67,6 +68,8 @@ __all__ = [
     "check",
     "load",
     "plant_metrics",
+    "plugin_changed",
+    "plugin_record",
     "recorded_plugin",
     "split_plugin",
     "substituted",
@@ -131,9 +134,10 @@ def _import(module_name: str, spec: str):
         ) from None
 
 
-def _distribution(module: Any) -> tuple[str | None, str | None]:
-    """The installed distribution that provides ``module`` and its version, if any."""
-    top = module.__name__.split(".")[0]
+@functools.cache
+def _distribution(top: str) -> tuple[str | None, str | None]:
+    """The installed distribution that provides the top-level package ``top`` and its version
+    (scanning the installed distributions takes ~0.2 s: once per process)."""
     for dist in importlib.metadata.packages_distributions().get(top, []):
         try:
             return dist, importlib.metadata.version(dist)
@@ -179,8 +183,12 @@ class Plugin:
         ]
 
 
+@functools.cache
 def load(spec: str) -> Plugin:
-    """Import ``PKG.MODULE:FACTORY`` (:class:`PluginError` with one line on any failure)."""
+    """Import ``PKG.MODULE:FACTORY`` (:class:`PluginError` with one line on any failure).
+
+    Cached per process, like the import itself: the file hash describes the code as first
+    loaded, which is the code that runs."""
     module_name, sep, attr = spec.partition(":")
     module_name, attr = module_name.strip(), attr.strip()
     if not sep or not module_name or not attr:
@@ -203,7 +211,7 @@ def load(spec: str) -> Plugin:
             "(a callable taking (params, plant) and returning a controllers.Controller)"
         )
     file = getattr(module, "__file__", None)
-    dist, version = _distribution(module)
+    dist, version = _distribution(module.__name__.split(".")[0])
     return Plugin(spec, obj, file, dist, version, _sha256(file))
 
 
@@ -241,6 +249,24 @@ def change_note(meta: Mapping[str, Any]) -> str | None:
     if not changes:
         return None
     return f"note: controller plug-in {spec} changed since the recording ({'; '.join(changes)})"
+
+
+def plugin_record(overrides: Mapping[str, str]) -> dict[str, Any]:
+    """``{"controller_plugin": describe()}`` for the plug-in in ``overrides`` (else empty)."""
+    spec, _ = split_plugin(overrides)
+    return {"controller_plugin": load(spec).describe()} if spec else {}
+
+
+def plugin_changed(meta: Mapping[str, Any], where: Path) -> None:
+    """Refuse to add results to ``where`` (a campaign) from plug-in code other than the one
+    that produced its earlier results."""
+    spec = recorded_plugin(meta)
+    changes = load(spec).changes_since(meta["controller_plugin"]) if spec else []
+    if changes:
+        raise PluginError(
+            f"controller plug-in {spec} changed since {where} was started ({'; '.join(changes)}); "
+            "resuming would mix results of different code: choose another --out"
+        )
 
 
 # ----------------------------------------------------------------------------- building

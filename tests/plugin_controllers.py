@@ -38,6 +38,11 @@ def pd(params, plant):
     return RatePD(params.kp, params.kd, u_ff)
 
 
+def soft_pd(params, plant):
+    """Half the scenario's gains: differs from the built-in controller."""
+    return RatePD(params.kp / 2, params.kd / 2)
+
+
 def builtin_pd(params, plant):
     """A built-in controller type: runs on backend=compiled too."""
     return MotorPD(params.kp, params.kd, params.theta_ref, params.u_ff)
@@ -81,3 +86,23 @@ def wrong_shape(params, plant):
 
 def nan_command(params, plant):
     return _NaN(1.0, 1.0)
+
+
+@dataclass(frozen=True)
+class _StepRaises(RatePD):
+    def step(self, t, y, state):
+        raise ZeroDivisionError("division by zero")
+
+
+@dataclass(frozen=True)
+class _Internals(RatePD):
+    def step(self, t, y, state):
+        return ControlStep(np.array([0.0]), state, np.zeros(3))
+
+
+def step_raises(params, plant):
+    return _StepRaises(1.0, 1.0)
+
+
+def wrong_internals(params, plant):
+    return _Internals(1.0, 1.0)

@@ -46,12 +46,13 @@ def test_plugin_run_equals_builtin_controller_and_records_its_origin(tmp_path):
 
 
 def test_plugin_trace_replays_and_resimulates_with_check(tmp_path, capsys):
-    assert _run(tmp_path, "--controller", PD, "--set", "kp=5000") == 0
+    """soft_pd halves the gains: replay and --resimulate pass only with the plug-in rebuilt."""
+    soft = "plugin_controllers:soft_pd"
+    assert _run(tmp_path, "--controller", soft, "--set", "kp=5000") == 0
     trace = str(tmp_path / "run/trace.rrd")
     assert main(["replay", trace, "--check"]) == 0
     assert main(["replay", trace, "--check", "--resimulate", "--out", str(tmp_path / "re")]) == 0
-    assert json.loads((tmp_path / "re/run.json").read_text())["controller_plugin"]["spec"] == PD
-    # a replay with a changed gain deviates: the plug-in, not the built-in law, was replayed
+    assert json.loads((tmp_path / "re/run.json").read_text())["controller_plugin"]["spec"] == soft
     assert main(["replay", trace, "--check", "--set", "kp=6000"]) == 1
 
 
@@ -94,6 +95,8 @@ BAD = [
     ("plugin_controllers:undeclared_actuator", "writes actuator 'elbow'"),
     ("plugin_controllers:wrong_shape", "the command has shape (2,), expected (1,)"),
     ("plugin_controllers:nan_command", "the command is not finite"),
+    ("plugin_controllers:step_raises", "the controller raised ZeroDivisionError"),
+    ("plugin_controllers:wrong_internals", "the internals have shape (3,), expected (1,)"),
 ]
 
 
@@ -125,8 +128,15 @@ def test_campaign_with_a_plugin_runs_it_in_workers_and_refuses_a_bad_one(tmp_pat
     assert [r["status"] for r in rows] == ["ok", "ok"]
     # the plug-in has no x_hat/r: plant metrics stand in for the VTS scenario's
     assert "link_angle_final" in rows[0]["metrics"] and "x_hat_final" not in rows[0]["metrics"]
-    spec = json.loads((out / "campaign.json").read_text())["spec"]
-    assert spec["overrides"]["controller_plugin"] == PD
+    meta = json.loads((out / "campaign.json").read_text())
+    assert meta["spec"]["overrides"]["controller_plugin"] == PD
+    assert meta["controller_plugin"]["sha256"]
+    assert main([*argv, "--controller", PD]) == 0  # resume: same code, nothing to add
+    meta["controller_plugin"]["sha256"] = "0" * 64  # as if the plug-in's file had changed
+    (out / "campaign.json").write_text(json.dumps(meta))
+    capsys.readouterr()
+    assert main([*argv, "--controller", PD]) == 2
+    assert "changed since" in capsys.readouterr().err
     capsys.readouterr()
     bad = [*argv[:-1], str(tmp_path / "bad"), "--controller", "plugin_controllers:raises"]
     assert main(bad) == 2
