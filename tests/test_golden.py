@@ -69,3 +69,24 @@ def test_regenerate_tool_refuses_outside_a_checkout_and_with_foreign_code(tmp_pa
         assert proc.returncode == 2 and needle in proc.stderr, proc.stderr
         assert len(proc.stderr.strip().splitlines()) == 1
     assert not (fake / "tests" / "test_golden").exists()
+
+
+def test_regenerate_tool_refuses_a_site_packages_flexbed_inside_the_checkout(tmp_path, monkeypatch):
+    """CI's layout: a non-editable install in a venv inside the checkout is still not the
+    checkout's code."""
+    import importlib.util
+
+    tool = Path(__file__).resolve().parents[1] / "tools" / "regenerate_golden.py"
+    spec = importlib.util.spec_from_file_location("regenerate_golden", tool)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    (tmp_path / "tests").mkdir()
+    (tmp_path / "pyproject.toml").write_text("")
+    (tmp_path / "tests" / "test_golden.py").write_text("")
+    monkeypatch.setattr(mod, "ROOT", tmp_path)
+    monkeypatch.setattr(mod, "TEST", tmp_path / "tests" / "test_golden.py")
+    site = tmp_path / ".venv" / "lib" / "python3" / "site-packages" / "flexbed" / "__init__.py"
+    monkeypatch.setattr(flexbed, "__file__", str(site))
+    assert "site-packages" in mod.refusal()
+    monkeypatch.setattr(flexbed, "__file__", str(tmp_path / "flexbed" / "__init__.py"))
+    assert mod.refusal() is None

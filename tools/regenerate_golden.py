@@ -27,7 +27,7 @@ def refusal() -> str | None:
     except ImportError:
         return "flexbed is not importable: run pip install -e . in the checkout first"
     src = Path(flexbed.__file__).resolve()
-    if ROOT not in src.parents:
+    if src != ROOT / "flexbed" / "__init__.py":  # e.g. site-packages, even of a venv in ROOT
         return (
             f"flexbed is imported from {src.parent}, not from this checkout {ROOT}: the data "
             "would describe other code; pip install -e . here (or set PYTHONPATH="
