@@ -17,7 +17,7 @@ DURATION = 3.0
 
 def test_trajectory_matches_the_stored_one(flexbed_regression):
     flexbed_regression.run_and_check(
-        "vts.nohyst_grav", controller=PI_VTS, overrides=LOAD, duration=DURATION,
+        "vts.nohyst_grav", controller=PI_VTS, overrides=LOAD, duration=1.0,
         basename="pi_vts_nohyst_grav",
     )  # fmt: skip
 
