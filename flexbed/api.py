@@ -28,6 +28,7 @@ the failing step (as ``flexbed run`` exits 1 and keeps its trace).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -41,7 +42,7 @@ from .errors import DivergenceError, FlexbedError, InvalidParameterError
 from .plugins import OVERRIDE_KEY, spec_of
 from .recording import Trajectory
 from .replay import _as_text
-from .runner import evaluate, run_scenario
+from .runner import evaluate, resolve, run_scenario
 from .scenarios import Metrics
 from .trace import POSE_GROUP, TIME_ENTITY, read_trace
 
@@ -152,6 +153,7 @@ def run(
             _signals_of(traj), None, plugin,
         )  # fmt: skip
     out_dir = Path(out)
+    parameters = dataclasses.asdict(resolve(scenario, ovr, duration)[1])  # bad input raises here
     try:
         rr = run_scenario(scenario, ovr, seed=seed, out_dir=out_dir, duration=duration)
     except (FlexbedError, InvalidParameterError) as exc:
@@ -161,9 +163,8 @@ def run(
     except Exception as exc:  # a failure inside the loop: run.json and the trace say where
         failure = exc
     else:
-        info = json.loads((out_dir / "run.json").read_text())
         return Result(
-            scenario, rr.status, rr.error, dict(rr.metrics or {}), info["parameters"],
+            scenario, rr.status, rr.error, dict(rr.metrics or {}), parameters,
             rr.trajectory.time, _signals_of(rr.trajectory), out_dir, plugin,
         )  # fmt: skip
     if not (out_dir / "run.json").is_file():
@@ -171,6 +172,5 @@ def run(
     info = json.loads((out_dir / "run.json").read_text())
     time, signals = _signals_from_trace(out_dir / "trace.rrd")
     return Result(
-        scenario, info["status"], info.get("error"), {}, info["parameters"], time, signals,
-        out_dir, plugin,
-    )  # fmt: skip
+        scenario, info["status"], info.get("error"), {}, parameters, time, signals, out_dir, plugin
+    )

@@ -58,10 +58,13 @@ def test_run_equals_the_command_line(controller, tmp_path, monkeypatch):
 
 
 def test_run_with_out_writes_the_run_directory(tmp_path):
-    r = flexbed.run("joint.pd", duration=0.05, out=tmp_path / "r")
+    r = flexbed.run("arm.regulate", duration=0.02, out=tmp_path / "r")
     assert r.out_dir == tmp_path / "r"
     assert {"run.json", "metrics.json", "trace.rrd"} <= {p.name for p in r.out_dir.iterdir()}
     assert r.metrics == json.loads((r.out_dir / "metrics.json").read_text())
+    in_memory = flexbed.run("arm.regulate", duration=0.02)
+    assert r.parameters == in_memory.parameters  # the same Python values either way
+    assert r.metrics == in_memory.metrics
 
 
 @pytest.mark.parametrize("out", [False, True])
