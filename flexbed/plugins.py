@@ -120,7 +120,7 @@ def _import(module_name: str, spec: str):
     except ModuleNotFoundError as exc:
         cwd = os.getcwd()
         top = module_name.split(".")[0]
-        if exc.name in (top, module_name) and cwd not in sys.path:
+        if exc.name in (top, module_name) and cwd not in sys.path:  # cwd: tried last
             sys.path.append(cwd)  # as `python -m` would; spawned workers inherit sys.path
             return _import(module_name, spec)
         raise PluginError(

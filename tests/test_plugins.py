@@ -152,3 +152,17 @@ def test_bench_runs_a_plugin(tmp_path, capsys):
 
     assert scenarios.get("joint.pd").build is not None
     assert main(["bench", "--steps", "10", "--out", str(out), "--controller", PD]) == 2
+
+
+def test_the_command_finds_a_plugin_module_in_the_working_directory(tmp_path):
+    """The console script does not put the working directory on sys.path; the plug-in
+    loader looks there after sys.path."""
+    script = Path(sys.executable).parent / "flexbed"
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    proc = subprocess.run(
+        [str(script), "run", "joint.pd", "--duration", "0.01", "--controller", PD,
+         "--out", str(tmp_path / "r")],
+        capture_output=True, text=True, env=env, cwd=HERE, check=False,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads((tmp_path / "r/run.json").read_text())["controller_plugin"]["spec"] == PD
