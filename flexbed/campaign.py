@@ -30,6 +30,7 @@ import multiprocessing
 import os
 import shlex
 import signal
+import socket
 import sys
 import time
 from collections.abc import Callable, Iterator, Mapping
@@ -262,9 +263,15 @@ def _run_local(spec: CampaignSpec, todo: list[Sample], workers: int, task: Task)
 
 
 def _run_ray(
-    spec: CampaignSpec, todo: list[Sample], workers: int | None, address: str | None, task: Task
+    spec: CampaignSpec,
+    todo: list[Sample],
+    workers: int | None,
+    address: str | None,
+    task: Task,
+    runtime_env: Mapping[str, Any] | None = None,
 ) -> Iterator[Row]:
-    """Rows as samples finish on Ray (a local instance, or the cluster at ``address``)."""
+    """Rows as samples finish on Ray (a local instance, or the cluster at ``address``), every
+    task in the Ray ``runtime_env`` if one is given."""
     try:
         import ray
     except ImportError:
@@ -273,10 +280,19 @@ def _run_ray(
         ) from None
     started = not ray.is_initialized()
     if started:
+        _check_reachable(address)
         try:
-            ray.init(address=address, include_dashboard=False, log_to_driver=False)
-        except (ConnectionError, ValueError, RuntimeError) as exc:
-            raise CampaignError(f"cannot connect to Ray at {address or 'local'}: {exc}") from None
+            ray.init(
+                address=address,
+                include_dashboard=False,
+                log_to_driver=False,
+                runtime_env=dict(runtime_env) if runtime_env else None,
+            )
+        except (ConnectionError, ValueError, RuntimeError, TypeError) as exc:
+            what = " with --runtime-env" if runtime_env else ""
+            raise CampaignError(
+                f"cannot connect to Ray at {address or 'local'}{what}: {exc}"
+            ) from None
     try:
         remote = ray.remote(num_cpus=1, max_retries=0)(task)
         window = workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
@@ -297,6 +313,36 @@ def _run_ray(
     finally:
         if started:
             ray.shutdown()
+
+
+def parse_runtime_env(text: str | None) -> dict[str, Any] | None:
+    """``--runtime-env JSON``: a Ray runtime environment, e.g. ``{"working_dir": "."}``."""
+    if text is None:
+        return None
+    try:
+        env = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise CampaignError(f"--runtime-env is not valid JSON ({exc}): {text!r}") from None
+    if not isinstance(env, dict):
+        raise CampaignError(
+            f'--runtime-env must be a JSON object such as {{"working_dir": "."}}, got {text!r}'
+        )
+    return env
+
+
+def _check_reachable(address: str | None) -> None:
+    """Fail fast on a ``HOST:PORT`` where nothing listens (``ray.init`` would retry for
+    minutes); ``auto``, ``local``, ``ray://`` and ``RAY_ADDRESS`` are left to Ray."""
+    host, _, port = (address or "").rpartition(":")
+    if not host or "://" in host or not port.isdigit():
+        return
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=10).close()
+    except OSError as exc:
+        raise CampaignError(
+            f"cannot connect to Ray at {address}: {exc.strerror or exc} (is a head node "
+            f"started there with `ray start --head --port {port}`?)"
+        ) from None
 
 
 # ----------------------------------------------------------------------------- files
@@ -320,6 +366,7 @@ def _read_log(path: Path) -> dict[int, Row]:
 
 def _open_campaign(spec: CampaignSpec, out: Path, scenario: Scenario) -> dict[int, Row]:
     """Create ``out`` with ``campaign.json``, or check that it holds this same campaign."""
+    from .plugins import plugin_changed, plugin_record
     from .runner import resolve, versions
 
     meta_path = out / "campaign.json"
@@ -335,6 +382,7 @@ def _open_campaign(spec: CampaignSpec, out: Path, scenario: Scenario) -> dict[in
                 f"{out} holds a different campaign ({'; '.join(diff)}); "
                 "rerun with its arguments to resume, or choose another --out"
             )
+        plugin_changed(json.loads(meta_path.read_text()), out)
         return _read_log(out / "results.jsonl")
     if (out / "results.jsonl").exists():
         raise CampaignError(f"{out} has results.jsonl but no campaign.json; choose another --out")
@@ -348,6 +396,7 @@ def _open_campaign(spec: CampaignSpec, out: Path, scenario: Scenario) -> dict[in
             "parameters": dataclasses.asdict(params),
             "versions": versions(),
             "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            **plugin_record(dict(spec.overrides)),
         }
         tmp = meta_path.with_suffix(".tmp")
         tmp.write_text(json.dumps(meta, indent=2, default=str) + "\n")
@@ -506,6 +555,7 @@ def run_campaign(
     workers: int | None = None,
     backend: Backend = "local",
     address: str | None = None,
+    runtime_env: Mapping[str, Any] | None = None,
     progress: bool = False,
     limit: int | None = None,
     plots: bool = True,
@@ -522,6 +572,8 @@ def run_campaign(
         raise CampaignError(f"unknown backend '{backend}'; choose local or ray")
     if address is not None and backend != "ray":
         raise CampaignError("--address needs --backend ray")
+    if runtime_env is not None and backend != "ray":
+        raise CampaignError("--runtime-env needs --backend ray")
     if workers is not None and workers < 1:
         raise CampaignError(f"need --workers >= 1, got {workers}")
     scenario = _scenario_with_uncertainty(spec.scenario)
@@ -550,7 +602,7 @@ def run_campaign(
             rows_iter = (
                 _run_local(spec, todo, min(n, len(todo)), task)
                 if backend == "local"
-                else _run_ray(spec, todo, workers, address, task)
+                else _run_ray(spec, todo, workers, address, task, runtime_env)
             )
             with (out / "results.jsonl").open("a", encoding="utf-8") as log:
                 for row in rows_iter:
@@ -589,6 +641,8 @@ def _scored(row: Row, crit: Callable[[Metrics], bool] | None) -> Row:
 def _validate_inputs(spec: CampaignSpec) -> None:
     """Bad ``--set`` keys or values fail here, before any worker starts; a drawn value the
     scenario rejects is recorded as that sample's failure instead."""
+    from .plugins import check
     from .runner import resolve
 
     resolve(spec.scenario, dict(spec.overrides), spec.duration)
+    check(spec.scenario, dict(spec.overrides), spec.duration)  # a bad plug-in: one line

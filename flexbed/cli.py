@@ -19,6 +19,8 @@ __all__ = ["main"]
 
 DEFAULT_SCENARIO = "vts.hyst_grav"
 
+_CONTROLLER_HELP = "run this controller plug-in instead of the scenario's (see docs/plugins.md)"
+
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -39,6 +41,12 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--duration", type=float, help="simulated time [s]")
     run.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     run.add_argument("--out", help="run directory (default runs/<name>-<time>)")
+    run.add_argument(
+        "--params-from",
+        metavar="IDENTIFIED_JSON",
+        help="run with a law fitted by flexbed identify (--set still overrides it)",
+    )
+    run.add_argument("--controller", metavar="PKG.MODULE:FACTORY", help=_CONTROLLER_HELP)
     viewer = run.add_argument_group("Rerun (the .rrd file is always written)")
     viewer.add_argument("--spawn", action="store_true", help="also stream to a new local viewer")
     viewer.add_argument("--connect", metavar="URL", help="also stream to a viewer at URL")
@@ -81,6 +89,7 @@ def _parser() -> argparse.ArgumentParser:
         "--fresh", action="store_true",
         help="also time whole runs in fresh processes, compiled vs python",
     )  # fmt: skip
+    bench.add_argument("--controller", metavar="PKG.MODULE:FACTORY", help=_CONTROLLER_HELP)
 
     stab = sub.add_parser("stability", help="VTS stability analysis (eqs. 35-38, Popov plots)")
     stab.add_argument(
@@ -110,6 +119,9 @@ def _parser() -> argparse.ArgumentParser:
     camp.add_argument("--backend", choices=("local", "ray"), default="local")
     camp.add_argument("--address", help="Ray cluster address (with --backend ray)")
     camp.add_argument(
+        "--runtime-env", help='Ray runtime environment as JSON, e.g. \'{"working_dir": "."}\''
+    )
+    camp.add_argument(
         "--corners",
         action=argparse.BooleanOptionalAction,
         default=True,
@@ -126,6 +138,10 @@ def _parser() -> argparse.ArgumentParser:
     camp.add_argument("--duration", type=float, help="simulated time per sample [s]")
     camp.add_argument("--seed", type=int, default=0, help="campaign seed (default 0)")
     camp.add_argument("--out", required=True, help="campaign directory (rerun to resume)")
+    camp.add_argument("--controller", metavar="PKG.MODULE:FACTORY", help=_CONTROLLER_HELP)
+    from .identify.cli import add_parser as add_identify_parser
+
+    add_identify_parser(sub)
     return parser
 
 
@@ -154,6 +170,13 @@ class _Progress:
             self._bar.close()
 
 
+def _with_controller(overrides: dict[str, str], spec: str | None) -> dict[str, str]:
+    """``--controller X`` travels with the overrides (see :data:`flexbed.plugins.OVERRIDE_KEY`)."""
+    from .plugins import OVERRIDE_KEY
+
+    return {**overrides, OVERRIDE_KEY: spec} if spec else overrides
+
+
 def _cmd_list() -> int:
     width = max(len(n) for n in scenarios.names())
     for name in scenarios.names():
@@ -177,7 +200,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .runner import run_scenario
     from .trace import Viewer
 
-    overrides = parse_assignments(args.overrides)
+    overrides = _with_controller(parse_assignments(args.overrides), args.controller)
+    if args.params_from:
+        from .identify.apply import params_from
+
+        overrides = {**params_from(args.name, args.params_from), **overrides}
     progress = _Progress()
     try:
         result = run_scenario(
@@ -200,6 +227,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
+    from .plugins import change_note
     from .replay import format_report, replay_controller, resimulate
 
     overrides = parse_assignments(args.overrides)
@@ -209,6 +237,9 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     else:
         deviations, meta = replay_controller(args.trace, overrides, args.atol, args.rtol)
         print(f"replayed {meta['scenario']} through the current controller")
+    note = change_note(meta)
+    if note:
+        print(note)
     print(format_report(deviations))
     return 1 if args.check and not all(d.ok for d in deviations) else 0
 
@@ -228,17 +259,26 @@ def _cmd_diff(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
+    from contextlib import ExitStack
     from pathlib import Path
 
     from .bench import format_table, run_bench
+    from .plugins import substituted
     from .runner import prepare_out_dir
 
     if args.steps < 1:
         raise OverrideError(f"need --steps >= 1, got {args.steps}")
     for name in args.names:
         scenarios.get(name)  # unknown names fail before anything is timed
-    prepare_out_dir(Path(args.out))
-    report = run_bench(Path(args.out), args.names or None, args.steps, args.campaign, args.fresh)
+    if args.controller and not args.names:
+        raise OverrideError("bench --controller needs the scenario names to run it on")
+    with ExitStack() as stack:
+        for name in args.names if args.controller else ():
+            stack.enter_context(substituted(name, args.controller))
+        prepare_out_dir(Path(args.out))
+        report = run_bench(
+            Path(args.out), args.names or None, args.steps, args.campaign, args.fresh
+        )
     print(format_table(report))
     print(f"wrote {Path(args.out) / 'bench.json'}")
     return 0
@@ -284,16 +324,16 @@ def _cmd_stability(args: argparse.Namespace) -> int:
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
-    from .campaign import CampaignSpec, run_campaign
+    from .campaign import CampaignSpec, parse_runtime_env, run_campaign
 
-    overrides = parse_assignments(args.overrides)
+    overrides = _with_controller(parse_assignments(args.overrides), args.controller)
     spec = CampaignSpec(
         args.name, args.samples, args.seed, args.corners, tuple(overrides.items()), args.duration
     )
     try:
         result = run_campaign(
             spec, args.out, workers=args.workers, backend=args.backend, address=args.address,
-            progress=True,
+            runtime_env=parse_runtime_env(args.runtime_env), progress=True,
         )  # fmt: skip
     except KeyboardInterrupt:
         print(
@@ -327,6 +367,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_bench(args)
         if args.command == "campaign":
             return _cmd_campaign(args)
+        if args.command == "identify":
+            from .identify.cli import run as run_identify
+
+            return run_identify(args)
         return _cmd_run(args)
     except DivergenceError as exc:
         print(f"flexbed: error: {exc} (trace kept up to t={exc.time:.6g} s)", file=sys.stderr)
