@@ -60,6 +60,11 @@ def test_a_seeded_kernel_edit_is_caught(tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.skipif(
+    os.environ.get("FLEXBED_MUTATION") != "1",
+    reason="the full mutation score takes minutes: FLEXBED_MUTATION=1 pytest -m slow "
+    "tests/test_mutation.py",
+)
 def test_mutation_score(tmp_path):
     survivors = [name for name, *_ in MUTANTS if not killed(tmp_path, name)]
     score = 1 - len(survivors) / len(MUTANTS)
