@@ -17,7 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from hysteresis import require
+from hysteresis.layout import pack
 
+from . import kernels as K
 from .base import Controller, ControlStep
 
 __all__ = ["ChirpTorque"]
@@ -47,19 +49,19 @@ class ChirpTorque(Controller):
         require(self.f_start >= 0 and self.f_stop >= 0, "ChirpTorque: need frequencies >= 0")
         require(self.sweep_time > 0, f"ChirpTorque: need sweep_time > 0, got {self.sweep_time}")
         require(self.decay > 0, f"ChirpTorque: need decay > 0 (inf: none), got {self.decay}")
+        object.__setattr__(self, "params_vector", pack(self))
 
     @property
     def actuators(self) -> tuple[str, ...]:  # type: ignore[override]
         return (self.actuator,)
 
     def torque(self, t: float) -> float:
-        phase = self.f_start * t + 0.5 * (self.f_stop - self.f_start) * t * t / self.sweep_time
-        envelope = math.exp(-t / self.decay)
-        return self.offset + self.amplitude * envelope * math.sin(2.0 * math.pi * phase)
+        return K.chirp_torque(self.params_vector, t)
 
     def initial_state(self, y0: np.ndarray) -> np.ndarray:
         return _EMPTY
 
     def step(self, t: float, y: np.ndarray, state: np.ndarray) -> ControlStep:
-        torsion = np.array([y[0] - y[1], y[2] - y[3]])
-        return ControlStep(np.array([self.torque(t)]), state, torsion)
+        u, torsion = np.empty(1), np.empty(2)
+        K.chirp_step(self.params_vector, t, y, u, torsion)
+        return ControlStep(u, state, torsion)

@@ -19,6 +19,7 @@ PD = 1
 VTS = 2
 ARM = 3
 SMC = 4
+CHIRP = 5
 
 # Literal codes (index in the Literal's choices; tests/test_kernels.py checks them).
 SOURCE_NONE, SOURCE_VTS, SOURCE_ENCODER = 0.0, 1.0, 2.0  # TorsionSource
@@ -28,6 +29,7 @@ FORM_U, FORM_V = 0.0, 1.0  # LineBound.form
 
 SINE_LAYOUT = ("amplitudes[]", "frequencies[]", "offset")
 PD_LAYOUT = ("kp", "kd", "theta_ref", "u_ff")
+CHIRP_LAYOUT = ("amplitude", "f_start", "f_stop", "sweep_time", "decay", "offset")
 OBSERVER_LAYOUT = ("J", "L", "T", "B")
 INVERSE_LAYOUT = ("k", "p", "c", "k_stick", "kind")
 VTS_LAYOUT = (
@@ -63,6 +65,21 @@ def sine_torque(p, t):
     for i in range(n):
         acc += p[1 + i] * math.sin(2.0 * math.pi * p[2 + n + i] * t)
     return p[2 + 2 * n] + acc
+
+
+def chirp_torque(p, t):
+    """``offset + a e^{−t/T_d} sin(2π (f_0 t + (f_1 − f_0) t²/(2 T_s)))``."""
+    phase = p[1] * t + 0.5 * (p[2] - p[1]) * t * t / p[3]
+    envelope = math.exp(-t / p[4])
+    return p[5] + p[0] * envelope * math.sin(2.0 * math.pi * phase)
+
+
+def chirp_step(p, t, y, u, w):
+    """ChirpTorque update: the torque, and the torsion ``θ − q`` and its rate as internals
+    (``y = [θ, q, θ̇, q̇]``)."""
+    u[0] = chirp_torque(p, t)
+    w[0] = y[0] - y[1]
+    w[1] = y[2] - y[3]
 
 
 def motor_pd(p, theta, theta_dot):

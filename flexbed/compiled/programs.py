@@ -16,6 +16,7 @@ import numpy as np
 from controllers import MotorPD, SineTorque, VTSController
 from controllers import kernels as CK
 from controllers.arm import ArmController, JointServo
+from controllers.excitation import ChirpTorque
 from controllers.smc import (
     BacklashSMC,
     ClassicSMC,
@@ -78,6 +79,7 @@ LAYOUTS: dict[type, tuple[str, ...]] = {
     MaxwellSlip: HK.MAXWELL_SLIP_LAYOUT,
     ExtendedHysteresis: HK.EXTENDED_LAYOUT,
     SineTorque: CK.SINE_LAYOUT,
+    ChirpTorque: CK.CHIRP_LAYOUT,
     MotorPD: CK.PD_LAYOUT,
     VTSController: CK.VTS_LAYOUT,
     JointServo: CK.SERVO_LAYOUT,
@@ -210,6 +212,8 @@ def controller_program(ctl) -> ControllerProgram:
         return ControllerProgram(CK.SINE, 0, _vector(ctl), _NO_TABLE, _NO_LINES, _NO_LINES)
     if t is MotorPD:
         return ControllerProgram(CK.PD, 0, _vector(ctl), _NO_TABLE, _NO_LINES, _NO_LINES)
+    if t is ChirpTorque:
+        return ControllerProgram(CK.CHIRP, 0, _vector(ctl), _NO_TABLE, _NO_LINES, _NO_LINES)
     if t is VTSController:
         return ControllerProgram(CK.VTS, 0, _vector(ctl), _NO_TABLE, _NO_LINES, _NO_LINES)
     if t is ArmController:

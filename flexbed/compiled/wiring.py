@@ -17,10 +17,12 @@ from __future__ import annotations
 
 from controllers.kernels import (
     ARM,
+    CHIRP,
     PD,
     SINE,
     VTS,
     arm_step,
+    chirp_step,
     motor_pd,
     phi_term,
     sine_torque,
@@ -117,5 +119,7 @@ def control(kind, sub, par, tab, rise, fall, t, y, state, new_state, u, w):
         vts_step(par, y, state, new_state, u, w)
     elif kind == ARM:
         arm_step(par, tab, t, y, state, new_state, u, w)
+    elif kind == CHIRP:
+        chirp_step(par, t, y, u, w)
     else:
         u[0] = smc_step(sub, par, rise, fall, y[0], y[1], w)
