@@ -43,11 +43,15 @@ EXTENDED_DERIVED = ("v1", "v2", "v3", "v4", "u1", "u2", "u3", "u4", "c_s", "c_i"
 def cubic_inverse(k, p, y):
     """The real root of ``p u³ + k u = y`` (``k > 0, p ≥ 0``), Cardano in cancellation-free
     form: ``q = y/(2p)``, ``r = k/(3p)``, ``a = cbrt(|q| + √(q² + r³))``,
-    ``u = 2q / (a² + r + r²/a²)``."""
+    ``u = 2q / (a² + r + r²/a²)`` (for ``r > 1e100``, where ``r³`` overflows, ``y/k`` refined by
+    one Newton step)."""
     if p == 0.0:
         return y / k
     q = y / (2.0 * p)
     r = k / (3.0 * p)
+    if r > 1e100:  # r³ would overflow; the cubic term is then negligible: one Newton step
+        u = y / k
+        return u - (k * u + p * u * u * u - y) / (k + 3.0 * p * u * u)
     a = cbrt(abs(q) + math.sqrt(q * q + r * r * r))
     return 2.0 * q / (a * a + r + (r * r) / (a * a))
 

@@ -126,7 +126,7 @@ def _operator_parts(op) -> tuple[bool, list]:
     if type(op) in OPERATOR_KINDS:  # exact types: a subclass may change the maths
         return False, [op]
     raise UnsupportedBackendError(
-        f"no compiled kernel for {type(op).__name__}; use backend=python"
+        f"backend=compiled has no kernel for {type(op).__name__}; use backend=python"
     )
 
 
@@ -230,6 +230,7 @@ def controller_program(ctl) -> ControllerProgram:
             _lines(ctl.fall_table),
         )  # fmt: skip
     raise UnsupportedBackendError(
-        f"no compiled kernel for controller {t.__name__}; use backend=python or hybrid"
+        f"backend=compiled has no kernel for controller {t.__name__}; use backend=python or "
+        "hybrid"
     )
 
