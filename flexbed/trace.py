@@ -3,10 +3,13 @@
 Entity paths are named after what is measured (see ``docs/trace-format.md``):
 
 * ``run/metadata`` – static JSON text: scenario, resolved parameters, seed, versions;
-* ``<group>`` – one entity per channel group of :class:`~flexbed.recording.Recorder`
-  (``plant/sensors``, ``plant/qpos``, ``plant/qvel``, ``plant/joint_torque``,
-  ``hysteresis/memory``, ``controller/command``, ``controller/internals``), each a
-  ``Scalars`` column of all its channels with static ``SeriesLines`` names.
+* ``<group>/<quantity>`` – the channels of each group of :class:`~flexbed.recording.Recorder`
+  (``plant/sensors``, ``plant/qpos``, ``plant/joint_torque``, ``controller/command``, …),
+  split by physical quantity (:func:`flexbed.channels.plan`: ``plant/sensors/angles``,
+  ``plant/sensors/torques``, …), each a ``Scalars`` column with static ``SeriesLines`` named
+  for what the channels are (``link angle q``);
+* ``run/channels`` – static JSON: which channels of which group each such entity holds, so
+  that :func:`read_trace` returns the groups by their channel names.
 
 Every chunk is sent with ``send_columns`` on two timelines: ``sim_time`` (exact integer
 nanoseconds, rounded from the float time) and ``step`` (the physics step index).
@@ -23,6 +26,7 @@ from typing import Any
 import numpy as np
 import rerun as rr
 
+from .channels import axis_label, paper_views, plan
 from .errors import FlexbedError
 from .recording import Chunk, Loop2D
 
@@ -51,6 +55,7 @@ class Viewer:
 
 POSE_GROUP = "plant/body_pose"
 TIME_ENTITY = "plant/time"
+CHANNELS_ENTITY = "run/channels"
 
 
 def _geom_archetype(model, g: int):
@@ -102,6 +107,10 @@ class _Tee:
         self.primary.send_columns(*args, **kwargs)
         self._live("send_columns", *args, **kwargs)
 
+    def send_blueprint(self, blueprint) -> None:
+        self.primary.send_blueprint(blueprint)
+        self._live("send_blueprint", blueprint)
+
     def close(self) -> None:
         self.primary.flush()
         self.primary.disconnect()
@@ -109,8 +118,78 @@ class _Tee:
         self._live("disconnect")
 
 
+# ----------------------------------------------------------------------------- loops with axes
+#: A loop is drawn in a box of this size (2D view units; y grows downwards in Rerun).
+LOOP_W, LOOP_H = 1.6, 1.0
+#: The current point of a loop is logged at most this many times over a run.
+LOOP_CURSOR_POINTS = 4000
+
+
+def nice_ticks(lo: float, hi: float, n: int = 5) -> tuple[np.ndarray, int]:
+    """About ``n`` (at least 3) round tick values in ``[lo, hi]`` and the decimals that print
+    them (steps 1, 2, 2.5 or 5 times a power of ten)."""
+    mag = 10.0 ** np.floor(np.log10((hi - lo) / max(1, n)))
+    best: tuple[float, np.ndarray, float] | None = None
+    for step in mag * np.array([0.5, 1.0, 2.0, 2.5, 5.0, 10.0]):
+        ticks = np.arange(np.ceil(lo / step - 1e-9) * step, hi + step * 1e-9, step)
+        score = abs(len(ticks) - n) + (10 if len(ticks) < 3 else 0)
+        if best is None or score < best[0]:
+            best = (score, ticks, step)
+    assert best is not None
+    _, ticks, step = best
+    ticks = np.where(np.abs(ticks) < 1e-9 * step, 0.0, ticks)  # no "-0"
+    decimals = max(0, int(-np.floor(np.log10(step) + 1e-9)))
+    if step * 10**decimals % 1 > 1e-6:  # 2.5 × 10^k needs one more decimal
+        decimals += 1
+    return ticks, decimals
+
+
+def _padded(v: np.ndarray) -> tuple[float, float]:
+    lo, hi = float(np.min(v)), float(np.max(v))
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return -1.0, 1.0
+    pad = 0.05 * (hi - lo) if hi > lo else max(abs(lo) * 0.05, 1e-9)
+    return lo - pad, hi + pad
+
+
+@dataclass(frozen=True)
+class LoopFrame:
+    """Maps data ``(x, y)`` into the loop's box: x ∈ [x0, x1] → [0, LOOP_W], y ∈ [y0, y1] →
+    [0, −LOOP_H] (negated: Rerun's 2D y axis points down)."""
+
+    x0: float
+    x1: float
+    y0: float
+    y1: float
+
+    @classmethod
+    def around(cls, x: np.ndarray, y: np.ndarray) -> LoopFrame:
+        return cls(*_padded(x), *_padded(y))
+
+    def map(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        px = (np.asarray(x) - self.x0) / (self.x1 - self.x0) * LOOP_W
+        py = -(np.asarray(y) - self.y0) / (self.y1 - self.y0) * LOOP_H
+        return np.column_stack([px, py])
+
+
+LOOP_BOUNDS = ((-0.42, LOOP_W + 0.12), (-LOOP_H - 0.2, 0.24))
+
+
+# ----------------------------------------------------------------------------- the writer
+def _view_range(t_end: float | None):
+    import rerun.blueprint as rrb
+
+    end = rrb.TimeRangeBoundary.absolute(seconds=t_end) if t_end else None
+    return end
+
+
 class TraceWriter:
     """Streams a run's chunks into an ``.rrd`` file (and optional live viewers).
+
+    Every channel group is displayed through the entities of :func:`flexbed.channels.plan`
+    (one per group and physical quantity, named series); ``run/channels`` records that layout
+    so that :func:`read_trace` gives back the groups. The embedded blueprint
+    (:meth:`blueprint_spec`) opens on ``sim_time`` with every plot spanning the whole run.
 
     Live viewers (``--spawn``, ``--connect``, ``--serve``) get their own recording stream with
     the same recording id, so an unreachable viewer is reported in :attr:`live_errors` and
@@ -130,6 +209,17 @@ class TraceWriter:
         primary = recording or rr.RecordingStream(APPLICATION_ID, send_properties=False)
         self.groups = groups
         self.loops = loops
+        self.scenario = str(metadata.get("scenario", ""))
+        self.layout = plan({g: n for g, n in groups.items() if g != POSE_GROUP})
+        self.figures: list[str] = []
+        self._loops_logged: list[str] = []
+        self._t_end: float | None = metadata.get("simulated_duration")
+        self._camera = _camera(model) if model is not None else None
+        self._columns = {
+            path: (g, np.array([groups[g].index(n) for n in names], dtype=np.intp))
+            for path, (g, names, _) in self.layout.entities.items()
+        }
+        self._has_bodies = model is not None and POSE_GROUP in groups
         blueprint = self.blueprint()
         if path is not None:
             primary.save(Path(path), default_blueprint=blueprint)
@@ -162,32 +252,184 @@ class TraceWriter:
             ),
             static=True,
         )
+        channels = {
+            path: {"group": g, "names": list(names)}
+            for path, (g, names, _) in self.layout.entities.items()
+        }
+        self.rec.log(
+            CHANNELS_ENTITY,
+            rr.TextDocument(json.dumps({"entities": channels, "groups": groups}, indent=1)),
+            static=True,
+        )
         self.rec.log(TIME_ENTITY, rr.SeriesLines(names=["t"]), static=True)
-        for entity, names in groups.items():
-            if entity != POSE_GROUP:
-                self.rec.log(entity, rr.SeriesLines(names=list(names)), static=True)
+        colors = _series_colors(self.layout)
+        for path, (_, _, labels) in self.layout.entities.items():
+            self.rec.log(
+                path, rr.SeriesLines(names=list(labels), colors=colors[path]), static=True
+            )
         self._bodies: tuple[str, ...] = ()
-        if model is not None and POSE_GROUP in groups:
+        if self._has_bodies:
             self._log_geometry(model)
         self._closed = False
+
+    # -- the blueprint ---------------------------------------------------------------------------
+    def transient(self) -> float | None:
+        """End of the zoomed 'transient' tab [s]: the first second, or half a shorter run."""
+        return None if not self._t_end else min(1.0, 0.5 * self._t_end)
+
+    def blueprint_spec(self) -> dict[str, Any]:
+        """The layout as plain data: ``timeline`` and ``tabs`` = ``[(tab, [view, ...])]`` with
+        each view ``{"kind", "name", "entities", "range"}``; what :meth:`blueprint` builds."""
+        plots = [p for p in self.layout.plots if p.tab == "signals"]
+        state = [p for p in self.layout.plots if p.tab == "state"]
+
+        def series(title: str, entities, rng=None) -> dict[str, Any]:
+            return {"kind": "timeseries", "name": title, "entities": tuple(entities), "range": rng}
+
+        def loop(name: str, title: str | None = None) -> dict[str, Any]:
+            return {
+                "kind": "loop",
+                "name": title or name,
+                "entities": (f"loops/{name}",),
+                "range": None,
+            }
+
+        whole = (0.0, self._t_end)
+        tabs: list[tuple[str, list[dict[str, Any]]]] = []
+        left = []
+        if self._has_bodies:
+            left.append({"kind": "3d", "name": "bodies", "entities": ("world",), "range": None})
+        overview = left + [loop(lp.name) for lp in self.loops]
+        overview += [series(p.title, p.entities, whole) for p in plots]
+        tabs.append(("overview", overview))
+        paper = []
+        for fv in paper_views(self.scenario):
+            if fv.loop is not None:
+                if any(lp.name == fv.loop for lp in self.loops):
+                    paper.append(loop(fv.loop, fv.title))
+                continue
+            try:
+                ents = dict.fromkeys(self.layout.entity_of(g, n) for g, n in fv.channels)
+            except KeyError:
+                continue
+            paper.append(series(fv.title, ents, whole))
+        if paper:
+            tabs.append(("paper figures", paper))
+        t_tr = self.transient()
+        if t_tr:
+            tabs.append(
+                (
+                    f"transient (first {t_tr:g} s)",
+                    [series(p.title, p.entities, (0.0, t_tr)) for p in plots],
+                )
+            )
+        if self.loops:
+            tabs.append(("loops", [loop(lp.name) for lp in self.loops]))
+        if self.figures:
+            tabs.append(
+                (
+                    "figures",
+                    [
+                        {"kind": "image", "name": f, "entities": (f"figures/{f}",), "range": None}
+                        for f in self.figures
+                    ],
+                )
+            )
+        if state:
+            tabs.append(("MuJoCo state", [series(p.title, p.entities, whole) for p in state]))
+        tabs.append(
+            (
+                "run",
+                [
+                    {"kind": "text", "name": e, "entities": (e,), "range": None}
+                    for e in ("run/metadata", "run/status")
+                ],
+            )
+        )
+        return {"timeline": "sim_time", "tabs": tabs}
 
     def blueprint(self):
         import rerun.blueprint as rrb
 
-        series = [
-            rrb.TimeSeriesView(origin=f"/{g}", name=g)
-            for g in self.groups
-            if g not in (POSE_GROUP,)
-        ]
-        loops = [rrb.Spatial2DView(origin=f"/loops/{lp.name}", name=lp.name) for lp in self.loops]
-        left = [rrb.Spatial3DView(origin="/world", name="bodies")]
-        if loops:
-            left.append(rrb.Tabs(*loops))
+        spec = self.blueprint_spec()
+
+        def view(v: dict[str, Any]):
+            kind, name, ents = v["kind"], v["name"], v["entities"]
+            if kind == "timeseries":
+                lo, hi = v["range"]
+                end = (
+                    rrb.TimeRangeBoundary.absolute(seconds=hi)
+                    if hi
+                    else (rrb.TimeRangeBoundary.infinite())
+                )
+                return rrb.TimeSeriesView(
+                    name=name,
+                    origin="/",
+                    contents=[f"+ /{e}" for e in ents],
+                    time_ranges=[
+                        rrb.VisibleTimeRange(
+                            "sim_time",
+                            start=rrb.TimeRangeBoundary.absolute(seconds=lo),
+                            end=end,
+                        ),
+                        rrb.VisibleTimeRange(
+                            "step",
+                            start=rrb.TimeRangeBoundary.infinite(),
+                            end=rrb.TimeRangeBoundary.infinite(),
+                        ),
+                    ],
+                    axis_x=rrb.TimeAxis(
+                        view_range=rr.TimeRange(
+                            start=rrb.TimeRangeBoundary.absolute(seconds=lo), end=end
+                        )
+                    ),
+                    plot_legend=rrb.PlotLegend(corner="RightBottom"),
+                )
+            if kind == "loop":
+                (x, y) = LOOP_BOUNDS
+                return rrb.Spatial2DView(
+                    name=name,
+                    origin=f"/{ents[0]}",
+                    visual_bounds=rrb.VisualBounds2D(x_range=x, y_range=y),
+                )
+            if kind == "3d":
+                return rrb.Spatial3DView(
+                    name=name,
+                    origin="/world",
+                    eye_controls=self._camera,
+                    line_grid=rrb.LineGrid3D(visible=True, spacing=0.1),
+                )
+            if kind == "image":
+                return rrb.Spatial2DView(name=name, origin=f"/{ents[0]}")
+            return rrb.TextDocumentView(name=name, origin=f"/{ents[0]}")
+
+        tabs = []
+        for title, views in spec["tabs"]:
+            if title == "overview":
+                side = [view(v) for v in views if v["kind"] in ("3d", "loop")]
+                plots = [view(v) for v in views if v["kind"] == "timeseries"]
+                lefts = [side[0]] if side and views[0]["kind"] == "3d" else []
+                loops = side[len(lefts) :]
+                if loops:
+                    lefts.append(rrb.Tabs(*loops))
+                body = rrb.Grid(*plots, grid_columns=3 if len(plots) > 4 else 2)
+                tabs.append(
+                    rrb.Horizontal(rrb.Vertical(*lefts), body, column_shares=[2, 5], name=title)
+                    if lefts
+                    else rrb.Vertical(body, name=title)
+                )
+            else:
+                built = [view(v) for v in views]
+                cols = 3 if len(built) > 4 else 2
+                tabs.append(rrb.Grid(*built, grid_columns=min(cols, len(built)), name=title))
         return rrb.Blueprint(
-            rrb.Horizontal(rrb.Vertical(*left), rrb.Grid(*series), column_shares=[2, 3]),
-            collapse_panels=True,
+            rrb.Tabs(*tabs, active_tab=0),
+            rrb.TimePanel(state="collapsed", timeline=spec["timeline"], play_state="following"),
+            rrb.BlueprintPanel(state="collapsed"),
+            rrb.SelectionPanel(state="collapsed"),
         )
 
+    # -- data ------------------------------------------------------------------------------------
     def _log_geometry(self, model) -> None:
         import mujoco
 
@@ -220,62 +462,171 @@ class TraceWriter:
         self.rec.send_columns(
             TIME_ENTITY, indexes=indexes, columns=rr.Scalars.columns(scalars=chunk.time)
         )
-        for entity, values in chunk.values.items():
-            if values.shape[1] == 0:
-                continue
-            if entity == POSE_GROUP:
-                for i, body in enumerate(self._bodies):
-                    pose = values[:, 7 * i : 7 * i + 7]
-                    self.rec.send_columns(
-                        f"world/{body}",
-                        indexes=indexes,
-                        columns=rr.Transform3D.columns(
-                            translation=pose[:, :3], quaternion=_xyzw(pose[:, 3:])
-                        ),
-                    )
+        if len(chunk.time):
+            self._t_end = float(chunk.time[-1])
+        pose = chunk.values.get(POSE_GROUP)
+        if pose is not None and pose.shape[1] and self._bodies:
+            for i, body in enumerate(self._bodies):
+                p = pose[:, 7 * i : 7 * i + 7]
+                self.rec.send_columns(
+                    f"world/{body}",
+                    indexes=indexes,
+                    columns=rr.Transform3D.columns(
+                        translation=p[:, :3], quaternion=_xyzw(p[:, 3:])
+                    ),
+                )
+        for path, (group, cols) in self._columns.items():
+            values = chunk.values.get(group)
+            if values is None or values.shape[1] == 0:
                 continue
             self.rec.send_columns(
-                entity, indexes=indexes, columns=rr.Scalars.columns(scalars=values)
+                path,
+                indexes=indexes,
+                columns=rr.Scalars.columns(scalars=np.ascontiguousarray(values[:, cols])),
             )
 
     def log_loops(self, traj) -> None:
-        """Each :class:`Loop2D` as a static strip, axes scaled to ±1 (Rerun's 2D y points
-        down, so y is negated); the scales are in the entity's text ``scale``."""
+        """Each :class:`Loop2D` as a static strip in a box with ticked, labelled axes (real
+        units), and its current point on the timelines (the time cursor moves it)."""
         for lp in self.loops:
             if len(traj) < 2:
                 continue
             stride = max(1, len(traj) // 20_000)  # enough points for a loop on screen
             x = np.asarray(traj.channel(*lp.x)[::stride])
             y = np.asarray(traj.channel(*lp.y)[::stride])
-            sx = float(np.max(np.abs(x))) or 1.0
-            sy = float(np.max(np.abs(y))) or 1.0
-            strip = np.column_stack([x / sx, -y / sy])
+            frame = LoopFrame.around(x, y)
             entity = f"loops/{lp.name}"
-            self.rec.log(entity, rr.LineStrips2D([strip], radii=[0.003]), static=True)
             self.rec.log(
-                f"{entity}/scale",
-                rr.TextDocument(
-                    f"x = {lp.x[1]} / {sx:.6g}, y = {lp.y[1]} / {sy:.6g}", media_type="text/plain"
-                ),
+                entity,
+                rr.LineStrips2D([frame.map(x, y)], radii=[0.004], colors=[[240, 190, 60]]),
                 static=True,
             )
+            self._log_axes(entity, frame, axis_label(*lp.x), axis_label(*lp.y))
+            every = max(1, len(traj) // LOOP_CURSOR_POINTS)
+            rows = np.arange(0, len(traj), every)
+            cx = np.asarray(traj.channel(*lp.x))[rows]
+            cy = np.asarray(traj.channel(*lp.y))[rows]
+            self.rec.send_columns(
+                f"{entity}/current",
+                indexes=[
+                    rr.TimeColumn("sim_time", duration=sim_time_ns(np.asarray(traj.time)[rows])),
+                    rr.TimeColumn("step", sequence=np.asarray(traj.step)[rows]),
+                ],
+                columns=rr.Points2D.columns(positions=frame.map(cx, cy)),
+            )
+            self.rec.log(
+                f"{entity}/current",
+                rr.Points2D.from_fields(radii=[0.025], colors=[[230, 60, 60]]),
+                static=True,
+            )
+            self._loops_logged.append(lp.name)
+
+    def _log_axes(self, entity: str, frame: LoopFrame, xlabel: str, ylabel: str) -> None:
+        grey, dim = [150, 150, 150], [70, 70, 70]
+        box = [[0, 0], [LOOP_W, 0], [LOOP_W, -LOOP_H], [0, -LOOP_H], [0, 0]]
+        self.rec.log(
+            f"{entity}/axes/frame",
+            rr.LineStrips2D([box], radii=[0.003], colors=[grey]),
+            static=True,
+        )
+        xt, xd = nice_ticks(frame.x0, frame.x1)
+        yt, yd = nice_ticks(frame.y0, frame.y1)
+        px = frame.map(xt, np.full_like(xt, frame.y0))[:, 0]
+        py = frame.map(np.full_like(yt, frame.x0), yt)[:, 1]
+        grid = [[[X, 0], [X, -LOOP_H]] for X in px] + [[[0, Y], [LOOP_W, Y]] for Y in py]
+        self.rec.log(
+            f"{entity}/axes/grid", rr.LineStrips2D(grid, radii=[0.0015], colors=[dim]), static=True
+        )
+        ticks = [[[X, 0], [X, 0.025]] for X in px] + [[[0, Y], [-0.025, Y]] for Y in py]
+        self.rec.log(
+            f"{entity}/axes/ticks",
+            rr.LineStrips2D(ticks, radii=[0.003], colors=[grey]),
+            static=True,
+        )
+        self.rec.log(
+            f"{entity}/axes/x_ticks",
+            rr.Points2D(
+                np.column_stack([px, np.full_like(px, 0.07)]),
+                radii=[0.0],
+                labels=[f"{v:.{xd}f}" for v in xt],
+                show_labels=True,
+                colors=[grey],
+            ),
+            static=True,
+        )
+        self.rec.log(
+            f"{entity}/axes/y_ticks",
+            rr.Points2D(
+                np.column_stack([np.full_like(py, -0.2), py]),
+                radii=[0.0],
+                labels=[f"{v:.{yd}f}" for v in yt],
+                show_labels=True,
+                colors=[grey],
+            ),
+            static=True,
+        )
+        self.rec.log(
+            f"{entity}/axes/labels",
+            rr.Points2D(
+                [[LOOP_W / 2, 0.16], [0.25, -LOOP_H - 0.1]],
+                radii=[0.0],
+                labels=[f"{xlabel} →", f"↑ {ylabel}"],
+                show_labels=True,
+                colors=[[220, 220, 220]],
+            ),
+            static=True,
+        )
 
     def log_static(self, entity: str, text: str) -> None:
         self.rec.log(entity, rr.TextDocument(text, media_type="text/plain"), static=True)
 
     def log_image(self, entity: str, png: Path) -> None:
-        """Embed a static PNG figure."""
+        """Embed a static PNG figure (shown in the blueprint's ``figures`` tab)."""
         self.rec.log(entity, rr.EncodedImage(path=png), static=True)
+        if entity.startswith("figures/"):
+            self.figures.append(entity.split("/", 1)[1])
 
     @property
     def live_errors(self) -> list[str]:
         return self.rec.live_errors
 
     def close(self) -> None:
-        """Flush and finalise the file; safe to call twice."""
+        """Send the final blueprint (figures, actual end time), flush and finalise the file;
+        safe to call twice."""
         if not self._closed:
             self._closed = True
+            self.rec.send_blueprint(self.blueprint())
             self.rec.close()
+
+
+#: Series colours within one plot, in order (distinct on the viewer's dark background).
+PALETTE = (
+    (31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (188, 189, 34),
+)  # fmt: skip
+
+
+def _series_colors(layout) -> dict[str, list[tuple[int, int, int]]]:
+    """Each display entity's series colours: consecutive palette entries along its plot."""
+    out: dict[str, list[tuple[int, int, int]]] = {}
+    for plot in layout.plots:
+        k = 0
+        for path in plot.entities:
+            n = len(layout.entities[path][1])
+            out[path] = [PALETTE[(k + i) % len(PALETTE)] for i in range(n)]
+            k += n
+    return out
+
+
+def _camera(model):
+    """A camera that frames the model's bodies: MuJoCo's own centre and extent of the model,
+    seen from the front (−y; the joints turn about y) and a little above."""
+    import rerun.blueprint as rrb
+
+    center = np.asarray(model.stat.center, dtype=float)
+    extent = float(model.stat.extent) or 1.0
+    direction = np.array([0.25, -1.0, 0.35])
+    eye = center + 1.1 * extent * direction / np.linalg.norm(direction)
+    return rrb.EyeControls3D(position=eye, look_target=center, eye_up=[0.0, 0.0, 1.0])
 
 
 class TraceReadError(FlexbedError):
@@ -304,6 +655,7 @@ def read_trace(
         reason = str(exc).split(": ")[-1]
         raise TraceReadError(f"{path} is truncated or not a Rerun recording ({reason})") from None
     metadata: dict[str, Any] | None = None
+    layout: dict[str, Any] | None = None
     names: dict[str, tuple[str, ...]] = {}
     parts: dict[str, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
     for chunk in chunks:
@@ -313,6 +665,9 @@ def read_trace(
         if entity == "run/metadata" and "TextDocument:text" in cols:
             text = rb.column("TextDocument:text")[0].as_py()
             metadata = json.loads(text[0] if isinstance(text, list) else text)
+        elif entity == CHANNELS_ENTITY and "TextDocument:text" in cols:
+            text = rb.column("TextDocument:text")[0].as_py()
+            layout = json.loads(text[0] if isinstance(text, list) else text)
         elif "SeriesLines:names" in cols:
             names[entity] = tuple(rb.column("SeriesLines:names")[0].as_py())
         elif "Scalars:scalars" in cols and "sim_time" in cols:
@@ -324,11 +679,32 @@ def read_trace(
         raise TraceReadError(
             f"{path} is a Rerun recording but not a flexbed trace (no run/metadata)"
         )
-    groups = {}
+    series = {}
     for entity, pieces in parts.items():
         t = np.concatenate([p[0] for p in pieces])
         step = np.concatenate([p[1] for p in pieces])
         values = np.concatenate([p[2] for p in pieces])
         order = np.argsort(step, kind="stable")
-        groups[entity] = (names.get(entity, ()), t[order], step[order], values[order])
-    return metadata, groups
+        series[entity] = (names.get(entity, ()), t[order], step[order], values[order])
+    if layout is None:  # a trace with one entity per group
+        return metadata, series
+    return metadata, _regroup(series, layout)
+
+
+def _regroup(series: dict, layout: dict[str, Any]) -> dict:
+    """The recorded groups from the display entities listed in ``run/channels``."""
+    groups = {e: s for e, s in series.items() if e not in layout["entities"]}
+    members: dict[str, list[tuple[list[str], tuple]]] = {}
+    for entity, info in layout["entities"].items():
+        if entity in series:
+            members.setdefault(info["group"], []).append((info["names"], series[entity]))
+    for group, parts in members.items():
+        order = tuple(layout["groups"][group])
+        t, step = parts[0][1][1], parts[0][1][2]
+        n = min(len(p[1][1]) for p in parts)  # a run cut part-way may end one chunk apart
+        values = np.full((n, len(order)), np.nan)
+        for chan, (_, _, _, v) in parts:
+            for k, name in enumerate(chan):
+                values[:, order.index(name)] = v[:n, k]
+        groups[group] = (order, t[:n], step[:n], values)
+    return groups
