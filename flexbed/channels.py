@@ -115,6 +115,12 @@ _RAW_GROUPS: dict[str, tuple[str, str]] = {
     "hysteresis/segment": ("segment of", "segments"),
 }
 
+# memory channels with a physical meaning: (group, name) -> (label, unit)
+_MEMORY: dict[tuple[str, str], tuple[str, str]] = {
+    ("hysteresis/memory", "actuator[0]"): ("actuator operating point v", "N·m"),
+    ("hysteresis/memory", "actuator[1]"): ("actuator operating point u", "N·m"),
+}
+
 #: Groups whose descriptions are the plain ones; channels of any other group get ``(group)``.
 KNOWN_GROUPS = (
     "plant/sensors",
@@ -137,17 +143,21 @@ class Channel:
     label: str
     quantity: str  # a key of QUANTITIES, or the group itself when undescribed
     joint: int | None = None
+    own_unit: str | None = None  # when it differs from the quantity's
 
     @property
     def unit(self) -> str | None:
         q = QUANTITIES.get(self.quantity)
-        return q.unit if q is not None else None
+        return self.own_unit or (q.unit if q is not None else None)
 
 
 def describe(group: str, name: str) -> Channel:
     """The description of channel ``name`` of ``group`` (see the module doc for the rules)."""
     if group in _RAW_GROUPS:
         prefix, quantity = _RAW_GROUPS[group]
+        if (group, name) in _MEMORY:
+            label, unit = _MEMORY[group, name]
+            return Channel(group, name, label, quantity, own_unit=unit)
         return Channel(group, name, f"{prefix} {name}", quantity)
     base, j, comp = name, "", None
     m = _COMPONENT.match(base)

@@ -56,6 +56,7 @@ class Viewer:
 POSE_GROUP = "plant/body_pose"
 TIME_ENTITY = "plant/time"
 CHANNELS_ENTITY = "run/channels"
+BLUEPRINT_ENTITY = "run/blueprint"  # the layout as JSON (blueprint_spec), for tools and tests
 
 
 def _geom_archetype(model, g: int):
@@ -595,6 +596,8 @@ class TraceWriter:
         safe to call twice."""
         if not self._closed:
             self._closed = True
+            spec = self.blueprint_spec()
+            self.log_static(BLUEPRINT_ENTITY, json.dumps(spec, indent=1))
             self.rec.send_blueprint(self.blueprint())
             self.rec.close()
 
