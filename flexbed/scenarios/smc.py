@@ -403,57 +403,17 @@ def smc_figure(
     traj: Trajectory, out_dir: Path, actual: ExtendedHysteresis, nominal: ExtendedHysteresis,
     title: str,
 ) -> list[Path]:  # fmt: skip
-    """Fig. 3 layout: (a) states, (b) command v, (c) delivered u, (d) the (v, u) points used."""
-    import matplotlib
+    """Fig. 3/4 panels (:func:`flexbed.figures.smc_overview`)."""
+    from ..figures import smc_overview
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    t = traj.time
-    v = traj.channel("controller/command", "actuator")
-    u = traj.channel("plant/sensors", "u")
-    vv = traj.channel("hysteresis/memory", "actuator[0]")[1:]
-    uu = traj.channel("hysteresis/memory", "actuator[1]")[1:]
-    reached = reached_segments(traj, actual)
-    fig = plt.figure(figsize=(11, 8), constrained_layout=True)
-    grid = fig.add_gridspec(3, 2)
-    ax = fig.add_subplot(grid[0, 0])
-    ax.plot(t, traj.channel("plant/sensors", "angle"), label="x1 [rad]")
-    ax.plot(t, traj.channel("plant/sensors", "velocity"), label="x2 [rad/s]")
-    ax.set_title("(a) states")
-    ax.legend(loc="upper right")
-    ax.grid(alpha=0.3)
-    ax = fig.add_subplot(grid[1, 0])
-    ax.plot(t[:-1], v[:-1], lw=0.6)
-    ax.set_title("(b) command v")
-    ax.grid(alpha=0.3)
-    ax = fig.add_subplot(grid[2, 0])
-    ax.plot(t[1:], u[1:], lw=0.6, color="tab:green")
-    ax.set_title("(c) delivered u = f(v)")
-    ax.set_xlabel("t [s]")
-    ax.grid(alpha=0.3)
-    ax = fig.add_subplot(grid[:, 1])
-    lo, hi = min(vv.min(), nominal.corners["P4"][0]) - 0.3, max(vv.max(), nominal.corners["P3"][0])
-    for h, style, label in ((nominal, "--", "nominal"), (actual, "-", "actual")):
-        pv, pu = h.boundary_polyline(min(lo, h.corners["P4"][0]), max(hi + 0.3, h.corners["P3"][0]))
-        ax.plot(pv, pu, style, color="0.5", lw=1, label=f"{label} characteristic")
-    for seg, color in _SEG_COLORS.items():
-        sel = reached == int(seg)
-        if sel.any():
-            ax.plot(
-                vv[sel], uu[sel], ".", ms=3, color=color,
-                label=f"{seg.name.lower()} ({sel.mean():.0%})",
-            )  # fmt: skip
-    ax.set_title("(d) operating points (v, u) of the actuator")
-    ax.set_xlabel("v")
-    ax.set_ylabel("u")
-    ax.legend(loc="upper left", fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.suptitle(title)
-    path = Path(out_dir) / "smc_overview.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return [path]
+    return smc_overview(
+        traj,
+        out_dir,
+        ((nominal, "--", "nominal characteristic"), (actual, "-", "actual characteristic")),
+        reached_segments(traj, actual),
+        [(int(seg), seg.name.lower(), color) for seg, color in _SEG_COLORS.items()],
+        title,
+    )
 
 
 # ----------------------------------------------------------------------------- build
@@ -489,7 +449,8 @@ def build_smc(params: SMCParams, seed: int) -> Setup:
         return out
 
     title = (
-        f"{params.controller}, λ={params.lambda_:g}, ε={params.epsilon:g}, "
+        f"SMC paper Fig. 3/4 panels: {params.controller}, "
+        f"λ={params.lambda_:g}, ε={params.epsilon:g}, "
         f"{params.hysteresis}/{params.perturbation}, φ={params.plant_term}, domain={params.domain}"
     )
     return Setup(

@@ -8,7 +8,6 @@ g = 2000 switched on at t = 0, compensated by u_ff = g when ``gravity_ff`` is on
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from pathlib import Path
 from typing import Literal
 
 import numpy as np
@@ -16,6 +15,7 @@ import numpy as np
 from controllers import TorsionInverse, VTSController, VTSObserver
 from hysteresis import require
 
+from ..figures import vts_figures
 from ..recording import Trajectory
 from ..simulation import ClosedLoop
 from .base import Metrics, Scenario, Setup, Uncertainty
@@ -75,46 +75,20 @@ def vts_metrics(traj: Trajectory) -> Metrics:
     return out
 
 
-def vts_figures(traj: Trajectory, out_dir: Path) -> list[Path]:
-    """Fig. 7 (positions), Fig. 8 (torsion phase portrait), τ–x loop, r against τ."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    t = traj.time
-    s = "plant/sensors"
-    q, theta = traj.channel(s, "link_angle"), traj.channel(s, "motor_angle")
-    x, xd = traj.channel(s, "torsion"), traj.channel(s, "torsion_velocity")
-    tau = traj.channel("plant/joint_torque", "torsion")
-    r = traj.channel("controller/internals", "r")
-    panels = {
-        "positions": (t, [(theta, "motor θ"), (q, "link q")], "t [s]", "angle [rad]"),
-        "torsion_phase": (x, [(xd, "ẋ")], "torsion x [rad]", "ẋ [rad/s]"),
-        "torque_torsion": (x, [(tau, "τ")], "torsion x [rad]", "joint torque τ [N m]"),
-        "observer": (t, [(tau, "true τ"), (r, "observer r")], "t [s]", "torque [N m]"),
-    }
-    paths = []
-    for name, (xs, series, xl, yl) in panels.items():
-        fig, ax = plt.subplots(figsize=(6, 3.6), dpi=100)
-        for ys, label in series:
-            ax.plot(xs, ys, label=label, lw=1)
-        ax.set_xlabel(xl)
-        ax.set_ylabel(yl)
-        ax.grid(alpha=0.3)
-        ax.legend()
-        fig.tight_layout()
-        path = out_dir / f"{name}.png"
-        fig.savefig(path)
-        plt.close(fig)
-        paths.append(path)
-    return paths
-
-
 def build_vts(params: VTSParams, seed: int) -> Setup:
     plant = make_plant(params)
     loop = ClosedLoop(plant, make_controller(params), params.control_every)
-    return Setup(loop, params.duration, vts_metrics, vts_figures, loops=JOINT_LOOPS)
+    case = (
+        f"{params.law} joint, g = {params.g:g}, torsion feedback {params.torsion_feedback}"
+        f", {params.inverse} inverse, H = {params.H:g}"
+    )
+    return Setup(
+        loop,
+        params.duration,
+        vts_metrics,
+        lambda tr, out: vts_figures(tr, out, case),
+        loops=JOINT_LOOPS,
+    )
 
 
 _BASE = VTSParams()
