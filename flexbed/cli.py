@@ -154,11 +154,10 @@ def _cmd_list() -> int:
 
 
 def _cmd_params(name: str) -> int:
-    import dataclasses
+    from .glossary import format_params
 
-    defaults = scenarios.get(name).defaults
-    for f in dataclasses.fields(defaults):
-        print(f"{f.name} = {getattr(defaults, f.name)!r}")
+    scenario = scenarios.get(name)
+    print(format_params(scenario.defaults, f"{name}: {scenario.description}"))
     return 0
 
 

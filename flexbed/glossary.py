@@ -1,0 +1,248 @@
+"""What every scenario parameter and every metric means: unit, admissible range, one line.
+
+The one place these words live: ``flexbed params`` prints them, the campaign report labels its
+axes with them. Names with a joint suffix (``kp_2``, ``peak_abs_x_1``) are looked up without it
+and the sentence says which joint. A name that means something else in one parameter class
+(``g`` is a torque in the VTS scenarios, the gravitational acceleration in the SMC ones) has
+an entry keyed by that class's name. Choices of ``Literal`` fields are read from the type, not
+written here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import typing
+from dataclasses import dataclass
+
+__all__ = ["METRICS", "PARAMETERS", "RUN_OPTIONS", "Term", "metric", "parameter", "parameter_rows"]
+
+
+@dataclass(frozen=True)
+class Term:
+    """Unit (``"1"`` for a pure number, ``""`` for a choice or a flag), range, meaning."""
+
+    unit: str
+    range: str
+    meaning: str
+
+
+T = Term
+_P: dict[str, Term] = {
+    # plant: one flexible joint (VTS Table I)
+    "J": T("kg·m²", "> 0", "motor-side inertia"),
+    "H": T("kg·m²", "> 0", "link-side inertia (Table I: Hmin = 0.5 … Hmax = 2)"),
+    "B": T("N·m·s/rad", ">= 0", "motor viscous friction"),
+    "D": T("N·m·s/rad", ">= 0", "joint (torsion) damping"),
+    "law": T(
+        "", "", "torsion–torque law h(x): linear k x, cubic k x + p x³, or cubic + Coulomb stop"
+    ),
+    "k": T("N·m/rad", "> 0", "linear torsion stiffness"),
+    "p": T("N·m/rad³", ">= 0", "cubic torsion stiffness"),
+    "c": T("N·m", ">= 0", "Coulomb (hysteresis) torque of the stop element"),
+    "k_stick": T("N·m/rad", "> 0", "pre-sliding stiffness of the stop element (models sticking)"),
+    "g": T("N·m", "any", "constant gravity torque on the link, switched on at t = 0"),
+    "theta0": T("rad", "finite", "initial motor and link angle θ(0) = q(0) (at rest)"),
+    "dt": T("s", "> 0", "MuJoCo time step"),
+    "integrator": T("", "", "MuJoCo integrator"),
+    "duration": T("s", "> 0", "simulated time (also --duration)"),
+    # controllers: PD + torsion feedback
+    "kp": T("N·m/rad", ">= 0", "PD proportional gain on the motor angle"),
+    "kd": T("N·m·s/rad", ">= 0", "PD derivative gain on the motor velocity"),
+    "theta_ref": T("rad", "finite", "motor angle reference θ_r"),
+    "u_ff": T("N·m", "finite", "constant feed-forward torque"),
+    "L": T("1/s", "> 0", "observer gain of the virtual torsion sensor"),
+    "torsion_feedback": T(
+        "", "", "source of the torsion x̃ fed back: none, observer (vts), encoder"
+    ),
+    "gravity_ff": T("", "true|false", "feed-forward u_ff = g"),
+    "inverse": T(
+        "", "", "x̃ = h⁻¹(r) ignoring (memoryless) or tracking (hysteretic) the Coulomb term"
+    ),
+    "control_every": T("steps", ">= 1", "control period in physics steps"),
+    # open loop
+    "amplitude": T("N·m", "any", "amplitude of the sine motor torque"),
+    "frequency": T("Hz", "any", "frequency of the sine motor torque"),
+    # arm
+    "rotor_inertia": T("kg·m²", "> 0", "motor rotor inertia J_m"),
+    "gear_ratio": T("1", "> 0", "gear ratio N (armature N² J_m)"),
+    "payload_mass": T("kg", ">= 0", "tip payload carried by the plant"),
+    "payload_model": T("kg", ">= 0", "payload the controller's feed-forward assumes"),
+    "u_max": T("N·m", ">= 0", "motor torque limit at the gear output (0 = unlimited)"),
+    "deflection_ff": T("", "true|false", "motor reference θ_r = q_r + h⁻¹(τ_ff)"),
+    "feedforward": T("", "true|false", "rigid-model inverse-dynamics feed-forward"),
+    "q1_start": T("rad", "finite", "start angle of link 1"),
+    "q2_start": T("rad", "finite", "start angle of link 2"),
+    "q1_target": T("rad", "finite", "target angle of link 1"),
+    "q2_target": T("rad", "finite", "target angle of link 2"),
+    "move_time": T("s", "> 0", "duration of the point-to-point move"),
+    "settle_band": T("rad", "> 0", "band |q − q_r| for the settling time"),
+    "hold_window": T("s", "> 0", "final window over which the regulation error is scored"),
+    # SMC (Section 5 of the SMC paper)
+    "controller": T(
+        "", "", "sliding-mode law: Theorem 3.1, Lemma 3.1, classic, backlash, dead zone"
+    ),
+    "lambda_": T("1/s", "> 0", "slope λ of the sliding surface s = x2 + λ x1"),
+    "epsilon": T("rad/s", ">= 0", "boundary-layer width ε (0 = pure switching)"),
+    "eta": T("N·m", "> 0", "reaching margin η added to the bound ρ"),
+    "kappa": T("1", ">= 1", "smallest gain Θ"),
+    "domain": T("", "", "where a line may be used: its segment (eq. 11) or where it bounds"),
+    "plant_term": T("", "", "middle term φ(x) of the plant (the paper's is illegible)"),
+    "perturbation": T("", "", "plant/actuator perturbation: nominal, random draw or a corner"),
+    "hysteresis": T("", "", "actuator hysteresis family"),
+    "outer": T("", "", "outer slopes m_s = m_r, m_i = m_l (tied) or perturbed freely"),
+    "T": T("s", "> 0", "motor time constant (â1 = 1/T)"),
+    "m": T("kg", "> 0", "load mass (â2 = m a, â3 = m g a)"),
+    "a": T("m", "> 0", "link length"),
+    "lever": T("m", "> 0", "lever of the MJCF point mass realising â3"),
+    "m_r": T("1", "> 0", "slope of the right line u = m_r (v − c_r)"),
+    "m_l": T("1", "> 0", "slope of the left line u = m_l (v − c_l)"),
+    "m_t": T("1", ">= 0", "slope of the top line u = m_t v + c_t"),
+    "m_b": T("1", ">= 0", "slope of the bottom line u = m_b v + c_b"),
+    "c_t": T("N·m", "any", "intercept of the top line"),
+    "c_b": T("N·m", "any", "intercept of the bottom line"),
+    "c_r": T("N·m", "any", "v-intercept of the right line"),
+    "c_l": T("N·m", "any", "v-intercept of the left line"),
+    "backlash_u_max": T("N·m", "> 0", "|c_t| = |c_b| of the backlash special case"),
+    "classic_gain": T("1", "> 0", "actuator gain the classic baseline assumes (u = gain·v)"),
+    "delta_a": T("1", "[0, 1)", "relative uncertainty of the a_i"),
+    "delta_m": T("1", "[0, 1)", "relative uncertainty of the slopes m_j"),
+    "delta_c": T("1", "[0, 1)", "relative uncertainty of the intercepts c_j"),
+    "x10": T("rad", "finite", "initial link angle x1(0)"),
+    "x20": T("rad/s", "finite", "initial link velocity x2(0)"),
+}
+
+#: Names that mean something else in one parameter class: ``(class name, field) -> Term``.
+_BY_CLASS: dict[tuple[str, str], Term] = {
+    ("SMCParams", "g"): T("m/s²", "> 0", "gravitational acceleration"),
+    ("SMCParams", "dt"): T("s", "(0, 0.01]", "MuJoCo time step"),
+    ("ArmParams", "dt"): T("s", "> 0", "MuJoCo time step"),
+}
+
+PARAMETERS = _P
+
+#: Options of ``flexbed run`` that are not scenario parameters.
+RUN_OPTIONS: dict[str, Term] = {
+    "backend": T("", "python|compiled", "--set backend=…: the Python loop or its numba form"),
+    "--seed": T("", "integer", "random seed of the run (noise, random perturbations)"),
+    "--duration": T("s", "> 0", "simulated time, overrides the parameter duration"),
+}
+
+METRICS: dict[str, Term] = {
+    "q_final": T("rad", "", "link angle at the end"),
+    "theta_final": T("rad", "", "motor angle at the end"),
+    "x_final": T("rad", "", "torsion at the end"),
+    "x_hat_final": T("rad", "", "observer's torsion estimate at the end"),
+    "r_final": T("N·m", "", "observer's torque estimate at the end"),
+    "peak_abs_x": T("rad", "", "largest |torsion|"),
+    "peak_abs_tau": T("N·m", "", "largest |joint torque|"),
+    "settling_time_q": T("s", "", "time after which |q − q_r| stays below 1e-3 rad"),
+    "x1_final": T("rad", "", "link angle x1 at the end"),
+    "x2_final": T("rad/s", "", "link velocity x2 at the end"),
+    "s_final": T("rad/s", "", "sliding variable s at the end"),
+    "time_to_band": T("s", "", "time after which |x1| stays below 1e-2 rad"),
+    "x1_abs_max_last_1s": T("rad", "", "largest |x1| over the last second"),
+    "v_sign_changes_per_step": T("1/step", "", "sign changes of the command v (chattering)"),
+    "v_reversals_per_step": T("1/step", "", "direction reversals of v (chattering)"),
+    "u_peak_to_peak_last_1s": T("N·m", "", "peak-to-peak delivered u over the last second"),
+    "v_peak_to_peak_last_1s": T("N·m", "", "peak-to-peak command v over the last second"),
+    "u_abs_max": T("N·m", "", "largest |u|"),
+    "fraction_interior": T("1", "", "share of steps inside the characteristic's loop"),
+    "fraction_quad_edge": T("1", "", "share of steps on the quadrilateral's edges"),
+    "fraction_outer": T("1", "", "share of steps on the outer half-lines"),
+    "fraction_in_layer": T("1", "", "share of steps inside the boundary layer"),
+    "fraction_target_hit": T("1", "", "share of definite steps landing on the aimed segment"),
+    "q_final_error": T("rad", "", "link angle error at the end"),
+    "settling_time": T("s", "", "time after which |q − q_r| stays inside settle_band"),
+    "ee_error_final": T("m", "", "end-effector position error at the end"),
+    "ee_error_max": T("m", "", "largest end-effector error (p2p: run; regulation: hold window)"),
+    "ee_error_rms": T("m", "", "RMS end-effector error over the same window"),
+    "ee_settling_time": T("s", "", "time after which the end-effector error stays below 1 mm"),
+    "H_min": T("kg·m²", "", "smallest link-side inertia over the workspace and payloads"),
+    "H_max": T("kg·m²", "", "largest link-side inertia over the workspace and payloads"),
+    "actual_a1": T("1/s", "", "drawn plant coefficient a1 (damping)"),
+    "actual_a2": T("1/s²", "", "drawn plant coefficient a2 (φ term)"),
+    "actual_a3": T("1/s²", "", "drawn plant coefficient a3 (gravity)"),
+    "actual_m": T("1", "", "drawn actuator slope"),
+    "actual_c": T("N·m", "", "drawn actuator intercept"),
+}
+
+#: Metrics where a larger value is better (the worst case is the smallest).
+HIGHER_IS_BETTER = frozenset({"fraction_target_hit"})
+
+_JOINT = re.compile(r"^(?P<base>.+?)_(?P<j>\d+)$")
+
+
+def _lookup(table: dict[str, Term], name: str) -> tuple[Term | None, str]:
+    if name in table:
+        return table[name], ""
+    m = _JOINT.match(name)
+    if m:
+        for key in (m["base"], m["base"] + "_"):
+            if key in table:
+                return table[key], m["j"]
+    if name.startswith("actual_"):  # actual_m_t, actual_c_l: one entry per kind of line term
+        kind = name.split("_")[1]
+        if f"actual_{kind}" in table:
+            return table[f"actual_{kind}"], ""
+    return None, ""
+
+
+def parameter(name: str, owner: str | None = None) -> Term | None:
+    """The description of parameter ``name`` (of the parameter class named ``owner``)."""
+    if owner is not None and (owner, name) in _BY_CLASS:
+        return _BY_CLASS[owner, name]
+    term, j = _lookup(_P, name)
+    if term is None:
+        return None
+    return dataclasses.replace(term, meaning=f"{term.meaning}, joint {j}") if j else term
+
+
+def metric(name: str) -> Term | None:
+    """The description of metric ``name`` (joint suffixes and drawn values resolved)."""
+    term, j = _lookup(METRICS, name)
+    if term is None:
+        return None
+    return dataclasses.replace(term, meaning=f"{term.meaning}, joint {j}") if j else term
+
+
+def parameter_rows(defaults) -> list[tuple[str, str, str, str, str]]:
+    """``(name, default, unit, range, meaning)`` for every field of a parameter dataclass;
+    the range of a ``Literal`` field is its choices. Raises ``KeyError`` for a field that has
+    no description (the test suite checks every scenario)."""
+    cls = type(defaults)
+    hints = typing.get_type_hints(cls)
+    rows = []
+    for f in dataclasses.fields(defaults):
+        term = parameter(f.name, cls.__name__)
+        if term is None:
+            raise KeyError(f"parameter {f.name} of {cls.__name__} has no glossary entry")
+        choices = typing.get_args(hints.get(f.name)) if typing.get_origin(
+            hints.get(f.name)) is typing.Literal else ()  # fmt: skip
+        rng = "|".join(map(str, choices)) if choices else term.range
+        rows.append((f.name, repr(getattr(defaults, f.name)), term.unit, rng, term.meaning))
+    return rows
+
+
+def format_params(defaults, description: str = "") -> str:
+    """The text of ``flexbed params``: one line per parameter, then the run options."""
+    rows = parameter_rows(defaults)
+    w = [max(len(r[i]) for r in rows) for i in range(4)]
+    w[2], w[3] = max(w[2], 4), min(max(w[3], 5), 30)
+    lines = [description] if description else []
+    lines.append(
+        f"{'name':<{w[0]}}  {'default':<{w[1]}}  {'unit':<{w[2]}}  {'range':<{w[3]}}  meaning"
+    )
+    for name, default, unit, rng, meaning in rows:
+        if len(rng) > w[3]:  # long choice lists go after the meaning
+            meaning, rng = f"{meaning} (one of {rng})", "see meaning"
+        lines.append(
+            f"{name:<{w[0]}}  {default:<{w[1]}}  {unit or '-':<{w[2]}}  {rng:<{w[3]}}  {meaning}"
+        )
+    lines.append("")
+    lines.append("run options (flexbed run NAME ...):")
+    for name, term in RUN_OPTIONS.items():
+        unit = f" [{term.unit}]" if term.unit else ""
+        lines.append(f"  {name:<12} {term.range:<16} {term.meaning}{unit}")
+    lines.append("override a parameter with --set name=value (repeatable)")
+    return "\n".join(lines)
