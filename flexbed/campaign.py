@@ -13,7 +13,9 @@ The output directory holds:
   completion order (the resume log);
 * ``results.csv`` – the same rows sorted by sample id, floats written exactly (``repr``);
 * ``summary.json`` – counts, success rate, per-metric quantiles and extremes with their seeds;
-* ``histograms.png`` – a histogram per metric (written once the campaign is complete).
+* ``histograms.png``, ``sensitivity.png``, ``report.md`` – outcome histograms, outcomes against
+  the drawn inputs and a one-page report (:mod:`flexbed.campaign_report`; written once the
+  campaign is complete).
 
 Restarting with the same arguments reads ``results.jsonl``, checks ``campaign.json`` and runs
 only the missing samples. A sample that diverges or raises is recorded with its error.
@@ -456,48 +458,6 @@ def summarize(spec: CampaignSpec, rows: list[Row], total: int) -> dict[str, Any]
     }
 
 
-def plot_histograms(rows: list[Row], path: Path) -> Path | None:
-    """One PNG with a histogram per metric over the ok random samples, corners as red lines."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    ok = [r for r in rows if r["status"] == "ok"]
-    series: dict[str, tuple[list[float], list[tuple[str, float]]]] = {}
-    for m in dict.fromkeys(m for r in ok for m in r["metrics"]):
-        vals = [(r, r["metrics"].get(m)) for r in ok]
-        rnd = [v for r, v in vals if r["kind"] == "random" and _is_num(v)]
-        cor = [(r["name"], v) for r, v in vals if r["kind"] == "corner" and _is_num(v)]
-        if rnd or cor:
-            series[m] = (rnd, cor)
-    if not series:
-        return None
-    cols = min(4, len(series))
-    nrows = math.ceil(len(series) / cols)
-    fig, axes = plt.subplots(nrows, cols, figsize=(3.2 * cols, 2.3 * nrows), dpi=90, squeeze=False)
-    for ax, (m, (rnd, cor)) in zip(axes.flat, series.items(), strict=False):
-        if rnd:
-            ax.hist(rnd, bins=min(30, max(5, len(rnd) // 5)), color="tab:blue", alpha=0.8)
-        for name, v in cor:
-            ax.axvline(v, color="tab:red", lw=1, ls="--")
-            ax.annotate(name, (v, 0.98), xycoords=("data", "axes fraction"), fontsize=6,
-                        rotation=90, va="top", ha="right", color="tab:red")  # fmt: skip
-        ax.set_title(m, fontsize=8)
-        ax.tick_params(labelsize=6)
-    for ax in list(axes.flat)[len(series) :]:
-        ax.set_visible(False)
-    fig.suptitle(f"{len(ok)} ok samples (random: histogram; corners: red lines)", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
-
-
-def _is_num(v: Any) -> bool:
-    return isinstance(v, (int, float)) and math.isfinite(v)
-
-
 # ----------------------------------------------------------------------------- campaign
 def run_campaign(
     spec: CampaignSpec,
@@ -568,7 +528,10 @@ def run_campaign(
         summary = summarize(spec, rows, len(plan))
         (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
         if plots and summary["complete"]:
-            plot_histograms(rows, out / "histograms.png")
+            from .campaign_report import write_report
+
+            desc = scenario.uncertainty.description if scenario.uncertainty else ""
+            write_report(spec, rows, summary, out, rerun_command, desc)
     return CampaignResult(out, rows, summary, summary["complete"])
 
 

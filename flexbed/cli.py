@@ -292,7 +292,10 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         return 130
     s = result.summary
     counts = ", ".join(f"{n} {k}" for k, n in s["status_counts"].items())
-    print(f"wrote {result.out_dir} (results.csv, results.jsonl, summary.json, histograms.png)")
+    print(
+        f"wrote {result.out_dir} (results.csv, results.jsonl, summary.json; when complete: "
+        "report.md, histograms.png, sensitivity.png)"
+    )
     print(f"  {s['samples_done']} samples ({s['corners']} corners, {s['random']} random): {counts}")
     print(f"  success {s['success']}/{s['samples_done']} ({100 * (s['success_rate'] or 0):.1f} %)")
     return 0
