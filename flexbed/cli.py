@@ -181,10 +181,24 @@ def _cmd_run(args: argparse.Namespace) -> int:
         progress.close()
     if result.viewer_error:
         print(f"flexbed: warning: live viewer: {result.viewer_error}", file=sys.stderr)
-    print(f"wrote {result.out_dir} (metrics.json, run.json, trace.rrd)")
+    files = sorted(p.name for p in result.out_dir.iterdir() if p.is_file())
+    print(f"wrote {result.out_dir}: {', '.join(files)}")
     for key, value in (result.metrics or {}).items():
         print(f"  {key} = {value:.6g}" if isinstance(value, float) else f"  {key} = {value}")
+    _print_settling(args.name, result)
+    print(f"look at the trace: rerun {result.out_dir / 'trace.rrd'}")
     return 0
+
+
+def _print_settling(name: str, result) -> None:
+    import json
+
+    from .diagnosis import not_settled
+
+    info = json.loads((result.out_dir / "run.json").read_text())
+    line = not_settled(name, info["parameters"], result.metrics or {}, info["simulated_duration"])
+    if line:
+        print(f"note: {line}")
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:

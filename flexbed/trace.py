@@ -18,12 +18,18 @@ nanoseconds, rounded from the float time) and ``step`` (the physics step index).
 from __future__ import annotations
 
 import json
+import os
+import sys
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+# Rerun's SDK logs its own connection errors to stderr; flexbed reports a viewer it cannot reach
+# in one line of its own, and the file never depends on it. RUST_LOG set by the user wins.
+os.environ.setdefault("RUST_LOG", "off")
 import rerun as rr
 
 from .channels import axis_label, paper_views, plan
@@ -51,6 +57,23 @@ class Viewer:
     spawn: bool = False
     connect: str | None = None
     serve: bool = False
+
+
+def has_display() -> bool:
+    """Whether a window can be opened (always assumed outside Linux)."""
+    if not sys.platform.startswith("linux"):
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def viewer_binary() -> str | None:
+    """The viewer executable shipped with the installed rerun-sdk (found without PATH)."""
+    try:
+        import rerun_cli
+    except ImportError:
+        return None
+    exe = Path(rerun_cli.__file__).parent / "rerun"
+    return str(exe) if exe.is_file() else None
 
 
 POSE_GROUP = "plant/body_pose"
@@ -232,14 +255,22 @@ class TraceWriter:
                     APPLICATION_ID, recording_id=primary.get_recording_id(), send_properties=False
                 )
                 sinks: list[Any] = []
-                if viewer.spawn:
-                    live.spawn(connect=False)
+                if viewer.spawn and not has_display():
+                    live_error = (
+                        "no display (DISPLAY/WAYLAND_DISPLAY unset): no viewer spawned, the run "
+                        f"carries on headless; look at it later with: rerun {path}"
+                    )
+                elif viewer.spawn:
+                    rr.spawn(connect=False, executable_path=viewer_binary())
                     sinks.append(rr.GrpcSink())
                 if viewer.connect:
                     sinks.append(rr.GrpcSink(viewer.connect))
                 if viewer.serve:
                     sinks.append(rr.GrpcServerSink())
-                live.set_sinks(*sinks, default_blueprint=blueprint)
+                if sinks:
+                    live.set_sinks(*sinks, default_blueprint=blueprint)
+                else:
+                    live = None
             except Exception as exc:
                 live, live_error = None, str(exc).splitlines()[0]
         self.rec = _Tee(primary, live)
