@@ -43,6 +43,17 @@ def _parser() -> argparse.ArgumentParser:
     viewer.add_argument("--spawn", action="store_true", help="also stream to a new local viewer")
     viewer.add_argument("--connect", metavar="URL", help="also stream to a viewer at URL")
     viewer.add_argument("--serve", action="store_true", help="also serve the stream over gRPC")
+    live = run.add_argument_group("MuJoCo's interactive viewer")
+    live.add_argument(
+        "--viewer",
+        action="store_true",
+        help="watch the run in MuJoCo's viewer at real-time pace; push a body with Ctrl + "
+        "right-drag (recorded in the trace)",
+    )
+    live.add_argument(
+        "--slowdown", type=float, default=1.0, metavar="FACTOR",
+        help="with --viewer: run FACTOR times slower than real time (default 1)",
+    )  # fmt: skip
 
     rep = sub.add_parser(
         "replay", help="feed a trace's sensors through the current controller and compare"
@@ -167,6 +178,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     overrides = parse_assignments(args.overrides)
     progress = _Progress()
+    live = None
+    if args.viewer:
+        from .live_viewer import LiveViewer
+
+        try:
+            live = LiveViewer(slowdown=args.slowdown)
+        except ValueError as exc:
+            raise OverrideError(f"--slowdown: {exc}") from None
     try:
         result = run_scenario(
             args.name,
@@ -176,9 +195,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
             duration=args.duration,
             progress=progress,
             viewer=Viewer(spawn=args.spawn, connect=args.connect, serve=args.serve),
+            live=live,
         )
     finally:
         progress.close()
+    if live is not None:
+        print(_live_summary(live), file=sys.stderr if live.error else sys.stdout)
     if result.viewer_error:
         print(f"flexbed: warning: live viewer: {result.viewer_error}", file=sys.stderr)
     files = sorted(p.name for p in result.out_dir.iterdir() if p.is_file())
@@ -188,6 +210,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     _print_settling(args.name, result)
     print(f"look at the trace: rerun {result.out_dir / 'trace.rrd'}")
     return 0
+
+
+def _live_summary(live) -> str:
+    if live.error:
+        return f"flexbed: warning: --viewer: {live.error}"
+    pace = f"{live.achieved:.2f}x real time" if live.achieved else "unknown pace"
+    return f"viewer: ran at {pace} (asked 1/{live.slowdown:g}); {live.pushes} pushes recorded"
 
 
 def _print_settling(name: str, result) -> None:

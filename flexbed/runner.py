@@ -20,6 +20,7 @@ import shutil
 import subprocess
 import time
 from collections.abc import Callable, Mapping
+from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -139,8 +140,12 @@ def run_scenario(
     chunk_size: int = 10_000,
     viewer: Any = None,
     spill_bytes: int = 256 * 2**20,
+    live: Any = None,
 ) -> RunResult:
     """Run ``name`` with ``overrides``; write ``out_dir`` (default ``runs/<name>-<time>``).
+
+    ``live`` (a :class:`flexbed.live_viewer.LiveViewer`) shows the run in MuJoCo's viewer,
+    paced to real time, and records the viewer's pushes in the trace.
 
     A run whose record would exceed ``spill_bytes`` keeps it in memory-mapped files under
     ``out_dir/.trajectory`` (removed at the end) instead of in memory.
@@ -209,10 +214,11 @@ def run_scenario(
         if spill is not None:  # the mapped arrays stay readable until released
             shutil.rmtree(spill, ignore_errors=True)
 
+    session = nullcontext(tick) if live is None else live.session(active, writer, tick)
     try:
-        with active.callback_installed():
+        with active.callback_installed(), session as paced:
             active.start()
-            active.run(n_steps, recorder, tick)
+            active.run(n_steps, recorder, paced)
         traj = recorder.trajectory()
         metrics = {k: _json_number(v) for k, v in setup.metrics(traj).items()}
         figures = setup.figures(traj, out) if setup.figures is not None else []

@@ -57,6 +57,9 @@ class LoopResult:
 class ClosedLoop:
     """A plant, a controller, and the wiring between them by sensor and actuator name."""
 
+    #: ``run`` calls its ``progress`` callback every this many steps (a live viewer lowers it).
+    progress_every = 1000
+
     def __init__(self, plant: Plant, controller: Controller, control_every: int = 1) -> None:
         m = plant.model
         if control_every < 1:
@@ -272,7 +275,7 @@ class ClosedLoop:
                 ctrl[act] = u
                 state, self._u, self._w = new_state, u, w
                 plant.step()
-                if progress is not None and k % 1000 == 0:
+                if progress is not None and k % self.progress_every == 0:
                     progress(k)
         finally:
             self._state = state

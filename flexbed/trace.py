@@ -236,6 +236,7 @@ class TraceWriter:
         self.scenario = str(metadata.get("scenario", ""))
         self.layout = plan({g: n for g, n in groups.items() if g != POSE_GROUP})
         self.figures: list[str] = []
+        self.extra_series: dict[str, tuple[str, ...]] = {}  # entity -> names (log_series)
         self._loops_logged: list[str] = []
         self._t_end: float | None = metadata.get("simulated_duration")
         self._camera = _camera(model) if model is not None else None
@@ -333,6 +334,10 @@ class TraceWriter:
             left.append({"kind": "3d", "name": "bodies", "entities": ("world",), "range": None})
         overview = left + [loop(lp.name) for lp in self.loops]
         overview += [series(p.title, p.entities, whole) for p in plots]
+        overview += [
+            series(f"{e.rsplit('/', 1)[-1]}: external force [N], torque [N·m]", (e,), whole)
+            for e in self.extra_series
+        ]
         tabs.append(("overview", overview))
         paper = []
         for fv in paper_views(self.scenario):
@@ -607,6 +612,23 @@ class TraceWriter:
                 colors=[[220, 220, 220]],
             ),
             static=True,
+        )
+
+    def log_series(
+        self, entity: str, names: tuple[str, ...], time: float, step: int, values: np.ndarray
+    ) -> None:
+        """One row of a series recorded outside the loop's groups (e.g. a viewer's push);
+        its entity gets a plot of its own in the final blueprint."""
+        if entity not in self.extra_series:
+            self.extra_series[entity] = tuple(names)
+            self.rec.log(entity, rr.SeriesLines(names=list(names)), static=True)
+        self.rec.send_columns(
+            entity,
+            indexes=[
+                rr.TimeColumn("sim_time", duration=sim_time_ns(np.array([time]))),
+                rr.TimeColumn("step", sequence=np.array([step], dtype=np.int64)),
+            ],
+            columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float).reshape(1, -1)),
         )
 
     def log_static(self, entity: str, text: str) -> None:

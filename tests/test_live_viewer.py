@@ -1,0 +1,75 @@
+"""``flexbed run --viewer``: MuJoCo's passive viewer on the run's own mjData.
+
+Without a display the run says so in one line and carries on headless. With one (e.g. under
+``Xvfb``), a perturbation set in the viewer's own perturbation state — what a Ctrl + right-drag
+sets — is applied by ``sync`` as ``xfrc_applied``, moves the link and is recorded in the trace.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from flexbed.live_viewer import FORCE_NAMES, LiveViewer
+from flexbed.runner import run_scenario
+from flexbed.trace import has_display, read_trace
+
+PY = [sys.executable, "-m", "flexbed.cli"]
+
+
+def test_viewer_without_display_is_one_line_and_runs_headless(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    out = tmp_path / "h"
+    proc = subprocess.run(
+        [*PY, "run", "joint.pd", "--duration", "0.02", "--out", str(out), "--viewer"],
+        capture_output=True, text=True, env=env, timeout=120, check=False,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert lines == ["flexbed: warning: --viewer: no display (DISPLAY/WAYLAND_DISPLAY unset); "
+                     "running headless"]  # fmt: skip
+    read_trace(out / "trace.rrd")
+
+
+def test_bad_slowdown_is_rejected():
+    with pytest.raises(ValueError, match="slow-motion factor"):
+        LiveViewer(slowdown=0)
+
+
+class _Pusher(LiveViewer):
+    """Opens the real viewer, then drags the link as the mouse would (translate perturbation
+    on the selected body, reference point 0.2 m above the grabbed point)."""
+
+    def _open(self, plant):
+        import mujoco
+
+        handle = super()._open(plant)
+        m, d = plant.model, plant.data
+        b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "link")
+        mujoco.mj_forward(m, d)
+        with handle.lock():
+            pert = handle.perturb
+            pert.select = b
+            pert.active = int(mujoco.mjtPertBit.mjPERT_TRANSLATE)
+            pert.localpos[:] = [0.3, 0.0, 0.0]
+            pert.localmass = float(m.body_subtreemass[b])
+            pert.refpos[:] = d.xpos[b] + np.array([0.3, 0.0, 0.2])
+        return handle
+
+
+@pytest.mark.skipif(not has_display(), reason="needs a display (run under Xvfb)")
+def test_a_push_in_the_viewer_reaches_the_plant_and_the_trace(tmp_path):
+    pushed = run_scenario(
+        "joint.pd", {}, out_dir=tmp_path / "p", duration=0.2, live=_Pusher(slowdown=0.25)
+    )
+    plain = run_scenario("joint.pd", {}, out_dir=tmp_path / "n", duration=0.2)
+    _, groups = read_trace(tmp_path / "p" / "trace.rrd")
+    names, _, _, force = groups["plant/external_force/link"]
+    assert names == FORCE_NAMES and np.abs(force[:, 2]).max() > 1.0  # pulled up (+z)
+    q = pushed.trajectory.channel("plant/sensors", "link_angle")
+    q0 = plain.trajectory.channel("plant/sensors", "link_angle")
+    assert np.abs(q - q0).max() > 1e-4  # the push moved the link
