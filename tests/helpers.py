@@ -32,3 +32,16 @@ def signals(traj: Trajectory) -> dict[str, np.ndarray]:
     if "torsion" in traj.groups["plant/joint_torque"]:
         out["tau"] = traj.channel("plant/joint_torque", "torsion")
     return out
+
+
+def run_cli_without_display(*args: str):
+    """``flexbed ARGS`` in a subprocess with no X11/Wayland display."""
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    return subprocess.run(
+        [sys.executable, "-m", "flexbed.cli", *args],
+        capture_output=True, text=True, env=env, timeout=120, check=False,
+    )  # fmt: skip

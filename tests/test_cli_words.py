@@ -7,6 +7,8 @@ import os
 import subprocess
 import sys
 
+from helpers import run_cli_without_display
+
 from flexbed.cli import main
 from flexbed.diagnosis import not_settled
 
@@ -41,12 +43,10 @@ def test_settled_and_open_loop_runs_say_nothing():
 
 
 def test_spawn_without_display_is_one_line_and_leaves_no_child(tmp_path):
-    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     out = tmp_path / "h"
-    proc = subprocess.run(
-        [*PY, "run", "joint.sine", "--duration", "0.02", "--out", str(out), "--spawn"],
-        capture_output=True, text=True, env=env, timeout=120, check=False,
-    )  # fmt: skip
+    proc = run_cli_without_display(
+        "run", "joint.sine", "--duration", "0.02", "--out", str(out), "--spawn"
+    )
     assert proc.returncode == 0, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "no display" in lines[0] and "headless" in lines[0]

@@ -7,27 +7,20 @@ sets — is applied by ``sync`` as ``xfrc_applied``, moves the link and is recor
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
-
 import numpy as np
 import pytest
+from helpers import run_cli_without_display
 
 from flexbed.live_viewer import FORCE_NAMES, LiveViewer
 from flexbed.runner import run_scenario
 from flexbed.trace import has_display, read_trace
 
-PY = [sys.executable, "-m", "flexbed.cli"]
-
 
 def test_viewer_without_display_is_one_line_and_runs_headless(tmp_path):
-    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     out = tmp_path / "h"
-    proc = subprocess.run(
-        [*PY, "run", "joint.pd", "--duration", "0.02", "--out", str(out), "--viewer"],
-        capture_output=True, text=True, env=env, timeout=120, check=False,
-    )  # fmt: skip
+    proc = run_cli_without_display(
+        "run", "joint.pd", "--duration", "0.02", "--out", str(out), "--viewer"
+    )
     assert proc.returncode == 0, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert lines == ["flexbed: warning: --viewer: no display (DISPLAY/WAYLAND_DISPLAY unset); "
