@@ -9,6 +9,8 @@ import sys
 
 from helpers import run_cli_without_display
 
+import pytest
+
 from flexbed.cli import main
 from flexbed.diagnosis import not_settled
 
@@ -61,6 +63,7 @@ def test_spawn_without_display_is_one_line_and_leaves_no_child(tmp_path):
         pass  # no child at all
 
 
+@pytest.mark.slow  # waits out Rerun's 5 s connection timeout
 def test_unreachable_viewer_prints_only_flexbeds_line(tmp_path):
     out = tmp_path / "c"
     proc = subprocess.run(
