@@ -7,9 +7,8 @@ import os
 import subprocess
 import sys
 
-from helpers import run_cli_without_display
-
 import pytest
+from helpers import run_cli_without_display
 
 from flexbed.cli import main
 from flexbed.diagnosis import not_settled
