@@ -81,21 +81,22 @@ class LiveViewer:
 
     @contextmanager
     def session(
-        self, loop: Any, writer: Any, tick: Callable[[int], None] | None
+        self, loop: Any, writer: Any, tick: Callable[[int], None] | None, plant: Any = None
     ) -> Iterator[Callable[[int], None]]:
-        """Open the viewer on ``loop.plant`` and yield the progress callback that paces the
+        """Open the viewer on ``plant`` (default ``loop.plant``; ``loop`` is the Python or the
+        compiled loop that runs) and yield the progress callback that paces the
         run, syncs the viewer and records its perturbations in ``writer``; the viewer closes
         on exit. When no window can be opened it sets :attr:`error` and yields ``tick``: the
         run carries on headless."""
+        plant = plant if plant is not None else loop.plant
         try:
-            handle = self._open(loop.plant)
+            handle = self._open(plant)
         except ViewerUnavailable as exc:
             self.error = f"{exc}; running headless"
             yield tick or (lambda k: None)
             return
         import mujoco
 
-        plant = loop.plant
         model, data = plant.model, plant.data
         dt = model.opt.timestep
         bodies = [

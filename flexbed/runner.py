@@ -214,7 +214,7 @@ def run_scenario(
         if spill is not None:  # the mapped arrays stay readable until released
             shutil.rmtree(spill, ignore_errors=True)
 
-    session = nullcontext(tick) if live is None else live.session(active, writer, tick)
+    session = nullcontext(tick) if live is None else live.session(active, writer, tick, plant)
     try:
         with active.callback_installed(), session as paced:
             active.start()
