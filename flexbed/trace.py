@@ -262,7 +262,7 @@ class TraceWriter:
                         f"carries on headless; look at it later with: rerun {path}"
                     )
                 elif viewer.spawn:
-                    rr.spawn(connect=False, executable_path=viewer_binary())
+                    rr.spawn(connect=False, executable_path=viewer_binary(), recording=live)
                     sinks.append(rr.GrpcSink())
                 if viewer.connect:
                     sinks.append(rr.GrpcSink(viewer.connect))
