@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import sys
+
 from ..errors import UnknownScenarioError
-from . import arm, joint, smc, vts
+from . import arm, excitation, joint, smc, vts
 from .base import Metrics, Scenario, Setup
 
 __all__ = ["REGISTRY", "Metrics", "Scenario", "Setup", "get", "names"]
 
 REGISTRY: dict[str, Scenario] = {
     s.name: s for s in (*joint.SCENARIOS, *smc.SCENARIOS, *vts.SCENARIOS, *arm.SCENARIOS)
-}
+} | {s.name: s for s in excitation.SCENARIOS}
 
 
 def names() -> list[str]:
@@ -24,3 +26,13 @@ def get(name: str) -> Scenario:
         raise UnknownScenarioError(
             f"unknown scenario '{name}'; run 'flexbed list' to see them: {', '.join(names())}"
         ) from None
+
+
+class _Registry(type(sys.modules[__name__])):
+    """This module, callable: ``flexbed.scenarios()`` is :func:`names`."""
+
+    def __call__(self) -> list[str]:
+        return names()
+
+
+sys.modules[__name__].__class__ = _Registry
