@@ -61,8 +61,12 @@ _P: dict[str, Term] = {
     ),
     "control_every": T("steps", ">= 1", "control period in physics steps"),
     # open loop
-    "amplitude": T("N·m", "any", "amplitude of the sine motor torque"),
+    "amplitude": T("N·m", "any", "amplitude of the open-loop motor torque (sine, chirp)"),
     "frequency": T("Hz", "any", "frequency of the sine motor torque"),
+    # identification excitation (decaying chirp)
+    "f_start": T("Hz", "> 0", "chirp frequency at t = 0"),
+    "f_stop": T("Hz", "> 0", "chirp frequency reached at the end of the run"),
+    "decay": T("s", "> 0", "time constant of the chirp amplitude's decay"),
     # arm
     "rotor_inertia": T("kg·m²", "> 0", "motor rotor inertia J_m"),
     "gear_ratio": T("1", "> 0", "gear ratio N (armature N² J_m)"),
@@ -121,11 +125,17 @@ _BY_CLASS: dict[tuple[str, str], Term] = {
 
 PARAMETERS = _P
 
+#: What ``flexbed params`` prints for a field that has no entry yet.
+UNDESCRIBED = T("?", "?", "(not described yet: see the scenario's docstring)")
+
 #: Options of ``flexbed run`` that are not scenario parameters.
 RUN_OPTIONS: dict[str, Term] = {
     "backend": T("", "python|compiled", "--set backend=…: the Python loop or its numba form"),
     "--seed": T("", "integer", "random seed of the run (noise, random perturbations)"),
     "--duration": T("s", "> 0", "simulated time, overrides the parameter duration"),
+    "--controller": T("", "PKG.MODULE:FACTORY", "run with a plug-in controller (docs/plugins.md)"),
+    "--params-from": T("", "IDENTIFIED_JSON", "joint law identified by flexbed identify"),
+    "--viewer": T("", "[--slowdown F]", "watch in MuJoCo's viewer; push bodies with the mouse"),
 }
 
 METRICS: dict[str, Term] = {
@@ -208,15 +218,13 @@ def metric(name: str) -> Term | None:
 
 def parameter_rows(defaults) -> list[tuple[str, str, str, str, str]]:
     """``(name, default, unit, range, meaning)`` for every field of a parameter dataclass;
-    the range of a ``Literal`` field is its choices. Raises ``KeyError`` for a field that has
-    no description (the test suite checks every scenario)."""
+    the range of a ``Literal`` field is its choices. A field without an entry is printed as
+    :data:`UNDESCRIBED` (the test suite checks that every scenario's fields have one)."""
     cls = type(defaults)
     hints = typing.get_type_hints(cls)
     rows = []
     for f in dataclasses.fields(defaults):
-        term = parameter(f.name, cls.__name__)
-        if term is None:
-            raise KeyError(f"parameter {f.name} of {cls.__name__} has no glossary entry")
+        term = parameter(f.name, cls.__name__) or UNDESCRIBED
         choices = typing.get_args(hints.get(f.name)) if typing.get_origin(
             hints.get(f.name)) is typing.Literal else ()  # fmt: skip
         rng = "|".join(map(str, choices)) if choices else term.range
@@ -243,6 +251,6 @@ def format_params(defaults, description: str = "") -> str:
     lines.append("run options (flexbed run NAME ...):")
     for name, term in RUN_OPTIONS.items():
         unit = f" [{term.unit}]" if term.unit else ""
-        lines.append(f"  {name:<12} {term.range:<16} {term.meaning}{unit}")
+        lines.append(f"  {name:<14} {term.range:<19} {term.meaning}{unit}")
     lines.append("override a parameter with --set name=value (repeatable)")
     return "\n".join(lines)

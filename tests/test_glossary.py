@@ -17,9 +17,11 @@ def test_every_parameter_is_described(name):
     defaults = scenarios.get(name).defaults
     rows = parameter_rows(defaults)
     assert [r[0] for r in rows] == [f.name for f in dataclasses.fields(defaults)]
+    cls = type(defaults).__name__
+    missing = [f.name for f in dataclasses.fields(defaults) if parameter(f.name, cls) is None]
+    assert not missing, f"{name}: no glossary entry (flexbed/glossary.py) for {missing}"
     for pname, _, unit, rng, meaning in rows:
-        assert meaning and rng, f"{name}: {pname} lacks a range or a meaning"
-        assert unit is not None
+        assert meaning and rng and unit != "?", f"{name}: {pname} lacks a range or a meaning"
 
 
 def test_class_specific_meaning_wins():
