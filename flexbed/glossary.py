@@ -233,20 +233,19 @@ def parameter_rows(defaults) -> list[tuple[str, str, str, str, str]]:
 
 
 def format_params(defaults, description: str = "") -> str:
-    """The text of ``flexbed params``: one line per parameter, then the run options."""
+    """The text of ``flexbed params``: one line ``name = default  unit  range  meaning`` per
+    parameter (the ``name = default`` part as ``--set`` takes it), then the run options."""
     rows = parameter_rows(defaults)
-    w = [max(len(r[i]) for r in rows) for i in range(4)]
-    w[2], w[3] = max(w[2], 4), min(max(w[3], 5), 30)
+    setting = [f"{name} = {default}" for name, default, *_ in rows]
+    w0 = max(len(x) for x in setting)
+    wu = max(4, *(len(r[2]) for r in rows))
+    wr = min(30, max(5, *(len(r[3]) for r in rows)))
     lines = [description] if description else []
-    lines.append(
-        f"{'name':<{w[0]}}  {'default':<{w[1]}}  {'unit':<{w[2]}}  {'range':<{w[3]}}  meaning"
-    )
-    for name, default, unit, rng, meaning in rows:
-        if len(rng) > w[3]:  # long choice lists go after the meaning
+    lines.append(f"{'name = default':<{w0}}  {'unit':<{wu}}  {'range':<{wr}}  meaning")
+    for text, (_, _, unit, rng, meaning) in zip(setting, rows, strict=True):
+        if len(rng) > wr:  # long choice lists go after the meaning
             meaning, rng = f"{meaning} (one of {rng})", "see meaning"
-        lines.append(
-            f"{name:<{w[0]}}  {default:<{w[1]}}  {unit or '-':<{w[2]}}  {rng:<{w[3]}}  {meaning}"
-        )
+        lines.append(f"{text:<{w0}}  {unit or '-':<{wu}}  {rng:<{wr}}  {meaning}")
     lines.append("")
     lines.append("run options (flexbed run NAME ...):")
     for name, term in RUN_OPTIONS.items():
