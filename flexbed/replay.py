@@ -1,7 +1,8 @@
 """Replay and comparison of recorded runs: the regression tool.
 
-* :func:`replay_controller` feeds a trace's recorded sensor stream through the *current*
-  controller/observer code of its scenario and compares the new commands and internals with
+* :func:`replay_controller` feeds a trace's recorded sensor stream (``controller/measured``,
+  what the controller saw, when the run had a non-ideal sensing layer; else ``plant/sensors``)
+  through the *current* controller/observer code of its scenario and compares the new commands and internals with
   the recorded ones, row by row.
 * :func:`resimulate` re-runs the whole closed loop from the recorded scenario, parameters and
   seed, and compares every recorded channel.
@@ -36,6 +37,9 @@ __all__ = [
 ]
 
 Groups = dict[str, tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]]
+
+
+MEASURED_GROUP = "controller/measured"
 
 
 class ReplayError(FlexbedError):
@@ -135,7 +139,9 @@ def replay_controller(
     ctl = loop.controller
     if "plant/sensors" not in groups or "controller/command" not in groups:
         raise ReplayError(f"{path} has no recorded sensors/commands to replay")
-    snames, _, steps, svals = groups["plant/sensors"]
+    # The stream the controller saw: the measured one when the run had a sensing layer.
+    seen = MEASURED_GROUP if MEASURED_GROUP in groups else "plant/sensors"
+    snames, _, steps, svals = groups[seen]
     missing = [s for s in ctl.sensors if s not in snames]
     if missing:
         raise ReplayError(

@@ -32,6 +32,7 @@ from .errors import DivergenceError, FlexbedError, OverrideError
 from .overrides import apply_overrides
 from .recording import Trajectory
 from .scenarios import Metrics
+from .sensing import check_backend
 
 __all__ = ["Evaluation", "RunResult", "evaluate", "resolve", "run_scenario", "versions"]
 
@@ -161,6 +162,7 @@ def run_scenario(
     setup = scenario.build(params, seed)
     loop = setup.loop
     plant = setup.plant
+    check_backend(loop, backend)
     active = active_loop(loop, backend)  # an unsupported part is bad input: no files yet
     prepare_out_dir(out)
     dt = plant.model.opt.timestep
@@ -258,6 +260,7 @@ def evaluate(
     scenario, params = resolve(name, overrides, duration)
     setup = scenario.build(params, seed)
     loop, plant = setup.loop, setup.plant
+    check_backend(loop, backend)
     active = active_loop(loop, backend)  # an unsupported part is bad input, raised
     n_steps = max(1, round(setup.duration / plant.model.opt.timestep))
     recorder = loop.new_recorder()

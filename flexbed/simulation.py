@@ -9,7 +9,7 @@ row is the state reached and the command that would follow it.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -19,6 +19,7 @@ from controllers import Controller
 from .errors import InvalidParameterError
 from .plant import Plant
 from .recording import Derivation, Recorder
+from .sensing import SensingLayer
 
 __all__ = ["ClosedLoop", "LoopResult", "LoopState"]
 
@@ -40,12 +41,14 @@ _ROW_GROUPS = (
 @dataclass(frozen=True)
 class LoopState:
     """The loop's side of the state between steps: the controller's state, the command held
-    and the internals last computed (for steps between control updates), and the step index."""
+    and the internals last computed (for steps between control updates), the step index and
+    the sensing/actuation layer's state (empty when the layer is ideal)."""
 
     controller: np.ndarray
     command: np.ndarray
     internals: np.ndarray
     step: int
+    sensing: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 @dataclass(frozen=True)
@@ -55,9 +58,20 @@ class LoopResult:
 
 
 class ClosedLoop:
-    """A plant, a controller, and the wiring between them by sensor and actuator name."""
+    """A plant, a controller, and the wiring between them by sensor and actuator name.
 
-    def __init__(self, plant: Plant, controller: Controller, control_every: int = 1) -> None:
+    With a non-ideal ``sensing`` layer (:mod:`flexbed.sensing`) the controller sees the
+    measured sensors and its commands pass through the actuation stages; both are recorded
+    (``controller/measured``, ``actuation/applied``).
+    """
+
+    def __init__(
+        self,
+        plant: Plant,
+        controller: Controller,
+        control_every: int = 1,
+        sensing: SensingLayer | None = None,
+    ) -> None:
         m = plant.model
         if control_every < 1:
             raise InvalidParameterError(f"need control_every >= 1, got {control_every}")
@@ -92,6 +106,14 @@ class ClosedLoop:
             ],
             dtype=np.intp,
         )
+        self.sensing = sensing
+        dt = m.opt.timestep
+        self._io = (
+            sensing.bind(controller.sensors, len(act), control_every * dt, dt)
+            if sensing is not None and not sensing.ideal
+            else None
+        )
+        self._io_state = np.zeros(0)
         self._state: np.ndarray | None = None
         self._u = np.zeros(len(act))
         self._w = np.zeros(len(controller.internal_names))
@@ -128,6 +150,9 @@ class ClosedLoop:
             groups["hysteresis/memory"] = tuple(mem)
         if self.controller.internal_names:
             groups["controller/internals"] = tuple(self.controller.internal_names)
+        if self._io is not None:
+            groups["controller/measured"] = tuple(self.controller.sensors)
+            groups["actuation/applied"] = tuple(self.controller.actuators)
         return groups
 
     def moving_bodies(self) -> tuple[str, ...]:
@@ -185,11 +210,15 @@ class ClosedLoop:
     def loop_state(self) -> LoopState:
         if self._state is None:
             raise RuntimeError("ClosedLoop.loop_state before ClosedLoop.start")
-        return LoopState(self._state.copy(), self._u.copy(), self._w.copy(), self._k)
+        return LoopState(
+            self._state.copy(), self._u.copy(), self._w.copy(), self._k, self._io_state.copy()
+        )
 
     def set_loop_state(self, state: LoopState) -> None:
         self._state = state.controller.copy()
         self._u, self._w, self._k = state.command.copy(), state.internals.copy(), state.step
+        if self._io is not None:
+            self._io_state = state.sensing.copy()
 
     # -- snapshots ------------------------------------------------------------------------------
     def snapshot(self) -> tuple[np.ndarray, LoopState]:
@@ -206,10 +235,15 @@ class ClosedLoop:
         """Compute derived quantities at the current state and initialise the controller."""
         self.plant.forward()
         y0 = self.plant.data.sensordata[self._gather]
-        self._state = self.controller.initial_state(y0)
         self._u = self.plant.data.ctrl[self._act].copy()
         self._w = np.zeros(len(self.controller.internal_names))
         self._k = round(self.plant.data.time / self.plant.model.opt.timestep)
+        io = self._io
+        if io is not None:  # the controller starts from the first measurement it will see
+            self._io_state = io.initial_state(y0, self._u)
+            row = io.noise(self._k // self.control_every, self._k // self.control_every + 1)
+            y0, _ = io.measure(y0, row[0], self._io_state)
+        self._state = self.controller.initial_state(y0)
 
     def run(
         self,
@@ -236,13 +270,32 @@ class ClosedLoop:
         n_bodies = plant.model.nbody - 1
         state, u, w = self._state, self._u, self._w
         b_sens = b_qpos = b_qvel = b_tau = b_cmd = b_pose = b_mem = b_int = None
+        b_meas = b_app = None
         k0 = self._k
         k = 0
+        io, io_state = self._io, self._io_state
+        applied = u
+        if io is not None:  # every draw of this run, made before the loop
+            c0 = -(-k0 // every)
+            noise = io.noise(c0, (k0 + n_steps) // every + 1)
         try:
             for k in range(n_steps + 1):
                 new_state = state
-                if (k0 + k) % every == 0:
-                    u, new_state, w = ctl.step(d.time, sensordata[gather], state)
+                if io is None:
+                    if (k0 + k) % every == 0:
+                        u, new_state, w = ctl.step(d.time, sensordata[gather], state)
+                    applied = u
+                else:
+                    command = None
+                    if (k0 + k) % every == 0:
+                        y, io_new = io.measure(
+                            sensordata[gather], noise[(k0 + k) // every - c0], io_state
+                        )
+                        u, new_state, w = ctl.step(d.time, y, state)
+                        command = u
+                    else:
+                        io_new = io_state
+                    applied, io_new = io.actuate(command, io_new)
                 if recorder is not None:
                     i = recorder.row()
                     if i == 0 or b_sens is None:  # a new chunk: new buffers
@@ -264,19 +317,28 @@ class ClosedLoop:
                         b_mem[i] = d.userdata[:mem_n]
                     if has_int:
                         b_int[i] = w
+                    if io is not None:
+                        if b_meas is None or i == 0:
+                            b_meas = recorder.buffer("controller/measured")
+                            b_app = recorder.buffer("actuation/applied")
+                        b_meas[i] = io.held_measurement(io_new)
+                        b_app[i] = applied
                     recorder.commit_row(d.time, k0 + k)
                 if k == n_steps:
                     break
                 # The last row's command is recorded but not applied: a later run continues
                 # from the same controller state and recomputes it identically.
-                ctrl[act] = u
+                ctrl[act] = applied
                 state, self._u, self._w = new_state, u, w
+                if io is not None:
+                    io_state = io_new
                 plant.step()
                 if progress is not None and k % 1000 == 0:
                     progress(k)
         finally:
             self._state = state
             self._k = k0 + k
+            self._io_state = io_state
             if recorder is not None:
                 recorder.flush()
         return LoopResult(steps=k, time=float(d.time))

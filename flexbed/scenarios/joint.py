@@ -16,9 +16,11 @@ import numpy as np
 from controllers import MotorPD, SineTorque
 from hysteresis import JointTorqueLaw, require
 
-from ..models import FlexibleJointParams, Integrator, build_flexible_joint
+from ..friction_load import FrictionLoadParams, apply_load, friction_forces
+from ..models import FlexibleJointParams, Integrator, build_flexible_joint, flexible_joint_spec
 from ..plant import CompliantJoint, Plant
 from ..recording import Loop2D, Trajectory
+from ..sensing import SensingLayer, SensingParams, SensorRoles
 from ..simulation import ClosedLoop
 from .base import Metrics, Scenario, Setup
 from .metrics import time_to_band
@@ -36,8 +38,9 @@ Law = Literal["linear", "cubic", "hysteretic"]
 
 
 @dataclass(frozen=True)
-class JointPlantParams:
-    """One flexible joint and its torsion–torque law (see :mod:`hysteresis.joint_law`)."""
+class JointPlantParams(SensingParams, FrictionLoadParams):
+    """One flexible joint and its torsion–torque law (see :mod:`hysteresis.joint_law`), with
+    the sensing/actuation layer and the motor friction and link load (docs/sensing.md)."""
 
     J: float = 1.0
     H: float = 2.0
@@ -67,6 +70,8 @@ class JointPlantParams:
         require(self.k_stick > 0, f"need pre-sliding stiffness k_stick > 0, got {self.k_stick}")
         make_law(self)
         FlexibleJointParams(self.J, self.H, self.B, self.g, self.dt, self.integrator)
+        self.validate_sensing()
+        self.validate_friction_load(self.J, self.dt)
 
 
 def make_law(params: JointPlantParams) -> JointTorqueLaw:
@@ -79,12 +84,39 @@ def make_law(params: JointPlantParams) -> JointTorqueLaw:
 
 def make_plant(params: JointPlantParams) -> Plant:
     """Compiled plant at rest with θ = q = ``theta0`` (zero torsion, virgin memory)."""
-    model = build_flexible_joint(
-        FlexibleJointParams(params.J, params.H, params.B, params.g, params.dt, params.integrator)
+    physical = FlexibleJointParams(
+        params.J, params.H, params.B, params.g, params.dt, params.integrator
     )
-    plant = Plant(model, [CompliantJoint("torsion", make_law(params))])
+    if params.load == "constant":
+        model = build_flexible_joint(physical)
+    else:
+        spec = flexible_joint_spec(physical)
+        apply_load(spec, params.load, params.g, params.H)
+        model = spec.compile()
+    joints = [CompliantJoint("torsion", make_law(params))]
+    forces = friction_forces(params)
+    if forces:
+        from .smc import ForcedPlant
+
+        plant: Plant = ForcedPlant(model, joints, (), forces)
+    else:
+        plant = Plant(model, joints)
     plant.reset(qpos=np.array([params.theta0, 0.0]))
     return plant
+
+
+#: The flexible joint's sensors as the sensing layer sees them.
+JOINT_ROLES = SensorRoles(
+    encoders=(("motor_angle", "motor"), ("link_angle", "link")),
+    velocities=(("motor_velocity", "motor_angle"),),
+    torques=("motor_torque",),
+)
+
+
+def joint_loop(params: JointPlantParams, plant: Plant, controller, seed: int) -> ClosedLoop:
+    """The closed loop through the sensing/actuation layer of ``params``."""
+    layer = SensingLayer(params, JOINT_ROLES, seed, params.plant_keys())
+    return ClosedLoop(plant, controller, getattr(params, "control_every", 1), layer)
 
 
 JOINT_LOOPS = (
@@ -120,7 +152,9 @@ class SineParams(JointPlantParams):
 def build_sine(params: SineParams, seed: int) -> Setup:
     plant = make_plant(params)
     ctl = SineTorque((params.amplitude,), (params.frequency,))
-    return Setup(ClosedLoop(plant, ctl), params.duration, joint_metrics, loops=JOINT_LOOPS)
+    return Setup(
+        joint_loop(params, plant, ctl, seed), params.duration, joint_metrics, loops=JOINT_LOOPS
+    )
 
 
 @dataclass(frozen=True)
@@ -138,7 +172,7 @@ def build_pd(params: PDParams, seed: int) -> Setup:
     plant = make_plant(params)
     ctl = MotorPD(params.kp, params.kd, params.theta_ref, params.u_ff)
     return Setup(
-        ClosedLoop(plant, ctl),
+        joint_loop(params, plant, ctl, seed),
         params.duration,
         lambda tr: joint_metrics(tr, params.theta_ref),
         loops=JOINT_LOOPS,

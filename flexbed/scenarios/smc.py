@@ -49,6 +49,7 @@ from ..errors import InvalidParameterError
 from ..models import INTEGRATORS, Integrator
 from ..plant import CompliantJoint, HystereticActuator, Plant
 from ..recording import Loop2D, Trajectory
+from ..sensing import SensingLayer, SensingParams, SensorRoles
 from ..simulation import ClosedLoop
 from .base import Metrics, Scenario, Setup, Uncertainty
 from .metrics import time_to_band
@@ -165,7 +166,7 @@ _PAPER = ExtendedHysteresis()  # default parameters = the paper's reading
 
 
 @dataclass(frozen=True)
-class SMCParams:
+class SMCParams(SensingParams):
     """Section 5 of the SMC paper; every field is a ``--set`` override.
 
     Controller: ``controller``, ``lambda_`` (surface slope λ), ``epsilon`` (boundary layer; 0 =
@@ -176,7 +177,8 @@ class SMCParams:
     (``u = classic_gain·v``; 1 = the actuator ignored). Actuator: ``hysteresis`` family, its
     slopes/intercepts, ``outer`` (m_s = m_r, m_i = m_l tied or perturbed freely),
     ``backlash_u_max`` (|c_t| = |c_b| for backlash).
-    Uncertainty: ``delta_a, delta_m, delta_c`` and ``perturbation``.
+    Uncertainty: ``delta_a, delta_m, delta_c`` and ``perturbation``. Sensing/actuation on
+    ``angle``, ``velocity`` and the command v: :class:`~flexbed.sensing.SensingParams`.
     """
 
     controller: ControllerKind = "theorem31"
@@ -253,6 +255,7 @@ class SMCParams:
             f"M l² = a3 l/g < 1 (use lever < {self.g / a3_max:.4g})",
         )
         make_controller(self, bounds)
+        self.validate_sensing()
 
     @property
     def nominal_a(self) -> tuple[float, float, float]:
@@ -477,7 +480,8 @@ def build_smc(params: SMCParams, seed: int) -> Setup:
     actual = bounds.perturb(factors_h)
     plant = make_plant(params, factors_a, actual)
     ctl = make_controller(params, bounds)
-    loop = ClosedLoop(plant, ctl, params.control_every)
+    layer = SensingLayer(params, SMC_ROLES, seed)
+    loop = ClosedLoop(plant, ctl, params.control_every, layer)
     a_actual = [f * a for f, a in zip(factors_a, params.nominal_a, strict=True)]
 
     def metrics(traj: Trajectory) -> Metrics:
@@ -500,6 +504,9 @@ def build_smc(params: SMCParams, seed: int) -> Setup:
         loops=SMC_LOOPS,
     )
 
+
+#: The one-link robot's sensors as the sensing layer sees them (the encoder is "motor").
+SMC_ROLES = SensorRoles(encoders=(("angle", "motor"),), velocities=(("velocity", "angle"),))
 
 SMC_LOOPS = (
     Loop2D(

@@ -14,12 +14,13 @@ from typing import Literal
 import numpy as np
 
 from controllers import TorsionInverse, VTSController, VTSObserver
+from controllers.friction import FrictionObserver, StribeckFriction
 from hysteresis import require
 
+from ..friction_load import dry_friction
 from ..recording import Trajectory
-from ..simulation import ClosedLoop
 from .base import Metrics, Scenario, Setup, Uncertainty
-from .joint import JOINT_LOOPS, JointPlantParams, joint_metrics, make_plant
+from .joint import JOINT_LOOPS, JointPlantParams, joint_loop, joint_metrics, make_plant
 
 __all__ = ["SCENARIOS", "VTSParams"]
 
@@ -48,6 +49,18 @@ class VTSParams(JointPlantParams):
         require(self.control_every >= 1, f"need control_every >= 1, got {self.control_every}")
 
 
+def observer_for(params: VTSParams, T: float) -> VTSObserver:
+    """The observer with the friction model ``observer_friction`` (docs/sensing.md)."""
+    kind = params.observer_friction
+    if kind == "plant":
+        model = dry_friction(params, params.B)
+    else:
+        model = StribeckFriction(B=params.B if kind == "viscous" else 0.0)
+    if not model.has_dry_friction:
+        return VTSObserver(params.J, params.L, T, model.B)  # f = B θ̇: the plain observer
+    return FrictionObserver(params.J, params.L, T, model.B, model)
+
+
 def make_controller(params: VTSParams) -> VTSController:
     T = params.dt * params.control_every
     hyst = params.law == "hysteretic"
@@ -61,7 +74,7 @@ def make_controller(params: VTSParams) -> VTSController:
     return VTSController(
         kp=params.kp,
         kd=params.kd,
-        observer=VTSObserver(params.J, params.L, T, params.B),
+        observer=observer_for(params, T),
         inverse=inverse,
         source=params.torsion_feedback,
         u_ff=params.g if params.gravity_ff else 0.0,
@@ -72,7 +85,21 @@ def vts_metrics(traj: Trajectory) -> Metrics:
     out = joint_metrics(traj, q_ref=0.0)
     out["x_hat_final"] = float(traj.channel("controller/internals", "x_hat")[-1])
     out["r_final"] = float(traj.channel("controller/internals", "r")[-1])
+    out.update(last_second_metrics(traj))
     return out
+
+
+def last_second_metrics(traj: Trajectory) -> Metrics:
+    """Over the last second: link error max |q| and RMS of q, and the chattering of the
+    command, RMS of u − mean(u) (docs/sensing.md)."""
+    last = traj.time >= traj.time[-1] - 1.0 - 1e-12
+    q = traj.channel("plant/sensors", "link_angle")[last]
+    u = traj.channel("controller/command", "motor")[last]
+    return {
+        "q_abs_max_last_1s": float(np.max(np.abs(q))),
+        "q_rms_last_1s": float(np.sqrt(np.mean(q**2))),
+        "u_chatter_rms_last_1s": float(np.sqrt(np.mean((u - u.mean()) ** 2))),
+    }
 
 
 def vts_figures(traj: Trajectory, out_dir: Path) -> list[Path]:
@@ -113,7 +140,7 @@ def vts_figures(traj: Trajectory, out_dir: Path) -> list[Path]:
 
 def build_vts(params: VTSParams, seed: int) -> Setup:
     plant = make_plant(params)
-    loop = ClosedLoop(plant, make_controller(params), params.control_every)
+    loop = joint_loop(params, plant, make_controller(params), seed)
     return Setup(loop, params.duration, vts_metrics, vts_figures, loops=JOINT_LOOPS)
 
 
