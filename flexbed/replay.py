@@ -2,8 +2,8 @@
 
 * :func:`replay_controller` feeds a trace's recorded sensor stream (``controller/measured``,
   what the controller saw, when the run had a non-ideal sensing layer; else ``plant/sensors``)
-  through the *current* controller/observer code of its scenario and compares the new commands and internals with
-  the recorded ones, row by row.
+  through the *current* controller/observer code of its scenario and compares the new commands
+  and internals with the recorded ones, row by row.
 * :func:`resimulate` re-runs the whole closed loop from the recorded scenario, parameters and
   seed, and compares every recorded channel.
 * :func:`compare` is the per-channel comparison of two sets of groups (``flexbed diff``).
