@@ -90,6 +90,14 @@ class CampaignSpec:
         out["overrides"] = dict(self.overrides)
         return out
 
+    def target(self) -> Scenario:
+        """The scenario this campaign runs (it needs an uncertainty set)."""
+        return _scenario_with_uncertainty(self.scenario)
+
+    def plan(self) -> list[Sample]:
+        """The samples, in id order (see :func:`plan_samples`; a sweep plans its grid)."""
+        return plan_samples(self)
+
 
 @dataclass(frozen=True)
 class Sample:
@@ -524,8 +532,8 @@ def run_campaign(
         raise CampaignError("--address needs --backend ray")
     if workers is not None and workers < 1:
         raise CampaignError(f"need --workers >= 1, got {workers}")
-    scenario = _scenario_with_uncertainty(spec.scenario)
-    plan = plan_samples(spec)
+    scenario = spec.target()
+    plan = spec.plan()
     _validate_inputs(spec)
     out = Path(out_dir)
     done = _open_campaign(spec, out, scenario)

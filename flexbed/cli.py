@@ -11,7 +11,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from . import scenarios
+from . import scenarios, sweep
 from .errors import DivergenceError, FlexbedError, InvalidParameterError, OverrideError
 from .overrides import parse_assignments
 
@@ -118,6 +118,7 @@ def _parser() -> argparse.ArgumentParser:
     camp.add_argument("--duration", type=float, help="simulated time per sample [s]")
     camp.add_argument("--seed", type=int, default=0, help="campaign seed (default 0)")
     camp.add_argument("--out", required=True, help="campaign directory (rerun to resume)")
+    sweep.add_parser(sub)
     return parser
 
 
@@ -316,6 +317,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_bench(args)
         if args.command == "campaign":
             return _cmd_campaign(args)
+        if args.command == "sweep":
+            return sweep.command(args)
         return _cmd_run(args)
     except DivergenceError as exc:
         print(f"flexbed: error: {exc} (trace kept up to t={exc.time:.6g} s)", file=sys.stderr)
