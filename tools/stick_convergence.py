@@ -33,8 +33,8 @@ def main() -> None:
         P = dataclasses.replace(get(name).defaults, duration=DURATION)
         ref = simulate(P, make_controller(P), DURATION)
         print(f"{name}: reference q∞ = {ref.q[-1]:.6f}, peak |x| = {ref.peak_abs_x:.6f}")
-        head = ('k_stick', 'dt', 'q∞', 'err q∞', 'peak|x|', 'err peak')
-        print('{:>8} {:>7}  {:>10} {:>10}  {:>9} {:>10}'.format(*head))
+        head = ("k_stick", "dt", "q∞", "err q∞", "peak|x|", "err peak")
+        print("{:>8} {:>7}  {:>10} {:>10}  {:>9} {:>10}".format(*head))
         for ks in K_STICK:
             for dt in DT:
                 sets = {"k_stick": repr(ks), "dt": repr(dt), "control_every": str(round(T / dt)),
