@@ -7,9 +7,10 @@ Sample ``i`` is grid point ``i // seeds`` (the last key varies fastest) with the
 sample is exactly ``flexbed run SCENARIO --seed S --set ... --set KEY=v ...`` (the rerun
 command in ``summary.json`` says so).
 
-Plots, once the sweep is complete: ``sweep_<key>.png`` for every swept key, one panel per
-chosen metric against that key, one line per combination of the other keys (mean over seeds),
-a band from the minimum to the maximum over the seeds.
+Plots and a table, once the sweep is complete: ``sweep_<key>.png`` for every swept key, one
+panel per chosen metric against that key, one line per combination of the other keys (mean over
+seeds), a band from the minimum to the maximum over the seeds; ``sweep_table.md``, per grid
+point the mean over seeds of each chosen metric with its min–max over seeds.
 """
 
 from __future__ import annotations
@@ -127,7 +128,46 @@ def run_sweep(
     )  # fmt: skip
     if result.complete:
         plot_sweep(spec, result.rows, Path(out_dir), metrics)
+        write_sweep_table(spec, result.rows, Path(out_dir) / "sweep_table.md", metrics)
     return result
+
+
+def _chosen(spec: SweepSpec, rows: list[dict[str, Any]], metrics: Sequence[str]) -> list[str]:
+    ok = [r for r in rows if r["status"] == "ok"]
+    names = list(metrics) or list(dict.fromkeys(m for r in ok for m in r["metrics"]))
+    unknown = [m for m in names if ok and all(m not in r["metrics"] for r in ok)]
+    if unknown:
+        raise CampaignError(f"unknown metric(s) {', '.join(unknown)} for {spec.scenario}")
+    return names
+
+
+def write_sweep_table(
+    spec: SweepSpec, rows: list[dict[str, Any]], path: Path, metrics: Sequence[str] = ()
+) -> Path:
+    """``sweep_table.md``: per grid point, the mean over its ok seeds of each metric (and the
+    min–max over seeds when there are several), plus how many seeds ran ok."""
+    names = _chosen(spec, rows, metrics)
+    keys = [k for k, _ in spec.grid]
+    lines = [
+        "| " + " | ".join([*keys, "ok runs", *names]) + " |",
+        "|" + "---|" * (len(keys) + 1 + len(names)),
+    ]
+    for point in spec.points():
+        mine = [r for r in rows if r["overrides"] == point]
+        ok = [r for r in mine if r["status"] == "ok"]
+        cells = [*point.values(), f"{len(ok)}/{spec.seeds}"]
+        for m in names:
+            ys = [r["metrics"].get(m) for r in ok]
+            ys = [float(y) for y in ys if isinstance(y, (int, float)) and math.isfinite(y)]
+            if not ys:
+                cells.append("–")
+            elif len(ys) == 1:
+                cells.append(f"{ys[0]:.4g}")
+            else:
+                cells.append(f"{sum(ys) / len(ys):.4g} [{min(ys):.3g}, {max(ys):.3g}]")
+        lines.append("| " + " | ".join(cells) + " |")
+    path.write_text("\n".join(lines) + "\n")
+    return path
 
 
 def _numbers(values: Sequence[str]) -> list[float] | None:
@@ -148,10 +188,7 @@ def plot_sweep(
     import numpy as np
 
     ok = [r for r in rows if r["status"] == "ok"]
-    names = list(metrics) or list(dict.fromkeys(m for r in ok for m in r["metrics"]))
-    unknown = [m for m in names if ok and all(m not in r["metrics"] for r in ok)]
-    if unknown:
-        raise CampaignError(f"unknown metric(s) {', '.join(unknown)} for {spec.scenario}")
+    names = _chosen(spec, rows, metrics)
     grid = dict(spec.grid)
     paths = []
     for key, values in spec.grid:
@@ -255,7 +292,7 @@ def command(args: Any) -> int:
         return 130
     s = result.summary
     counts = ", ".join(f"{n} {k}" for k, n in s["status_counts"].items())
-    plots = ", ".join(f"sweep_{k}.png" for k, _ in spec.grid)
+    plots = ", ".join([*(f"sweep_{k}.png" for k, _ in spec.grid), "sweep_table.md"])
     print(f"wrote {result.out_dir} (results.csv, results.jsonl, summary.json, {plots})")
     print(f"  {s['samples_done']} runs ({spec.samples // spec.seeds} points x {spec.seeds} seeds)"
           f": {counts}")  # fmt: skip

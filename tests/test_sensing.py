@@ -240,3 +240,15 @@ def test_pendulum_load_is_g_cos_q_on_the_link(tmp_path):
         mujoco.mj_fullM(m, d, full)
         J, H = params.J, params.H
         np.testing.assert_allclose(full, [[J + H, -H], [-H, H]], rtol=1e-12)  # link inertia H kept
+
+
+def test_pendulum_load_runs_on_both_backends_with_the_same_bits():
+    from flexbed.runner import evaluate
+
+    sets = {"load": "pendulum", "g": "500", "gravity_ff": "false"}
+    python = evaluate("vts.hyst_grav", sets, duration=0.05)
+    compiled = evaluate("vts.hyst_grav", {**sets, "backend": "compiled"}, duration=0.05)
+    assert python.status == compiled.status == "ok"
+    assert python.metrics == compiled.metrics
+    constant = evaluate("vts.hyst_grav", {"g": "500", "gravity_ff": "false"}, duration=0.05)
+    assert constant.metrics["q_final"] != python.metrics["q_final"]  # cos q ≠ 1 on the way

@@ -32,9 +32,13 @@ def test_a_2x2_sweep_equals_four_separate_runs(tmp_path, capsys):
                               duration=0.1)  # fmt: skip
         assert row["metrics"] == single.metrics  # bit for bit: the same run
     with (out / "results.csv").open() as f:
-        table = list(csv.DictReader(f))
-    assert [t["set.L"] for t in table] == ["10", "10", "30", "30"]
+        csv_rows = list(csv.DictReader(f))
+    assert [t["set.L"] for t in csv_rows] == ["10", "10", "30", "30"]
     assert {"sweep_L.png", "sweep_delay.png", "summary.json"} <= {p.name for p in out.iterdir()}
+    table = (out / "sweep_table.md").read_text().splitlines()
+    assert len(table) == 2 + 4 and table[2].startswith("| 10 | 0 | 1/1 |")
+    first = next(r for r in rows if r["overrides"] == {"L": "10", "delay": "0"})
+    assert f"{first['metrics']['q_final']:.4g}" in table[2]
     # resume: the same command runs nothing new and keeps the rows
     before = (out / "results.jsonl").read_text()
     assert main([*args, "--workers", "1", "--out", str(out)]) == 0
