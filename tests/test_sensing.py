@@ -12,7 +12,7 @@ from scipy.optimize import brentq
 
 from controllers.friction import StribeckFriction
 from flexbed.errors import FlexbedError, InvalidParameterError
-from flexbed.replay import replay_controller
+from flexbed.replay import replay_controller, resimulate
 from flexbed.runner import run_scenario
 from flexbed.sensing import NOISE_BLOCK, noise_rows
 from flexbed.trace import read_trace
@@ -157,6 +157,9 @@ def test_replay_check_is_exact_with_noise_on(tmp_path):
     _, rrd = _run(tmp_path, "vts.hyst_grav", {**NOISY, "velocity": "filtered"}, seed=3)
     deviations, _ = replay_controller(rrd)
     assert deviations and all(d.max_abs == 0.0 for d in deviations)
+    deviations, _, _ = resimulate(rrd, out_dir=tmp_path / "resim")  # same seed, same draws
+    assert all(d.max_abs == 0.0 for d in deviations)
+    assert any(d.channel.startswith(MEAS) for d in deviations)
     # the measured stream matters: replaying the true sensors would not be exact
     _, rrd_smc = _run(tmp_path, "smc.fig3", {"counts_motor": 2**12, "noise_motor": 1e-3},
                       seed=3, tag="smc")  # fmt: skip
