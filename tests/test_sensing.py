@@ -255,3 +255,24 @@ def test_pendulum_load_runs_on_both_backends_with_the_same_bits():
     assert python.metrics == compiled.metrics
     constant = evaluate("vts.hyst_grav", {"g": "500", "gravity_ff": "false"}, duration=0.05)
     assert constant.metrics["q_final"] != python.metrics["q_final"]  # cos q ≠ 1 on the way
+
+
+def test_observer_friction_model_is_chosen_separately_from_the_plant(tmp_path):
+    """With motor Coulomb/Stribeck friction, the matched observer (observer_friction=plant)
+    estimates the joint torque; one that ignores the dry part (viscous) is off by about f_c."""
+    sets = {"fc": 50, "fs": 80, "vs": 0.05, "v_eps": 0.01, "L": 1000, "duration": 0.6}
+    errors = {}
+    for kind in ("plant", "viscous"):
+        traj, _ = _run(tmp_path, "vts.nohyst_nograv", {**sets, "observer_friction": kind},
+                       duration=0.6, tag=kind)  # fmt: skip
+        r = traj.channel("controller/internals", "r")
+        tau = traj.channel("plant/joint_torque", "torsion")
+        # the observer is the filter r_n = a r_{n-1} + (1 - a) τ̄_n of the interval-mean torque
+        a = math.exp(-1000 * 1e-4)
+        tau_f = np.zeros_like(tau)
+        for n in range(1, len(tau)):
+            tau_f[n] = a * tau_f[n - 1] + (1 - a) * 0.5 * (tau[n - 1] + tau[n])
+        moving = np.abs(traj.channel(SENS, "motor_velocity")) > 0.5  # dry friction ≈ f_c there
+        errors[kind] = float(np.sqrt(np.mean((r - tau_f)[moving] ** 2)))
+    assert errors["plant"] < 0.5  # measured 0.17 N m (the interval-mean approximation)
+    assert abs(errors["viscous"] - 50) < 5  # measured 49.7: the Coulomb level it ignores
