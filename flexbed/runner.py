@@ -162,7 +162,7 @@ def run_scenario(
     setup = scenario.build(params, seed)
     loop = setup.loop
     plant = setup.plant
-    check_backend(loop, backend)
+    backend = check_backend(loop, backend)
     active = active_loop(loop, backend)  # an unsupported part is bad input: no files yet
     prepare_out_dir(out)
     dt = plant.model.opt.timestep
@@ -260,7 +260,7 @@ def evaluate(
     scenario, params = resolve(name, overrides, duration)
     setup = scenario.build(params, seed)
     loop, plant = setup.loop, setup.plant
-    check_backend(loop, backend)
+    backend = check_backend(loop, backend)
     active = active_loop(loop, backend)  # an unsupported part is bad input, raised
     n_steps = max(1, round(setup.duration / plant.model.opt.timestep))
     recorder = loop.new_recorder()

@@ -305,11 +305,14 @@ class BoundLayer:
         return new[self._ua].copy(), new
 
 
-def check_backend(loop, backend: str) -> None:
-    """``backend=compiled`` models only the ideal layer: refuse a non-ideal one, before the run."""
+def check_backend(loop, backend: str) -> str:
+    """The backend to run ``loop`` on. Only ``python`` models a non-ideal layer: ``compiled``
+    is refused before the run (one line); any other choice (e.g. ``auto``) becomes ``python``."""
     layer = getattr(loop, "sensing", None)
-    if backend != "compiled" or layer is None or not layer.nonideal:
-        return
+    if backend == "python" or layer is None or not layer.nonideal:
+        return backend
+    if backend != "compiled":
+        return "python"
     from .compiled import UnsupportedBackendError
 
     raise UnsupportedBackendError(
