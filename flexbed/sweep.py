@@ -117,14 +117,15 @@ def run_sweep(
     workers: int | None = None,
     backend: Backend = "local",
     address: str | None = None,
+    runtime_env: Mapping[str, Any] | None = None,
     metrics: Sequence[str] = (),
     progress: bool = False,
 ) -> CampaignResult:
     """Run (or resume) the sweep into ``out_dir``; plot ``metrics`` (all when empty)."""
     _validate_points(spec)
     result = run_campaign(
-        spec, out_dir, workers=workers, backend=backend, address=address, progress=progress,
-        plots=False,
+        spec, out_dir, workers=workers, backend=backend, address=address,
+        runtime_env=runtime_env, progress=progress, plots=False,
     )  # fmt: skip
     if result.complete:
         plot_sweep(spec, result.rows, Path(out_dir), metrics)
@@ -264,6 +265,7 @@ def add_parser(sub: Any) -> None:
     sw.add_argument("--workers", type=int, help="parallel workers (default: all CPUs)")
     sw.add_argument("--backend", choices=("local", "ray"), default="local")
     sw.add_argument("--address", help="Ray cluster address (with --backend ray)")
+    sw.add_argument("--runtime-env", help="Ray runtime environment as JSON (as for campaign)")
     sw.add_argument("--out", required=True, help="sweep directory (rerun to resume)")
 
 
@@ -271,6 +273,7 @@ def command(args: Any) -> int:
     """``flexbed sweep``: run, then print where the table, summary and plots are."""
     import sys
 
+    from .campaign import parse_runtime_env
     from .overrides import parse_assignments
 
     spec = SweepSpec.of(
@@ -281,7 +284,7 @@ def command(args: Any) -> int:
     try:
         result = run_sweep(
             spec, args.out, workers=args.workers, backend=args.backend, address=args.address,
-            metrics=metrics, progress=True,
+            runtime_env=parse_runtime_env(args.runtime_env), metrics=metrics, progress=True,
         )  # fmt: skip
     except KeyboardInterrupt:
         print(
