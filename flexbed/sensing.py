@@ -161,6 +161,12 @@ class SensingLayer:
     #: Further non-ideal plant keys (e.g. motor friction) that only backend=python models.
     plant_keys: tuple[str, ...] = ()
 
+    def __post_init__(self) -> None:
+        p = self.params
+        noisy = p.noise_motor or p.noise_link or p.torque_noise
+        if noisy and self.seed < 0:
+            raise InvalidParameterError(f"noise draws need a seed >= 0, got --seed {self.seed}")
+
     @property
     def nonideal(self) -> tuple[str, ...]:
         return nonideal_keys(self.params) + self.plant_keys

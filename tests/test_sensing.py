@@ -276,3 +276,10 @@ def test_observer_friction_model_is_chosen_separately_from_the_plant(tmp_path):
         errors[kind] = float(np.sqrt(np.mean((r - tau_f)[moving] ** 2)))
     assert errors["plant"] < 0.5  # measured 0.17 N m (the interval-mean approximation)
     assert abs(errors["viscous"] - 50) < 5  # measured 49.7: the Coulomb level it ignores
+
+
+def test_noise_with_a_negative_seed_is_refused_before_any_file(tmp_path):
+    with pytest.raises(InvalidParameterError, match="seed >= 0"):
+        run_scenario("vts.hyst_grav", {"torque_noise": "1"}, seed=-1, out_dir=tmp_path / "n",
+                     duration=0.01)  # fmt: skip
+    assert not (tmp_path / "n").exists()
