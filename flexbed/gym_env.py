@@ -50,6 +50,7 @@ from . import scenarios
 from .errors import DivergenceError, InvalidParameterError
 from .overrides import apply_overrides
 from .recording import Recorder
+from .sensing import nonideal_keys
 from .simulation import ClosedLoop, LoopState
 
 __all__ = ["TASKS", "FlexbedEnv", "Task", "register_envs"]
@@ -128,6 +129,11 @@ class FlexbedEnv(gym.Env):
         self.scenario = scenario
         self.params = apply_overrides(scenarios.get(scenario).defaults, dict(overrides or {}))
         setup = scenarios.get(scenario).build(self.params, 0)
+        if setup.loop.sensing is not None and not setup.loop.sensing.ideal:
+            raise InvalidParameterError(
+                "the Gymnasium env observes the true sensors and does not model the sensing/"
+                f"actuation layer ({', '.join(nonideal_keys(self.params))}); unset those keys"
+            )
         self.every = setup.loop.control_every
         self.n_steps = max(1, round(setup.duration / (setup.plant.model.opt.timestep * self.every)))
         self.loop = ClosedLoop(setup.plant, _Held(self.task.actuators))

@@ -377,7 +377,7 @@ def build_with(plugin: Plugin, scenario: Scenario, params: Any, seed: int) -> Se
     info = plant_info(scenario.name, setup.loop)
     ctl = _call_factory(plugin, params, info)
     try:
-        loop = ClosedLoop(setup.plant, ctl, setup.loop.control_every)
+        loop = ClosedLoop(setup.plant, ctl, setup.loop.control_every, setup.loop.sensing)
     except InvalidParameterError as exc:
         raise PluginError(f"controller plug-in {plugin.spec}: {exc}") from None
     _check_first_step(plugin, loop)

@@ -51,6 +51,7 @@ __all__ = [
     "SensorRoles",
     "check_backend",
     "noise_rows",
+    "nonideal_keys",
 ]
 
 VelocityEstimate = Literal["exact", "difference", "filtered"]

@@ -283,3 +283,23 @@ def test_noise_with_a_negative_seed_is_refused_before_any_file(tmp_path):
         run_scenario("vts.hyst_grav", {"torque_noise": "1"}, seed=-1, out_dir=tmp_path / "n",
                      duration=0.01)  # fmt: skip
     assert not (tmp_path / "n").exists()
+
+
+def test_a_plugin_controller_runs_through_the_same_layer(tmp_path):
+    from flexbed.cli import main
+
+    sets = ["--set", "counts_motor=1024", "--set", "delay=1", "--set", "velocity=difference"]
+    for tag, extra in (("plug", ["--controller", "plugin_controllers:pd"]), ("builtin", [])):
+        args = ["run", "joint.pd", "--duration", "0.05", "--out", str(tmp_path / tag)]
+        assert main([*args, *sets, *extra]) == 0
+    plug, builtin = (read_trace(tmp_path / t / "trace.rrd")[1] for t in ("plug", "builtin"))
+    for group in (MEAS, APPLIED, CMD):
+        np.testing.assert_array_equal(plug[group][3], builtin[group][3])
+    assert main(["replay", str(tmp_path / "plug" / "trace.rrd"), "--check"]) == 0
+
+
+def test_gym_env_refuses_a_non_ideal_layer():
+    from flexbed.gym_env import FlexbedEnv
+
+    with pytest.raises(InvalidParameterError, match="counts_motor"):
+        FlexbedEnv("vts.hyst_grav", {"counts_motor": "1024"})

@@ -15,9 +15,8 @@ from dataclasses import dataclass
 from controllers.excitation import ChirpTorque
 from hysteresis import require
 
-from ..simulation import ClosedLoop
 from .base import Scenario, Setup
-from .joint import JOINT_LOOPS, JointPlantParams, joint_metrics, make_plant
+from .joint import JOINT_LOOPS, JointPlantParams, joint_loop, joint_metrics, make_plant
 
 __all__ = ["SCENARIOS", "ExcitationParams"]
 
@@ -51,7 +50,7 @@ def make_controller(params: ExcitationParams) -> ChirpTorque:
 
 def build_excitation(params: ExcitationParams, seed: int) -> Setup:
     plant = make_plant(params)
-    loop = ClosedLoop(plant, make_controller(params))
+    loop = joint_loop(params, plant, make_controller(params), seed)
     return Setup(loop, params.duration, joint_metrics, loops=JOINT_LOOPS)
 
 
