@@ -11,7 +11,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from . import scenarios
+from . import scenarios, sweep
 from .errors import DivergenceError, FlexbedError, InvalidParameterError, OverrideError
 from .overrides import parse_assignments
 
@@ -145,6 +145,7 @@ def _parser() -> argparse.ArgumentParser:
     from .identify.cli import add_parser as add_identify_parser
 
     add_identify_parser(sub)
+    sweep.add_parser(sub)
     return parser
 
 
@@ -403,6 +404,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             from .identify.cli import run as run_identify
 
             return run_identify(args)
+        if args.command == "sweep":
+            return sweep.command(args)
         return _cmd_run(args)
     except DivergenceError as exc:
         print(f"flexbed: error: {exc} (trace kept up to t={exc.time:.6g} s)", file=sys.stderr)

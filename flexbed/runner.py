@@ -34,6 +34,7 @@ from .overrides import apply_overrides
 from .plugins import split_plugin, with_plugin
 from .recording import Trajectory
 from .scenarios import Metrics
+from .sensing import check_backend
 
 __all__ = ["Evaluation", "RunResult", "evaluate", "resolve", "run_scenario", "versions"]
 
@@ -169,6 +170,7 @@ def run_scenario(
     setup = scenario.build(params, seed)
     loop = setup.loop
     plant = setup.plant
+    backend = check_backend(loop, backend)
     active = active_loop(loop, backend)  # an unsupported part is bad input: no files yet
     prepare_out_dir(out)
     dt = plant.model.opt.timestep
@@ -270,6 +272,7 @@ def evaluate(
     scenario, _ = with_plugin(scenario, split_plugin(overrides)[0])
     setup = scenario.build(params, seed)
     loop, plant = setup.loop, setup.plant
+    backend = check_backend(loop, backend)
     active = active_loop(loop, backend)  # an unsupported part is bad input, raised
     n_steps = max(1, round(setup.duration / plant.model.opt.timestep))
     recorder = loop.new_recorder()
