@@ -20,6 +20,7 @@ import shutil
 import subprocess
 import time
 from collections.abc import Callable, Mapping
+from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -34,6 +35,7 @@ from .overrides import apply_overrides
 from .plugins import split_plugin, with_plugin
 from .recording import Trajectory
 from .scenarios import Metrics
+from .sensing import check_backend
 
 __all__ = ["Evaluation", "RunResult", "evaluate", "resolve", "run_scenario", "versions"]
 
@@ -136,8 +138,12 @@ def run_scenario(
     chunk_size: int = 10_000,
     viewer: Any = None,
     spill_bytes: int = 256 * 2**20,
+    live: Any = None,
 ) -> RunResult:
     """Run ``name`` with ``overrides``; write ``out_dir`` (default ``runs/<name>-<time>``).
+
+    ``live`` (a :class:`flexbed.live_viewer.LiveViewer`) shows the run in MuJoCo's viewer,
+    paced to real time, and records the viewer's pushes in the trace.
 
     A run whose record would exceed ``spill_bytes`` keeps it in memory-mapped files under
     ``out_dir/.trajectory`` (removed at the end) instead of in memory.
@@ -159,6 +165,7 @@ def run_scenario(
     setup = scenario.build(params, seed)
     loop = setup.loop
     plant = setup.plant
+    backend = check_backend(loop, backend)
     active, backend = select_loop(loop, backend)  # an unsupported part is bad input: no files
     prepare_out_dir(out)
     dt = plant.model.opt.timestep
@@ -208,10 +215,11 @@ def run_scenario(
         if spill is not None:  # the mapped arrays stay readable until released
             shutil.rmtree(spill, ignore_errors=True)
 
+    session = nullcontext(tick) if live is None else live.session(active, writer, tick, plant)
     try:
-        with active.callback_installed():
+        with active.callback_installed(), session as paced:
             active.start()
-            active.run(n_steps, recorder, tick)
+            active.run(n_steps, recorder, paced)
         traj = recorder.trajectory()
         metrics = {k: _json_number(v) for k, v in setup.metrics(traj).items()}
         figures = setup.figures(traj, out) if setup.figures is not None else []
@@ -259,6 +267,7 @@ def evaluate(
     scenario, _ = with_plugin(scenario, split_plugin(overrides)[0])
     setup = scenario.build(params, seed)
     loop, plant = setup.loop, setup.plant
+    backend = check_backend(loop, backend)
     active, backend = select_loop(loop, backend)  # an unsupported part is bad input, raised
     n_steps = max(1, round(setup.duration / plant.model.opt.timestep))
     recorder = loop.new_recorder()

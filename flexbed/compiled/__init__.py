@@ -23,6 +23,12 @@ def compile_loop(loop) -> CompiledLoop:
     from ..backends import declared_without_kernel
 
     declared_without_kernel(loop, "loop")
+    layer = getattr(loop, "sensing", None)
+    if layer is not None and not layer.ideal:  # the layer is Python code of the loop
+        raise UnsupportedBackendError(
+            "backend=compiled has no kernel for a non-ideal sensing/actuation layer; "
+            "use backend=python"
+        )
     return CompiledLoop(loop)
 
 
