@@ -60,6 +60,11 @@ class JointServo:
             f"unknown torsion feedback {self.source!r}; choose none, vts or encoder",
         )
         require(np.isfinite(self.r0), f"need a finite r0, got {self.r0}")
+        require(
+            type(self.observer) is VTSObserver,
+            f"JointServo: the arm's observer models friction as B θ̇ (VTSObserver); got "
+            f"{type(self.observer).__name__}",
+        )
 
     def initial_inverse_state(self) -> np.ndarray:
         """Inverse memory consistent with ``r0`` on a virgin stop: ``[h₀⁻¹(r0), 0]``."""

@@ -94,9 +94,14 @@ def vts_observe(p, o, r, theta_dot_prev, theta_dot, u_prev):
 
     τ̄ = u_{n−1} − B θ̇_{n−1} − J (θ̇_n − θ̇_{n−1})/T,   r_n = e^{−LT} r_{n−1} + (1 − e^{−LT}) τ̄
     """
-    J, L, T, B = p[o], p[o + 1], p[o + 2], p[o + 3]
+    friction = p[o + 3] * theta_dot_prev
+    return observer_step(p[o], p[o + 1], p[o + 2], r, friction, theta_dot_prev, theta_dot, u_prev)
+
+
+def observer_step(J, L, T, r, friction_prev, theta_dot_prev, theta_dot, u_prev):
+    """The observer step with the friction torque ``f(θ̇_{n−1})`` given."""
     a = math.exp(-L * T)
-    tau_mean = u_prev - B * theta_dot_prev - J * (theta_dot - theta_dot_prev) / T
+    tau_mean = u_prev - friction_prev - J * (theta_dot - theta_dot_prev) / T
     return a * r + (1.0 - a) * tau_mean
 
 
@@ -121,10 +126,15 @@ def torsion_invert(p, o, r, s, a):
 def vts_step(p, y, state, new_state, u, w):
     """VTSController update (eqs. 4, 12): ``y = [θ, θ̇, u⁻ (, q)]``, state
     ``[r, θ̇⁻, started, inverse memory…]``; internals ``r, x̂, e``."""
-    theta, theta_dot, u_prev = y[0], y[1], y[2]
     r = state[0]
     if state[2] != 0.0:
-        r = vts_observe(p, 2, r, state[1], theta_dot, u_prev)
+        r = vts_observe(p, 2, r, state[1], y[1], y[2])
+    vts_law(p, y, r, state, new_state, u, w)
+
+
+def vts_law(p, y, r, state, new_state, u, w):
+    """:func:`vts_step` after the observer: inverse, torsion feedback, PD (eq. 4, 12)."""
+    theta, theta_dot = y[0], y[1]
     for i in range(3, len(state)):
         new_state[i] = state[i]
     x_hat = torsion_invert(p, 6, r, new_state, 3)

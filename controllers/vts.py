@@ -30,7 +30,7 @@ so ``vts`` cannot see it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Literal
 
 import numpy as np
@@ -103,7 +103,15 @@ class VTSObserver:
 
     def update(self, r: float, theta_dot_prev: float, theta_dot: float, u_prev: float) -> float:
         """r_n from r_{n−1}, the motor velocity at both ends and the torque held between."""
-        return K.vts_observe(self.params_vector, 0, r, theta_dot_prev, theta_dot, u_prev)
+        friction = self.friction(theta_dot_prev)
+        return K.observer_step(
+            self.J, self.L, self.T, r, friction, theta_dot_prev, theta_dot, u_prev
+        )
+
+
+def base_observer(observer: VTSObserver) -> VTSObserver:
+    """``observer``'s :class:`VTSObserver` fields as a plain VTSObserver."""
+    return VTSObserver(**{f.name: getattr(observer, f.name) for f in fields(VTSObserver)})
 
 
 @dataclass(frozen=True)
@@ -130,7 +138,11 @@ class VTSController(Controller):
             self.source in ("none", "vts", "encoder"),
             f"unknown torsion feedback {self.source!r}; choose none, vts or encoder",
         )
-        object.__setattr__(self, "params_vector", pack(self))
+        # The kernel's observer is VTSObserver's (friction B θ̇); a subclass with its own
+        # friction model runs its update() in Python, the rest of the law in the kernel.
+        base = base_observer(self.observer)
+        object.__setattr__(self, "kernel_observer", type(self.observer) is VTSObserver)
+        object.__setattr__(self, "params_vector", pack(self, {"observer": base}))
 
     @property
     def sensors(self) -> tuple[str, ...]:  # type: ignore[override]
@@ -143,5 +155,11 @@ class VTSController(Controller):
     def step(self, t: float, y: np.ndarray, state: np.ndarray) -> ControlStep:
         new_state = np.empty(len(state))
         u, w = np.empty(1), np.empty(3)
-        K.vts_step(self.params_vector, y, state, new_state, u, w)
+        if self.kernel_observer:
+            K.vts_step(self.params_vector, y, state, new_state, u, w)
+        else:
+            r = state[0]
+            if state[2] != 0.0:
+                r = self.observer.update(r, state[1], y[1], y[2])
+            K.vts_law(self.params_vector, y, r, state, new_state, u, w)
         return ControlStep(u, new_state, w)

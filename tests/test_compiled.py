@@ -135,3 +135,18 @@ def test_compiled_loop_state_survives_a_failing_sink():
         ends.append((state.step, steps_taken))
     assert ends[1][0] == ends[1][1]  # compiled: the loop index matches the plant
     assert ends[0][0] == ends[0][1]
+
+
+def test_an_observer_with_its_own_friction_model_is_not_compiled():
+    from controllers import VTSController
+    from controllers.friction import FrictionObserver, StribeckFriction
+    from flexbed.backends import select_loop
+    from flexbed.simulation import ClosedLoop
+
+    setup = get("vts.hyst_grav").build(get("vts.hyst_grav").defaults, 0)
+    ctl = setup.loop.controller
+    obs = FrictionObserver(1.0, 100.0, 1e-3, 0.0, StribeckFriction(fc=2.0))
+    loop = ClosedLoop(setup.plant, VTSController(ctl.kp, ctl.kd, obs, ctl.inverse))
+    with pytest.raises(UnsupportedBackendError, match="FrictionObserver"):
+        compile_loop(loop)
+    assert select_loop(loop, "auto")[1] == "hybrid"

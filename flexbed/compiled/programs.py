@@ -215,6 +215,11 @@ def controller_program(ctl) -> ControllerProgram:
     if t is ChirpTorque:
         return ControllerProgram(CK.CHIRP, 0, _vector(ctl), _NO_TABLE, _NO_LINES, _NO_LINES)
     if t is VTSController:
+        if not ctl.kernel_observer:
+            raise UnsupportedBackendError(
+                f"backend=compiled has no kernel for the observer {type(ctl.observer).__name__}"
+                "; use backend=python or hybrid"
+            )
         return ControllerProgram(CK.VTS, 0, _vector(ctl), _NO_TABLE, _NO_LINES, _NO_LINES)
     if t is ArmController:
         for s in ctl.joints:
