@@ -40,7 +40,8 @@ from typing import Any, Literal
 import numpy as np
 
 from . import scenarios
-from .errors import FlexbedError
+from .errors import FlexbedError, one_line
+from .rundir import lock, make_dir, remove_if_empty
 from .scenarios import Metrics, Scenario
 
 __all__ = [
@@ -311,10 +312,16 @@ def _read_log(path: Path) -> dict[int, Row]:
             f.truncate(cut)
         data = data[:cut]
     rows: dict[int, Row] = {}
-    for line in data.splitlines():
+    for number, line in enumerate(data.splitlines(), start=1):
         if line.strip():
-            row = json.loads(line)
-            rows.setdefault(int(row["sample"]), row)
+            try:
+                row = json.loads(line)
+                rows.setdefault(int(row["sample"]), row)
+            except (ValueError, KeyError, TypeError) as exc:
+                raise CampaignError(
+                    f"{path} line {number} is not a result row ({one_line(exc)}); delete that "
+                    "line to rerun its sample, or choose another --out"
+                ) from None
     return rows
 
 
@@ -324,7 +331,13 @@ def _open_campaign(spec: CampaignSpec, out: Path, scenario: Scenario) -> dict[in
 
     meta_path = out / "campaign.json"
     if meta_path.exists():
-        stored = json.loads(meta_path.read_text()).get("spec")
+        try:
+            stored = json.loads(meta_path.read_text()).get("spec")
+        except (ValueError, AttributeError) as exc:
+            raise CampaignError(
+                f"{meta_path} is not a campaign description ({one_line(exc)}); choose another "
+                "--out"
+            ) from None
         if stored != spec.to_json():
             diff = [
                 f"{k}: {stored.get(k)!r} there, {v!r} now"
@@ -499,7 +512,31 @@ def _is_num(v: Any) -> bool:
 
 
 # ----------------------------------------------------------------------------- campaign
-def run_campaign(
+def run_campaign(spec: CampaignSpec, out_dir: str | Path, **kwargs: Any) -> CampaignResult:
+    """Run (or resume) ``spec`` into ``out_dir``, holding an advisory lock on it (a second
+    process on the same directory is refused with :class:`~flexbed.errors.OutputBusyError`);
+    the keyword arguments are those of :func:`_run_campaign`."""
+    out = Path(out_dir)
+    _scenario_with_uncertainty(spec.scenario)  # bad input fails before a directory appears
+    _validate_inputs(spec)
+    created = make_dir(out)
+    try:
+        held = lock(out, "campaign")
+    except BaseException:
+        if created:
+            remove_if_empty(out)
+        raise
+    try:
+        return _run_campaign(spec, out, **kwargs)
+    except BaseException:
+        if created:
+            remove_if_empty(out)
+        raise
+    finally:
+        held.release()
+
+
+def _run_campaign(
     spec: CampaignSpec,
     out_dir: str | Path,
     *,
@@ -589,6 +626,9 @@ def _scored(row: Row, crit: Callable[[Metrics], bool] | None) -> Row:
 def _validate_inputs(spec: CampaignSpec) -> None:
     """Bad ``--set`` keys or values fail here, before any worker starts; a drawn value the
     scenario rejects is recorded as that sample's failure instead."""
-    from .runner import resolve
+    from .limits import check_work
+    from .runner import build, resolve
 
-    resolve(spec.scenario, dict(spec.overrides), spec.duration)
+    scenario, params = resolve(spec.scenario, dict(spec.overrides), spec.duration)
+    setup = build(scenario, params, spec.seed)  # MuJoCo compile errors too
+    check_work(setup.duration, setup.plant.model.opt.timestep)

@@ -1,18 +1,23 @@
 """The ``flexbed`` command line.
 
-Exit status: 0 success; 1 the simulation failed (diverged, or an error inside the loop);
-2 bad input (unknown scenario, malformed override, invalid parameter, unwritable ``--out``);
-130 interrupted. Errors print one line on stderr, without a traceback.
+Exit status: 0 success; 1 the simulation failed (diverged, a MuJoCo warning, an error inside
+the loop); 2 bad input (unknown scenario, malformed override, invalid parameter, unusable
+``--out``); 130/143/129 interrupted by SIGINT/SIGTERM/SIGHUP. Errors print one line on stderr,
+without a traceback; :func:`flexbed.errors.report` is the one place that decides both, so every
+command inherits it (see docs/errors.md).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
+import warnings
 from collections.abc import Sequence
 
-from . import scenarios
-from .errors import DivergenceError, FlexbedError, InvalidParameterError, OverrideError
+from . import scenarios, signals
+from .errors import FlexbedError, OverrideError, report
+from .limits import MAX_STEPS, MAX_TRACE_BYTES
 from .overrides import parse_assignments
 
 __all__ = ["main"]
@@ -20,11 +25,46 @@ __all__ = ["main"]
 DEFAULT_SCENARIO = "vts.hyst_grav"
 
 
+class UsageError(FlexbedError):
+    """A command line argparse rejects (one line instead of its usage block)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # argparse's usage block + message → one line, exit 2
+        raise UsageError(f"{self.prog}: {message} (see {self.prog} --help)")
+
+
+def _number(kind: str, *, low: float | None = None, strict: bool = False, integer: bool = False):
+    """An argparse type: a finite number (an integer if ``integer``) >= ``low`` (> if strict)."""
+
+    def parse(text: str):
+        try:
+            value = int(text) if integer else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {kind}, got {text!r}") from None
+        bad = not math.isfinite(value) or (
+            low is not None and (value <= low if strict else value < low)
+        )
+        if bad:
+            rel = ">" if strict else ">="
+            need = f"{kind} {rel} {low:g}" if low is not None else f"a finite {kind}"
+            raise argparse.ArgumentTypeError(f"need {need}, got {text!r}")
+        return value
+
+    return parse
+
+
+_TOL = _number("number", low=0)
+_DURATION = _number("number", low=0, strict=True)
+_SEED = _number("integer", low=0, integer=True)
+_COUNT = _number("integer", low=1, integer=True)
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="flexbed", description="MuJoCo testbed for flexible robot joints with hysteresis."
     )
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     sub.add_parser("list", help="list the registered scenarios")
     run = sub.add_parser("run", help="run a scenario headless and write its run directory")
     run.add_argument("name", nargs="?", default=DEFAULT_SCENARIO, help="scenario name (see list)")
@@ -36,9 +76,21 @@ def _parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="override a scenario parameter (repeatable); unknown keys are errors",
     )
-    run.add_argument("--duration", type=float, help="simulated time [s]")
-    run.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    run.add_argument("--duration", type=_DURATION, help="simulated time [s]")
+    run.add_argument("--seed", type=_SEED, default=0, help="random seed >= 0 (default 0)")
     run.add_argument("--out", help="run directory (default runs/<name>-<time>)")
+    run.add_argument(
+        "--overwrite", action="store_true", help="replace the run already in --out (its files)"
+    )
+    run.add_argument(
+        "--max-steps", type=_COUNT, default=MAX_STEPS, help=f"refuse longer runs ({MAX_STEPS})"
+    )
+    run.add_argument(
+        "--max-trace-mb",
+        type=_DURATION,
+        default=MAX_TRACE_BYTES / 2**20,
+        help=f"refuse runs whose trace would be larger ({MAX_TRACE_BYTES // 2**20} MiB)",
+    )
     viewer = run.add_argument_group("Rerun (the .rrd file is always written)")
     viewer.add_argument("--spawn", action="store_true", help="also stream to a new local viewer")
     viewer.add_argument("--connect", metavar="URL", help="also stream to a viewer at URL")
@@ -50,8 +102,8 @@ def _parser() -> argparse.ArgumentParser:
     rep.add_argument("trace", help="a trace.rrd written by flexbed run")
     rep.add_argument("--check", action="store_true", help="exit 1 if any channel deviates")
     rep.add_argument("--resimulate", action="store_true", help="re-run the whole closed loop")
-    rep.add_argument("--atol", type=float, default=1e-9, help="absolute tolerance (1e-9)")
-    rep.add_argument("--rtol", type=float, default=1e-9, help="relative tolerance (1e-9)")
+    rep.add_argument("--atol", type=_TOL, default=1e-9, help="absolute tolerance (1e-9)")
+    rep.add_argument("--rtol", type=_TOL, default=1e-9, help="relative tolerance (1e-9)")
     rep.add_argument(
         "--set",
         dest="overrides",
@@ -65,13 +117,13 @@ def _parser() -> argparse.ArgumentParser:
     diff = sub.add_parser("diff", help="per-channel comparison of two traces")
     diff.add_argument("a")
     diff.add_argument("b")
-    diff.add_argument("--atol", type=float, default=1e-9)
-    diff.add_argument("--rtol", type=float, default=1e-9)
+    diff.add_argument("--atol", type=_TOL, default=1e-9)
+    diff.add_argument("--rtol", type=_TOL, default=1e-9)
     diff.add_argument("--check", action="store_true", help="exit 1 if any channel deviates")
 
     bench = sub.add_parser("bench", help="per-step cost of each paper scenario vs bare MuJoCo")
     bench.add_argument("names", nargs="*", help="scenarios (default: every paper scenario)")
-    bench.add_argument("--steps", type=int, default=20_000, help="steps timed per variant")
+    bench.add_argument("--steps", type=_COUNT, default=20_000, help="steps timed per variant")
     bench.add_argument("--out", default="runs/bench", help="output directory (bench.json)")
 
     stab = sub.add_parser("stability", help="VTS stability analysis (eqs. 35-38, Popov plots)")
@@ -97,8 +149,8 @@ def _parser() -> argparse.ArgumentParser:
         "campaign", help="Monte-Carlo campaign over a scenario's uncertainty set (resumable)"
     )
     camp.add_argument("name", help="scenario with an uncertainty set (e.g. vts.hyst_grav)")
-    camp.add_argument("--samples", type=int, required=True, help="number of random draws")
-    camp.add_argument("--workers", type=int, help="parallel workers (default: all CPUs)")
+    camp.add_argument("--samples", type=_COUNT, required=True, help="number of random draws")
+    camp.add_argument("--workers", type=_COUNT, help="parallel workers (default: all CPUs)")
     camp.add_argument("--backend", choices=("local", "ray"), default="local")
     camp.add_argument("--address", help="Ray cluster address (with --backend ray)")
     camp.add_argument(
@@ -115,8 +167,8 @@ def _parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="override a scenario parameter in every sample (repeatable)",
     )
-    camp.add_argument("--duration", type=float, help="simulated time per sample [s]")
-    camp.add_argument("--seed", type=int, default=0, help="campaign seed (default 0)")
+    camp.add_argument("--duration", type=_DURATION, help="simulated time per sample [s]")
+    camp.add_argument("--seed", type=_SEED, default=0, help="campaign seed >= 0 (default 0)")
     camp.add_argument("--out", required=True, help="campaign directory (rerun to resume)")
     return parser
 
@@ -177,6 +229,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
             duration=args.duration,
             progress=progress,
             viewer=Viewer(spawn=args.spawn, connect=args.connect, serve=args.serve),
+            overwrite=args.overwrite,
+            max_steps=args.max_steps,
+            max_trace_bytes=round(args.max_trace_mb * 2**20),
         )
     finally:
         progress.close()
@@ -203,17 +258,19 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
 
 def _cmd_diff(args: argparse.Namespace) -> int:
-    from .replay import compare, format_report
+    from .replay import compare, format_report, require_comparable
     from .trace import read_trace
 
-    _, a = read_trace(args.a)
-    _, b = read_trace(args.b)
+    meta_a, a = read_trace(args.a)
+    meta_b, b = read_trace(args.b)
+    require_comparable(args.a, meta_a, args.b, meta_b)
     deviations, unmatched = compare(a, b, args.atol, args.rtol)
     print(format_report(deviations))
     for item in unmatched:
         print(f"unmatched: {item}")
-    failed = unmatched or not all(d.ok for d in deviations)
-    return 1 if args.check and failed else 0
+    if unmatched:  # not the same channels or time grid: the comparison is incomplete
+        return 1
+    return 1 if args.check and not all(d.ok for d in deviations) else 0
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
@@ -284,13 +341,11 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
             spec, args.out, workers=args.workers, backend=args.backend, address=args.address,
             progress=True,
         )  # fmt: skip
-    except KeyboardInterrupt:
-        print(
-            f"flexbed: interrupted; finished samples are saved in {args.out}; "
-            "rerun the same command to resume",
-            file=sys.stderr,
+    except KeyboardInterrupt as exc:
+        exc.saved = (
+            f"finished samples are saved in {args.out}; rerun the same command to resume"
         )
-        return 130
+        raise
     s = result.summary
     counts = ", ".join(f"{n} {k}" for k, n in s["status_counts"].items())
     print(f"wrote {result.out_dir} (results.csv, results.jsonl, summary.json, histograms.png)")
@@ -300,35 +355,35 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
-    try:
-        if args.command == "list":
-            return _cmd_list()
-        if args.command == "params":
-            return _cmd_params(args.name)
-        if args.command == "replay":
-            return _cmd_replay(args)
-        if args.command == "diff":
-            return _cmd_diff(args)
-        if args.command == "stability":
-            return _cmd_stability(args)
-        if args.command == "bench":
-            return _cmd_bench(args)
-        if args.command == "campaign":
-            return _cmd_campaign(args)
-        return _cmd_run(args)
-    except DivergenceError as exc:
-        print(f"flexbed: error: {exc} (trace kept up to t={exc.time:.6g} s)", file=sys.stderr)
-        return 1
-    except (FlexbedError, InvalidParameterError) as exc:
-        print(f"flexbed: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("flexbed: interrupted; the trace up to this point is saved", file=sys.stderr)
-        return 130
-    except Exception as exc:  # a failure inside the simulation: one line, the trace is kept
-        print(f"flexbed: error: {type(exc).__name__}: {exc}", file=sys.stderr)
-        return 1
+    """Run one command; any exception becomes an exit status and one line (see module doc)."""
+    with signals.handling(), warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a library's warning is never printed (see runner)
+        try:
+            return _dispatch(_parser().parse_args(argv))
+        except SystemExit:
+            raise
+        except BaseException as exc:
+            code, line = report(exc)
+            print(line, file=sys.stderr)
+            return code
+
+
+def _dispatch(args: argparse.Namespace) -> int:
+    if args.command == "list":
+        return _cmd_list()
+    if args.command == "params":
+        return _cmd_params(args.name)
+    if args.command == "replay":
+        return _cmd_replay(args)
+    if args.command == "diff":
+        return _cmd_diff(args)
+    if args.command == "stability":
+        return _cmd_stability(args)
+    if args.command == "bench":
+        return _cmd_bench(args)
+    if args.command == "campaign":
+        return _cmd_campaign(args)
+    return _cmd_run(args)
 
 
 if __name__ == "__main__":

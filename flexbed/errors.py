@@ -1,20 +1,45 @@
-"""Exceptions a user can cause. The CLI prints each as one line and exits with status 2."""
+"""flexbed's exceptions and the one place that turns any exception into an exit status and one
+line (see docs/errors.md for the contract).
+
+* :class:`FlexbedError` — bad input (argument, parameter, path): exit 2.
+* :class:`SimulationError` — the physics or the commands went wrong in a run: exit 1.
+* :class:`Interrupted` — SIGINT/SIGTERM/SIGHUP: exit 128 + signal number (130/143/129).
+* anything else — an unexpected failure: exit 1.
+"""
 
 from __future__ import annotations
 
+import signal
+
 from hysteresis import InvalidParameterError
+
+from .signals import Interrupted
 
 __all__ = [
     "DivergenceError",
     "FlexbedError",
+    "Interrupted",
     "InvalidParameterError",
+    "ModelCompileError",
+    "MuJoCoWarningError",
+    "OutputBusyError",
     "OverrideError",
+    "SimulationError",
     "UnknownScenarioError",
+    "WorkLimitError",
+    "exit_status",
+    "one_line",
+    "report",
 ]
+
+USER_ERROR = 2
+RUN_FAILED = 1
 
 
 class FlexbedError(Exception):
-    """Base of flexbed's user-facing errors."""
+    """Base of flexbed's user-facing errors (exit status :attr:`exit_code`, default 2)."""
+
+    exit_code = USER_ERROR
 
 
 class UnknownScenarioError(FlexbedError, KeyError):
@@ -28,13 +53,37 @@ class OverrideError(FlexbedError, ValueError):
     """A ``--set key=value`` override with an unknown key or a value of the wrong type."""
 
 
-class DivergenceError(FlexbedError, RuntimeError):
-    """The simulation produced NaN/Inf or MuJoCo flagged an unstable state."""
+class ModelCompileError(FlexbedError, ValueError):
+    """MuJoCo refused to compile the model built from the given parameters."""
+
+
+class WorkLimitError(FlexbedError, ValueError):
+    """A run whose step count or trace size would exceed a stated limit (refused up front)."""
+
+
+class OutputBusyError(FlexbedError, OSError):
+    """Another process holds the output directory, or it holds an earlier run's files."""
+
+
+class SimulationError(FlexbedError, RuntimeError):
+    """A run whose physics or commands went wrong at ``time`` / ``step`` (exit 1).
+
+    ``status`` is the word the run directory's ``run.json`` records.
+    """
+
+    exit_code = RUN_FAILED
+    status = "failed"
 
     def __init__(self, message: str, time: float, step: int) -> None:
         super().__init__(message)
         self.time = time
         self.step = step
+
+
+class DivergenceError(SimulationError):
+    """The simulation produced NaN/Inf or MuJoCo flagged an unstable state."""
+
+    status = "diverged"
 
     @classmethod
     def in_step(cls, time: float, step: int, what: str) -> DivergenceError:
@@ -45,3 +94,46 @@ class DivergenceError(FlexbedError, RuntimeError):
             time=time,
             step=step,
         )
+
+
+class MuJoCoWarningError(SimulationError):
+    """MuJoCo raised a warning meaning it did not simulate what it was told (e.g. it zeroed
+    a NaN/huge control, or dropped contacts)."""
+
+
+def one_line(text: object) -> str:
+    """``text`` on one line: line breaks and runs of blanks become single separators."""
+    lines = [" ".join(part.split()) for part in str(text).splitlines()]
+    return "; ".join(line for line in lines if line)
+
+
+def exit_status(exc: BaseException) -> int:
+    """The exit status for ``exc`` (see module doc)."""
+    if isinstance(exc, Interrupted):
+        return 128 + exc.signum
+    if isinstance(exc, KeyboardInterrupt):
+        return 128 + signal.SIGINT
+    if isinstance(exc, FlexbedError):
+        return exc.exit_code
+    if isinstance(exc, InvalidParameterError):
+        return USER_ERROR
+    return RUN_FAILED
+
+
+def report(exc: BaseException) -> tuple[int, str]:
+    """``(exit status, the one line to print)`` for an exception that ended a command."""
+    code = exit_status(exc)
+    if isinstance(exc, KeyboardInterrupt):
+        exc = exc if isinstance(exc, Interrupted) else Interrupted(signal.SIGINT)
+        where = getattr(exc, "saved", None)
+        tail = where if where else "nothing was written yet"
+        return code, f"flexbed: {exc}; {tail}"
+    if isinstance(exc, (FlexbedError, InvalidParameterError)):
+        text = one_line(exc)
+        if isinstance(exc, SimulationError):
+            saved = getattr(exc, "saved", None)
+            text += f" ({saved})" if saved else ""
+        return code, f"flexbed: error: {text}"
+    if isinstance(exc, OSError) and exc.filename is not None:
+        return USER_ERROR, f"flexbed: error: cannot use {exc.filename}: {exc.strerror or exc}"
+    return code, f"flexbed: error: {type(exc).__name__}: {one_line(exc)}"

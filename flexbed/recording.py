@@ -81,6 +81,7 @@ class Recorder:
     _buf: dict[str, np.ndarray] = field(init=False, repr=False)
     _fill: int = field(init=False, default=0)
     _done: list[Chunk] = field(init=False, default_factory=list)
+    _last_step: int | None = field(init=False, default=None)
 
     def __post_init__(self) -> None:
         self.groups = {g: tuple(n) for g, n in self.groups.items()}
@@ -106,6 +107,11 @@ class Recorder:
         return self._buf[group]
 
     def commit_row(self, time: float, step: int) -> None:
+        """Commit the row filled at :meth:`row`. A row of the step committed just before is
+        not recorded again (a run continuing a previous one starts on its last row)."""
+        if step == self._last_step:
+            return
+        self._last_step = step
         i = self._fill
         self._time[i] = time
         self._step[i] = step
@@ -114,8 +120,13 @@ class Recorder:
             self.flush()
 
     def extend(self, time: np.ndarray, step: np.ndarray, values: Mapping[str, np.ndarray]) -> None:
-        """Append a block of rows (``values[g]`` of shape ``(rows, channels)``) at once."""
+        """Append a block of rows (``values[g]`` of shape ``(rows, channels)``) at once; a
+        first row of the step committed just before is dropped, as in :meth:`commit_row`."""
         n, done = len(time), 0
+        if n and self._last_step is not None and int(step[0]) == self._last_step:
+            done = 1
+        if n:
+            self._last_step = int(step[-1])
         while done < n:
             i = self._fill
             take = min(n - done, self.chunk_size - i)

@@ -66,6 +66,18 @@ def _deviation(channel: str, a: np.ndarray, b: np.ndarray, atol: float, rtol: fl
     return Deviation(channel, max_abs, rms, atol + rtol * scale, len(diff))
 
 
+def require_comparable(path_a: str, meta_a: Mapping[str, Any], path_b: str,
+                       meta_b: Mapping[str, Any]) -> None:  # fmt: skip
+    """Refuse (:class:`ReplayError`) two recordings of different scenarios or time grids."""
+    for key, what in (("scenario", "scenarios"), ("dt", "time steps")):
+        va, vb = meta_a.get(key), meta_b.get(key)
+        if va != vb:
+            raise ReplayError(
+                f"{path_a} and {path_b} are recordings of different {what} ({key}={va!r} and "
+                f"{vb!r}); diff compares two runs of one scenario on one time grid"
+            )
+
+
 def compare(
     a: Groups, b: Groups, atol: float = 1e-9, rtol: float = 1e-9, groups: list[str] | None = None
 ) -> tuple[list[Deviation], list[str]]:

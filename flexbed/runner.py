@@ -8,6 +8,12 @@ A run directory holds:
   written for a completed run;
 * ``trace.rrd`` – every recorded signal (see :mod:`flexbed.trace`); always a valid, closed
   recording, also when the run stops part-way.
+
+Failure paths (see docs/errors.md): the work is bounded before anything runs
+(:mod:`flexbed.limits`), the directory is locked and never reused silently
+(:mod:`flexbed.rundir`), MuJoCo warnings fail the run (:mod:`flexbed.mjwarnings`), numpy
+``RuntimeWarning`` inside the loop or the metrics is an error, and a signal is turned into
+``status: interrupted`` with the real step count.
 """
 
 from __future__ import annotations
@@ -19,6 +25,7 @@ import platform
 import shutil
 import subprocess
 import time
+import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,7 +35,15 @@ import mujoco
 import numpy as np
 
 from . import __version__, scenarios
-from .errors import DivergenceError, FlexbedError, OverrideError
+from . import signals
+from .errors import (
+    Interrupted,
+    ModelCompileError,
+    OverrideError,
+    SimulationError,
+)
+from .limits import MAX_STEPS, MAX_TRACE_BYTES, check_work
+from .mjwarnings import raise_on_warnings
 from .overrides import apply_overrides
 from .recording import Trajectory
 from .scenarios import Metrics
@@ -36,8 +51,7 @@ from .scenarios import Metrics
 __all__ = ["Evaluation", "RunResult", "evaluate", "resolve", "run_scenario", "versions"]
 
 
-class OutputDirError(FlexbedError, OSError):
-    """The output directory cannot be created or written."""
+from .rundir import OutputDirError, claim_run_dir, make_dir, remove_if_empty  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -109,16 +123,46 @@ def resolve(name: str, overrides: Mapping[str, str] | None = None, duration: flo
 
 def prepare_out_dir(out_dir: Path) -> None:
     """Create ``out_dir`` and check it is writable (:class:`OutputDirError` otherwise)."""
+    make_dir(out_dir)
+
+
+def build(scenario, params, seed: int):
+    """``scenario.build(params, seed)``, MuJoCo's compile errors as one-line bad input."""
+    if seed < 0:
+        raise OverrideError(f"need --seed >= 0 (a numpy seed), got {seed}")
     try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        probe = out_dir / ".write-test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        raise OutputDirError(
-            f"cannot write to output directory {out_dir}: {exc.strerror or exc}; "
-            "choose another --out"
+        return scenario.build(params, seed)
+    except ValueError as exc:
+        text = str(exc)
+        if not text.startswith("Error"):
+            raise
+        reason = "; ".join(line.strip() for line in text.splitlines() if line.strip())
+        raise ModelCompileError(
+            f"MuJoCo cannot compile {scenario.name} with these parameters ({reason.removeprefix('Error: ')}); "
+            "check the --set values (see flexbed params)"
         ) from None
+
+
+def _checked_tick(plant, progress, n_steps: int):
+    """The loops' progress hook: check MuJoCo's warning counters, then report progress."""
+    dt = plant.model.opt.timestep
+
+    def tick(k: int) -> None:
+        raise_on_warnings(plant.model, plant.data, plant.warnings)
+        if progress is not None:
+            progress(k * dt, n_steps * dt)
+
+    return tick
+
+
+def _stopped(exc: BaseException) -> tuple[str, str]:
+    """``(status, error)`` for an exception that ended a run."""
+    if isinstance(exc, SimulationError):
+        return exc.status, str(exc)
+    if isinstance(exc, KeyboardInterrupt):
+        name = exc.signame if isinstance(exc, Interrupted) else "SIGINT"
+        return "interrupted", f"interrupted by {name}"
+    return "failed", f"{type(exc).__name__}: {exc}"
 
 
 def _json_number(v: Any) -> Any:
@@ -139,15 +183,22 @@ def run_scenario(
     chunk_size: int = 10_000,
     viewer: Any = None,
     spill_bytes: int = 256 * 2**20,
+    overwrite: bool = False,
+    max_steps: int | None = MAX_STEPS,
+    max_trace_bytes: int | None = MAX_TRACE_BYTES,
 ) -> RunResult:
     """Run ``name`` with ``overrides``; write ``out_dir`` (default ``runs/<name>-<time>``).
 
     A run whose record would exceed ``spill_bytes`` keeps it in memory-mapped files under
     ``out_dir/.trajectory`` (removed at the end) instead of in memory.
 
-    Raises :class:`FlexbedError` subclasses for bad input before anything runs. A run that
-    fails part-way (divergence, Ctrl-C, an exception from a callback) still closes a valid
-    trace, records its status in ``run.json``, and re-raises.
+    Raises :class:`FlexbedError` subclasses for bad input before anything runs: also a run
+    over ``max_steps`` steps or ``max_trace_bytes`` of trace (None: no limit), and an
+    ``out_dir`` that another process holds or that already holds files (unless
+    ``overwrite``: then the earlier run's files are removed first). A run that fails
+    part-way (divergence, a MuJoCo warning, a signal, an exception from a callback) still
+    closes a valid trace, records its status and step in ``run.json``, and re-raises; the
+    exception's ``saved`` attribute says what was kept.
     """
     from .trace import TraceWriter
 
@@ -158,13 +209,42 @@ def run_scenario(
         if out_dir is not None
         else Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
     )
-    setup = scenario.build(params, seed)
+    setup = build(scenario, params, seed)
     loop = setup.loop
     plant = setup.plant
-    active = active_loop(loop, backend)  # an unsupported part is bad input: no files yet
-    prepare_out_dir(out)
     dt = plant.model.opt.timestep
-    n_steps = max(1, round(setup.duration / dt))
+    width = sum(len(v) for v in loop.channel_groups().values()) + 2
+    n_steps = check_work(
+        setup.duration, dt, width, max_steps=max_steps, max_trace_bytes=max_trace_bytes
+    )
+    active = active_loop(loop, backend)  # an unsupported part is bad input: no files yet
+    release = signals.hold()  # a signal from here on is raised once the trace can be closed
+    try:
+        held, created = claim_run_dir(out, overwrite)
+    except BaseException:
+        release()
+        raise
+    try:
+        return _run_in(release, out, name, scenario, params, seed, setup, active, backend, n_steps,
+                       width, progress, recording, chunk_size, viewer, spill_bytes)  # fmt: skip
+    except BaseException as exc:
+        if not (out / "run.json").exists():
+            if created:
+                remove_if_empty(out)
+            exc.saved = "nothing was written yet"
+        raise
+    finally:
+        held.release()
+        release()
+
+
+def _run_in(release, out, name, scenario, params, seed, setup, active, backend, n_steps, width,
+            progress, recording, chunk_size, viewer, spill_bytes) -> RunResult:  # fmt: skip
+    """The body of :func:`run_scenario` once ``out`` is locked and empty."""
+    from .trace import TraceWriter
+
+    loop, plant = setup.loop, setup.plant
+    dt = plant.model.opt.timestep
     info: dict[str, Any] = {
         "scenario": name,
         "description": scenario.description,
@@ -178,7 +258,6 @@ def run_scenario(
         "simulated_duration": n_steps * dt,  # the duration rounded to whole steps
         "versions": versions(),
     }
-    width = sum(len(v) for v in loop.channel_groups().values()) + 2
     spill = out / ".trajectory" if (n_steps + 1) * width * 8 > spill_bytes else None
     recorder = loop.new_recorder(chunk_size=chunk_size, spill_dir=spill)
     writer = TraceWriter(
@@ -192,15 +271,18 @@ def run_scenario(
     )
     recorder.sink = writer.send
     status, error = "ok", None
-    tick = None if progress is None else (lambda k: progress(k * dt, n_steps * dt))
+    tick = _checked_tick(plant, progress, n_steps)
+    files: list[str] = ["trace.rrd", "run.json"]
 
     def finish(traj: Trajectory) -> None:
         writer.log_loops(traj)
         info["status"] = status
+        info["steps_done"] = int(traj.step[-1] - traj.step[0]) if len(traj) else 0
         if error is not None:
             info["error"] = error
             info["stopped_at_time"] = float(traj.time[-1]) if len(traj) else 0.0
             info["stopped_at_step"] = int(traj.step[-1]) if len(traj) else 0
+        info["files"] = files
         writer.log_static("run/status", json.dumps({"status": status, "error": error}))
         writer.close()
         if writer.live_errors:
@@ -210,25 +292,35 @@ def run_scenario(
             shutil.rmtree(spill, ignore_errors=True)
 
     try:
-        with active.callback_installed():
-            active.start()
-            active.run(n_steps, recorder, tick)
-        traj = recorder.trajectory()
-        metrics = {k: _json_number(v) for k, v in setup.metrics(traj).items()}
+        release()  # signals were held since the directory was claimed: one raises here
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)  # numpy overflow/invalid: a failure
+            with active.callback_installed():
+                active.start()
+                active.run(n_steps, recorder, tick)
+                raise_on_warnings(plant.model, plant.data, plant.warnings)
+            traj = recorder.trajectory()
+            metrics = {k: _json_number(v) for k, v in setup.metrics(traj).items()}
         figures = setup.figures(traj, out) if setup.figures is not None else []
         for path in figures:
+            files.append(Path(path).name)
             writer.log_image(f"figures/{Path(path).stem}", Path(path))
+        files.append("metrics.json")
         (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     except BaseException as exc:
-        if isinstance(exc, DivergenceError):
-            status, error = "diverged", str(exc)
-        elif isinstance(exc, KeyboardInterrupt):
-            status, error = "interrupted", "interrupted by the user (Ctrl-C)"
-        else:
-            status, error = "failed", f"{type(exc).__name__}: {exc}"
-        finish(recorder.trajectory())
+        status, error = _stopped(exc)
+        (out / "metrics.json").unlink(missing_ok=True)  # a failed run has no metrics
+        files[:] = [f for f in files if f != "metrics.json"]
+        with signals.deferred():
+            traj = recorder.trajectory()
+            finish(traj)
+        exc.saved = (
+            f"stopped at step {info['stopped_at_step']}, t={info['stopped_at_time']:.6g} s; "
+            f"trace.rrd and run.json ({status}) saved in {out}"
+        )
         raise
-    finish(traj)
+    with signals.deferred():
+        finish(traj)
     return RunResult(out, status, metrics, traj, error, info.get("viewer_error"))
 
 
@@ -248,6 +340,7 @@ def evaluate(
     *,
     seed: int = 0,
     duration: float | None = None,
+    max_steps: int | None = MAX_STEPS,
 ) -> Evaluation:
     """Run ``name`` in memory (no trace, no files) and score it; for campaigns.
 
@@ -256,24 +349,29 @@ def evaluate(
     """
     backend, _ = split_backend(overrides)
     scenario, params = resolve(name, overrides, duration)
-    setup = scenario.build(params, seed)
+    setup = build(scenario, params, seed)
     loop, plant = setup.loop, setup.plant
+    n_steps = check_work(setup.duration, plant.model.opt.timestep, max_steps=max_steps)
     active = active_loop(loop, backend)  # an unsupported part is bad input, raised
-    n_steps = max(1, round(setup.duration / plant.model.opt.timestep))
     recorder = loop.new_recorder()
     status, error = "ok", None
-    try:
-        with active.callback_installed():
-            active.start()
-            active.run(n_steps, recorder)
-    except DivergenceError as exc:
-        status, error = "diverged", str(exc)
-    except Exception as exc:
-        status, error = "failed", f"{type(exc).__name__}: {exc}"
-    traj = recorder.trajectory()
-    try:
-        metrics = {k: _json_number(v) for k, v in setup.metrics(traj).items()} if len(traj) else {}
-    except Exception as exc:  # metrics of a partial run may be undefined
-        metrics = {}
-        error = error or f"metrics failed: {type(exc).__name__}: {exc}"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # numpy overflow/invalid: a failure
+        try:
+            with active.callback_installed():
+                active.start()
+                active.run(n_steps, recorder, _checked_tick(plant, None, n_steps))
+                raise_on_warnings(plant.model, plant.data, plant.warnings)
+        except Exception as exc:
+            status, error = _stopped(exc)
+        traj = recorder.trajectory()
+        try:
+            metrics = (
+                {k: _json_number(v) for k, v in setup.metrics(traj).items()} if len(traj) else {}
+            )
+        except Exception as exc:  # metrics of a partial run may be undefined
+            metrics = {}
+            if status == "ok":
+                status = "failed"
+            error = error or f"metrics failed: {type(exc).__name__}: {exc}"
     return Evaluation(status, metrics, error, dataclasses.asdict(params))

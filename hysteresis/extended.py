@@ -208,6 +208,13 @@ class ExtendedHysteresis(HysteresisOperator):
         }
         scale = max(1.0, abs(c_t), abs(c_b), abs(u1), abs(u2), abs(u3), abs(u4))
         derived["tol"] = 1e-9 * scale
+        bad = {k: v for k, v in derived.items() if not math.isfinite(v)}
+        require(
+            not bad,
+            f"{name}: derived corners/intercepts overflow float64 "
+            f"({', '.join(f'{k}={v}' for k, v in bad.items())}); scale the slopes and "
+            "intercepts down",
+        )
         for key, value in derived.items():
             object.__setattr__(self, "_" + key, value)
 
