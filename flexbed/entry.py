@@ -6,15 +6,16 @@ first moments of start-up end the process the same way as later (see docs/errors
 
 from __future__ import annotations
 
-import sys
-
 from . import signals
+
+signals.install()  # this module is only the console script's: handlers before anything else
+
+import sys  # noqa: E402
 
 __all__ = ["main"]
 
 
 def main() -> int:
-    signals.install()
     try:
         from .cli import main as cli_main
 

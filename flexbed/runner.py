@@ -34,13 +34,13 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from . import __version__, scenarios
-from . import signals
+from . import __version__, scenarios, signals
 from .errors import (
     Interrupted,
     ModelCompileError,
     OverrideError,
     SimulationError,
+    one_line,
 )
 from .limits import MAX_STEPS, MAX_TRACE_BYTES, check_work
 from .mjwarnings import raise_on_warnings
@@ -51,7 +51,7 @@ from .scenarios import Metrics
 __all__ = ["Evaluation", "RunResult", "evaluate", "resolve", "run_scenario", "versions"]
 
 
-from .rundir import OutputDirError, claim_run_dir, make_dir, remove_if_empty  # noqa: E402
+from .rundir import claim_run_dir, make_dir, remove_if_empty
 
 
 @dataclass(frozen=True)
@@ -136,9 +136,9 @@ def build(scenario, params, seed: int):
         text = str(exc)
         if not text.startswith("Error"):
             raise
-        reason = "; ".join(line.strip() for line in text.splitlines() if line.strip())
+        reason = one_line(text).removeprefix("Error: ")
         raise ModelCompileError(
-            f"MuJoCo cannot compile {scenario.name} with these parameters ({reason.removeprefix('Error: ')}); "
+            f"MuJoCo cannot compile {scenario.name} with these parameters ({reason}); "
             "check the --set values (see flexbed params)"
         ) from None
 
@@ -200,7 +200,6 @@ def run_scenario(
     closes a valid trace, records its status and step in ``run.json``, and re-raises; the
     exception's ``saved`` attribute says what was kept.
     """
-    from .trace import TraceWriter
 
     backend, _ = split_backend(overrides)
     scenario, params = resolve(name, overrides, duration)

@@ -10,9 +10,11 @@ these handlers before anything heavy is imported.
 from __future__ import annotations
 
 import signal
-import threading
-from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Iterator
 
 __all__ = ["SIGNALS", "Interrupted", "deferred", "handling", "hold", "install", "restore"]
 
@@ -59,10 +61,15 @@ def _handler(signum: int, frame) -> None:
 
 def install() -> dict[int, object]:
     """Install the handlers (main thread only); returns the previous ones for :func:`restore`."""
-    if threading.current_thread() is not threading.main_thread():
-        return {}
     _State.raised, _State.depth, _State.pending = False, 0, None
-    return {s: signal.signal(s, _handler) for s in SIGNALS}
+    previous = {}
+    try:
+        for s in SIGNALS:
+            previous[s] = signal.signal(s, _handler)
+    except ValueError:  # not the main thread: signals stay with whoever handles them there
+        restore(previous)
+        return {}
+    return previous
 
 
 def restore(previous: dict[int, object]) -> None:
