@@ -31,6 +31,9 @@ class UsageError(FlexbedError):
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # argparse's usage block + message → one line, exit 2
+        arg, sep, rest = message.partition(": need ")
+        if sep and arg.startswith("argument "):  # from _number: "need --steps >= 1, got '0'"
+            message = f"need {arg.removeprefix('argument ').split('/')[-1]} {rest}"
         raise UsageError(f"{self.prog}: {message} (see {self.prog} --help)")
 
 
@@ -47,8 +50,8 @@ def _number(kind: str, *, low: float | None = None, strict: bool = False, intege
         )
         if bad:
             rel = ">" if strict else ">="
-            need = f"{kind} {rel} {low:g}" if low is not None else f"a finite {kind}"
-            raise argparse.ArgumentTypeError(f"need {need}, got {text!r}")
+            need = f"{rel} {low:g}" if low is not None else "a finite value"
+            raise argparse.ArgumentTypeError(f"need {need}, got {text}")
         return value
 
     return parse
