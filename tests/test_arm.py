@@ -63,6 +63,25 @@ def test_blend_is_c4_and_tables_follow_the_reference():
     np.testing.assert_allclose(s, [0, 1])
     np.testing.assert_allclose(ds, 0, atol=0)
     np.testing.assert_allclose(dds, 0, atol=0)
+    # Inside: ṡ and s̈ are the derivatives of s (central differences, error O(h²) ≈ 1e-6 of
+    # their scale), s rises monotonically, and s − τ⁵·126 vanishes like τ⁶ at 0 (so the 1st to
+    # 4th derivatives are 0 there: C⁴), and symmetrically s(1 − τ) = 1 − s(τ).
+    h = 1e-4
+    grid = np.linspace(0.01, 0.99, 99)
+    s_m, ds_m, _ = blend9(grid - h)
+    s_p, ds_p, _ = blend9(grid + h)
+    s_0, ds_0, dds_0 = blend9(grid)
+    np.testing.assert_allclose((s_p - s_m) / (2 * h), ds_0, rtol=0, atol=1e-5)
+    np.testing.assert_allclose((ds_p - ds_m) / (2 * h), dds_0, rtol=0, atol=1e-4)
+    assert np.all(np.diff(s_0) > 0) and np.all(ds_0 > 0)
+    np.testing.assert_allclose(blend9(1.0 - grid)[0], 1.0 - s_0, rtol=0, atol=1e-12)
+    small = np.array([1e-3, 2e-3])
+    lead = blend9(small)[0] / small**5
+    assert abs(lead[0] - 126) < 1.0 and abs(lead[1] - 126) < 2.0  # s ≈ 126 τ⁵ near 0
+    s_c, ds_c, dds_c = blend9(np.array([-0.5, 1.5]))  # clamped outside [0, 1]
+    np.testing.assert_array_equal(s_c, [0.0, 1.0])
+    np.testing.assert_array_equal(ds_c, [0.0, 0.0])
+    np.testing.assert_array_equal(dds_c, [0.0, 0.0])
     # regulation: one row, u_ff = g(q_target) for the model payload, θ_r = q_target
     P = ArmParams(payload_model=0.5)
     tab = make_table(P, "regulate")

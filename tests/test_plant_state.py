@@ -113,8 +113,26 @@ def test_nested_models_dispatch_to_their_own_callback():
 
 
 def test_same_seed_same_trajectory():
-    runs = [run_open_loop(make_plant(JointPlantParams()), TORQUE, 0.3) for _ in range(2)]
-    np.testing.assert_array_equal(runs[0].values["plant/qpos"], runs[1].values["plant/qpos"])
+    """A seeded scenario (the SMC plant drawn at random within its uncertainty set): the same
+    seed gives bit-identical trajectories, another seed a different one (the seed is used)."""
+    from dataclasses import replace
+
+    from flexbed import scenarios
+
+    scenario = scenarios.get("smc.fig3")
+    params = replace(scenario.defaults, perturbation="random", duration=0.2)
+
+    def trajectory(seed: int) -> np.ndarray:
+        setup = scenario.build(params, seed)
+        rec = setup.loop.new_recorder()
+        with setup.loop.callback_installed():
+            setup.loop.start()
+            setup.loop.run(round(params.duration / params.dt), rec)
+        return rec.trajectory().values["plant/qpos"]
+
+    first, again, other = trajectory(7), trajectory(7), trajectory(8)
+    np.testing.assert_array_equal(first, again)
+    assert np.max(np.abs(first - other)) > 1e-6
 
 
 @pytest.mark.parametrize(
