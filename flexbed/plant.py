@@ -88,6 +88,9 @@ class Plant:
     The plant does not install its callback by itself: use :meth:`callback_installed` (a
     context manager) around any stepping, so that the process-global ``mjcb_passive`` never
     leaks to another model or run.
+
+    The plant owns the model it is given: it sets ``mjDSBL_AUTORESET`` in ``model.opt``
+    (NaN must reach the divergence check); pass ``copy.copy(model)`` to keep the caller's.
     """
 
     def __init__(
