@@ -16,7 +16,7 @@ import warnings
 from collections.abc import Sequence
 
 from . import scenarios, signals
-from .errors import FlexbedError, OverrideError, report
+from .errors import CheckFailed, FlexbedError, OverrideError, report
 from .limits import MAX_STEPS, MAX_TRACE_BYTES
 from .overrides import parse_assignments
 
@@ -257,7 +257,24 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         deviations, meta = replay_controller(args.trace, overrides, args.atol, args.rtol)
         print(f"replayed {meta['scenario']} through the current controller")
     print(format_report(deviations))
-    return 1 if args.check and not all(d.ok for d in deviations) else 0
+    if args.check:
+        _check(deviations, [])
+    return 0
+
+
+def _check(deviations, unmatched) -> None:
+    """Raise :class:`CheckFailed` if any channel deviates or anything is unmatched."""
+    bad = [d for d in deviations if not d.ok]
+    if unmatched:
+        raise CheckFailed(
+            f"the recordings do not hold the same steps and channels ({len(unmatched)} "
+            "unmatched, listed above)"
+        )
+    if bad:
+        raise CheckFailed(
+            f"{len(bad)} of {len(deviations)} channels deviate beyond atol + rtol·max|b| "
+            f"(first: {bad[0].channel}, max |a − b| = {bad[0].max_abs:.3g})"
+        )
 
 
 def _cmd_diff(args: argparse.Namespace) -> int:
@@ -271,9 +288,9 @@ def _cmd_diff(args: argparse.Namespace) -> int:
     print(format_report(deviations))
     for item in unmatched:
         print(f"unmatched: {item}")
-    if unmatched:  # not the same channels or time grid: the comparison is incomplete
-        return 1
-    return 1 if args.check and not all(d.ok for d in deviations) else 0
+    # Not the same channels or steps: the comparison is incomplete, with or without --check.
+    _check(deviations if args.check else [], unmatched)
+    return 0
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:

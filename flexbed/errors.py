@@ -16,6 +16,7 @@ from hysteresis import InvalidParameterError
 from .signals import Interrupted
 
 __all__ = [
+    "CheckFailed",
     "DivergenceError",
     "FlexbedError",
     "Interrupted",
@@ -63,6 +64,12 @@ class WorkLimitError(FlexbedError, ValueError):
 
 class OutputBusyError(FlexbedError, OSError):
     """Another process holds the output directory, or it holds an earlier run's files."""
+
+
+class CheckFailed(FlexbedError):
+    """A ``--check`` comparison that found deviations or data it could not match (exit 1)."""
+
+    exit_code = RUN_FAILED
 
 
 class SimulationError(FlexbedError, RuntimeError):
