@@ -5,7 +5,6 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-from helpers import run_open_loop
 
 from controllers import SineTorque
 from flexbed.plant import CompliantJoint, Plant
