@@ -131,16 +131,14 @@ def report(exc: BaseException) -> tuple[int, str]:
     """``(exit status, the one line to print)`` for an exception that ended a command."""
     code = exit_status(exc)
     if isinstance(exc, KeyboardInterrupt):
-        exc = exc if isinstance(exc, Interrupted) else Interrupted(signal.SIGINT)
-        where = getattr(exc, "saved", None)
-        tail = where if where else "nothing was written yet"
-        return code, f"flexbed: {exc}; {tail}"
-    if isinstance(exc, (FlexbedError, InvalidParameterError)):
-        text = one_line(exc)
-        if isinstance(exc, SimulationError):
-            saved = getattr(exc, "saved", None)
-            text += f" ({saved})" if saved else ""
-        return code, f"flexbed: error: {text}"
-    if isinstance(exc, OSError) and exc.filename is not None:
+        where = getattr(exc, "saved", None) or "nothing was written yet"
+        what = exc if isinstance(exc, Interrupted) else Interrupted(signal.SIGINT)
+        return code, f"flexbed: {what}; {where}"
+    if isinstance(exc, OSError) and not isinstance(exc, FlexbedError) and exc.filename:
         return USER_ERROR, f"flexbed: error: cannot use {exc.filename}: {exc.strerror or exc}"
-    return code, f"flexbed: error: {type(exc).__name__}: {one_line(exc)}"
+    text = getattr(exc, "summary", None)  # a run's own account of why it stopped
+    if text is None:
+        known = isinstance(exc, (FlexbedError, InvalidParameterError))
+        text = one_line(exc) if known else f"{type(exc).__name__}: {one_line(exc)}"
+    saved = getattr(exc, "saved", None)
+    return code, f"flexbed: error: {text}" + (f" ({saved})" if saved else "")

@@ -126,20 +126,31 @@ def prepare_out_dir(out_dir: Path) -> None:
     make_dir(out_dir)
 
 
-def build(scenario, params, seed: int):
-    """``scenario.build(params, seed)``, MuJoCo's compile errors as one-line bad input."""
+def build(scenario, params, seed: int, overrides: Mapping[str, str] | None = None):
+    """``scenario.build(params, seed)``, with its failures as one-line bad input
+    (:class:`ModelCompileError`): MuJoCo's compile errors and warnings, and arithmetic errors
+    or numpy warnings while deriving the model and controller from the parameters."""
     if seed < 0:
         raise OverrideError(f"need --seed >= 0 (a numpy seed), got {seed}")
+    given = ", ".join(f"{k}={v}" for k, v in (overrides or {}).items()) or "the defaults"
     try:
-        return scenario.build(params, seed)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)  # numpy overflow while deriving
+            warnings.simplefilter("error", UserWarning)  # MuJoCo's compile-time warnings
+            return scenario.build(params, seed)
     except ValueError as exc:
         text = str(exc)
         if not text.startswith("Error"):
             raise
         reason = one_line(text).removeprefix("Error: ")
         raise ModelCompileError(
-            f"MuJoCo cannot compile {scenario.name} with these parameters ({reason}); "
+            f"MuJoCo cannot compile {scenario.name} with {given} ({reason}); "
             "check the --set values (see flexbed params)"
+        ) from None
+    except (ArithmeticError, RuntimeWarning, UserWarning) as exc:
+        raise ModelCompileError(
+            f"{scenario.name} cannot be built with {given} ({type(exc).__name__}: "
+            f"{one_line(exc)}); choose values of a physical magnitude (see flexbed params)"
         ) from None
 
 
@@ -162,7 +173,12 @@ def _stopped(exc: BaseException) -> tuple[str, str]:
     if isinstance(exc, KeyboardInterrupt):
         name = exc.signame if isinstance(exc, Interrupted) else "SIGINT"
         return "interrupted", f"interrupted by {name}"
-    return "failed", f"{type(exc).__name__}: {exc}"
+    if isinstance(exc, (RuntimeWarning, ArithmeticError)):
+        return "failed", (
+            f"numerical error in the simulation ({type(exc).__name__}: {one_line(exc)}): "
+            "reduce the gains or parameters, or dt"
+        )
+    return "failed", f"{type(exc).__name__}: {one_line(exc)}"
 
 
 def _json_number(v: Any) -> Any:
@@ -208,7 +224,7 @@ def run_scenario(
         if out_dir is not None
         else Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
     )
-    setup = build(scenario, params, seed)
+    setup = build(scenario, params, seed, split_backend(overrides)[1])
     loop = setup.loop
     plant = setup.plant
     dt = plant.model.opt.timestep
@@ -313,6 +329,7 @@ def _run_in(release, out, name, scenario, params, seed, setup, active, backend, 
         with signals.deferred():
             traj = recorder.trajectory()
             finish(traj)
+        exc.summary = error
         exc.saved = (
             f"stopped at step {info['stopped_at_step']}, t={info['stopped_at_time']:.6g} s; "
             f"trace.rrd and run.json ({status}) saved in {out}"
@@ -348,7 +365,7 @@ def evaluate(
     """
     backend, _ = split_backend(overrides)
     scenario, params = resolve(name, overrides, duration)
-    setup = build(scenario, params, seed)
+    setup = build(scenario, params, seed, split_backend(overrides)[1])
     loop, plant = setup.loop, setup.plant
     n_steps = check_work(setup.duration, plant.model.opt.timestep, max_steps=max_steps)
     active = active_loop(loop, backend)  # an unsupported part is bad input, raised
