@@ -382,6 +382,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _dispatch(_parser().parse_args(argv))
         except SystemExit:
             raise
+        except BrokenPipeError:  # the reader of stdout went away (e.g. `| head`): say nothing
+            import os
+
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 128 + 13  # as a shell reports a process ended by SIGPIPE
         except BaseException as exc:
             code, line = report(exc)
             print(line, file=sys.stderr)

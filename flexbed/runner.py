@@ -126,12 +126,20 @@ def prepare_out_dir(out_dir: Path) -> None:
     make_dir(out_dir)
 
 
-def build(scenario, params, seed: int, overrides: Mapping[str, str] | None = None):
+def build(
+    scenario,
+    params,
+    seed: int,
+    overrides: Mapping[str, str] | None = None,
+    max_steps: int | None = MAX_STEPS,
+):
     """``scenario.build(params, seed)``, with its failures as one-line bad input
     (:class:`ModelCompileError`): MuJoCo's compile errors and warnings, and arithmetic errors
     or numpy warnings while deriving the model and controller from the parameters."""
     if seed < 0:
         raise OverrideError(f"need --seed >= 0 (a numpy seed), got {seed}")
+    if hasattr(params, "duration") and hasattr(params, "dt"):  # building may tabulate the run
+        check_work(float(params.duration), float(params.dt), max_steps=max_steps)
     given = ", ".join(f"{k}={v}" for k, v in (overrides or {}).items()) or "the defaults"
     try:
         with warnings.catch_warnings():
@@ -152,6 +160,16 @@ def build(scenario, params, seed: int, overrides: Mapping[str, str] | None = Non
             f"{scenario.name} cannot be built with {given} ({type(exc).__name__}: "
             f"{one_line(exc)}); choose values of a physical magnitude (see flexbed params)"
         ) from None
+
+
+def _default_out(name: str) -> Path:
+    """``runs/<name>-<time>``, with ``-2``, ``-3``, ... if that is taken (same second)."""
+    base = Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    out, n = base, 1
+    while out.exists():
+        n += 1
+        out = base.with_name(f"{base.name}-{n}")
+    return out
 
 
 def _checked_tick(plant, progress, n_steps: int):
@@ -219,12 +237,8 @@ def run_scenario(
 
     backend, _ = split_backend(overrides)
     scenario, params = resolve(name, overrides, duration)
-    out = (
-        Path(out_dir)
-        if out_dir is not None
-        else Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
-    )
-    setup = build(scenario, params, seed, split_backend(overrides)[1])
+    out = Path(out_dir) if out_dir is not None else _default_out(name)
+    setup = build(scenario, params, seed, split_backend(overrides)[1], max_steps)
     loop = setup.loop
     plant = setup.plant
     dt = plant.model.opt.timestep
@@ -365,7 +379,7 @@ def evaluate(
     """
     backend, _ = split_backend(overrides)
     scenario, params = resolve(name, overrides, duration)
-    setup = build(scenario, params, seed, split_backend(overrides)[1])
+    setup = build(scenario, params, seed, split_backend(overrides)[1], max_steps)
     loop, plant = setup.loop, setup.plant
     n_steps = check_work(setup.duration, plant.model.opt.timestep, max_steps=max_steps)
     active = active_loop(loop, backend)  # an unsupported part is bad input, raised
