@@ -630,5 +630,5 @@ def _validate_inputs(spec: CampaignSpec) -> None:
     from .runner import build, resolve
 
     scenario, params = resolve(spec.scenario, dict(spec.overrides), spec.duration)
-    setup = build(scenario, params, spec.seed)  # MuJoCo compile errors too
+    setup = build(scenario, params, spec.seed, dict(spec.overrides))  # compile errors too
     check_work(setup.duration, setup.plant.model.opt.timestep)

@@ -121,6 +121,23 @@ def _run_twice_compiled(tmp: Path) -> str:
     return "boundary recorded once"
 
 
+def _default_out_twice(tmp: Path) -> str:
+    import os
+
+    from flexbed.runner import _default_out
+
+    cwd = os.getcwd()
+    os.chdir(tmp)
+    try:
+        first = _default_out("joint.pd")
+        first.mkdir(parents=True)
+        second = _default_out("joint.pd")
+    finally:
+        os.chdir(cwd)
+    assert second != first and not second.exists()
+    return "distinct"
+
+
 def _plant_flags(tmp: Path) -> str:
     from flexbed.models import FlexibleJointParams, build_flexible_joint
     from flexbed.plant import Plant
@@ -249,7 +266,18 @@ CASES = [
     Case("diverged-smc", ("run", "smc.fig3", "--set", "lambda_=1e6", "--duration", "0.1",
                           "--out", "{tmp}/r"), code=1, fragment="diverged",
          files={"r/run.json": "diverged"}),
+    Case("numpy-overflow-one-line", ("run", "joint.pd", "--set", "B=1e300", *RUN), code=1,
+         fragment="numerical error in the simulation (RuntimeWarning: overflow",
+         files={"r/run.json": "failed", "r/trace.rrd": True, "r/metrics.json": False}),
+    Case("dropped-commands-vts", ("run", "vts.hyst_grav", "--set", "kp=1e9", *RUN), code=1,
+         fragment="MuJoCo zeroed every control", files={"r/run.json": "failed"}),
+    Case("build-overflow", ("run", "arm.regulate", "--set", "gear_ratio_1=1e300", *RUN), code=2,
+         fragment="cannot be built with gear_ratio_1=1e300", files={"r": False}),
+    Case("build-tabulates-tiny-dt", ("run", "arm.p2p", "--set", "dt=1e-300", *RUN), code=2,
+         fragment="more than the limit", files={"r": False}),
     # --- run: output directories (clause 5) ------------------------------------------------
+    Case("default-out-is-fresh", call=lambda tmp: _default_out_twice(tmp),
+         fragment="distinct"),
     Case("existing-run-refused", ("run", "joint.pd", *RUN), code=2,
          fragment="already holds files", setup=_prior_run(),
          files={"r/run.json": "ok", "r/metrics.json": True}),
@@ -320,7 +348,7 @@ CASES = [
     Case("campaign-duration-nan", (*CAMP, "--duration", "nan", "--out", "{tmp}/c"), code=2,
          fragment="need --duration > 0"),
     Case("campaign-compile-error", (*CAMP, "--set", "J=1e-300", "--out", "{tmp}/c"), code=2,
-         fragment="MuJoCo cannot compile", files={"c": False}),
+         fragment="MuJoCo cannot compile vts.hyst_grav with J=1e-300", files={"c": False}),
     Case("campaign-step-limit", (*CAMP, "--set", "dt=1e-300", "--out", "{tmp}/c"), code=2,
          fragment="more than the limit", files={"c": False}),
     Case("campaign-address-local", (*CAMP, "--address", "x:1", "--out", "{tmp}/c"), code=2,
