@@ -362,9 +362,12 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
             progress=True,
         )  # fmt: skip
     except KeyboardInterrupt as exc:
-        exc.saved = (
-            f"finished samples are saved in {args.out}; rerun the same command to resume"
-        )
+        from pathlib import Path
+
+        if (Path(args.out) / "results.jsonl").exists():
+            exc.saved = (
+                f"finished samples are saved in {args.out}; rerun the same command to resume"
+            )
         raise
     s = result.summary
     counts = ", ".join(f"{n} {k}" for k, n in s["status_counts"].items())
