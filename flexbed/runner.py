@@ -36,6 +36,7 @@ import numpy as np
 
 from . import __version__, scenarios, signals
 from .errors import (
+    DivergenceError,
     Interrupted,
     ModelCompileError,
     OverrideError,
@@ -184,6 +185,28 @@ def _checked_tick(plant, progress, n_steps: int):
     return tick
 
 
+def require_finite(traj: Trajectory) -> None:
+    """Raise :class:`DivergenceError` at the first recorded row holding NaN or Inf in any
+    channel (a controller's or observer's internals can blow up while its command stays
+    finite)."""
+    first, where = None, ""
+    for group, values in traj.values.items():
+        bad = ~np.isfinite(values)
+        if bad.any():
+            row = int(np.argmax(bad.any(axis=1)))
+            if first is None or row < first:
+                col = int(np.argmax(bad[row]))
+                first, where = row, f"{group}/{traj.groups[group][col]}"
+    if first is not None:
+        t, k = float(traj.time[first]), int(traj.step[first])
+        raise DivergenceError(
+            f"non-finite value in {where} at t={t:.6g} s (step {k}): reduce dt or the gains, "
+            "or check the parameters",
+            time=t,
+            step=k,
+        )
+
+
 def _stopped(exc: BaseException) -> tuple[str, str]:
     """``(status, error)`` for an exception that ended a run."""
     if isinstance(exc, SimulationError):
@@ -329,6 +352,7 @@ def _run_in(release, out, name, scenario, params, seed, setup, active, backend, 
                 active.run(n_steps, recorder, tick)
                 raise_on_warnings(plant.model, plant.data, plant.warnings)
             traj = recorder.trajectory()
+            require_finite(traj)
             metrics = {k: _json_number(v) for k, v in setup.metrics(traj).items()}
         figures = setup.figures(traj, out) if setup.figures is not None else []
         for path in figures:
@@ -392,6 +416,7 @@ def evaluate(
                 active.start()
                 active.run(n_steps, recorder, _checked_tick(plant, None, n_steps))
                 raise_on_warnings(plant.model, plant.data, plant.warnings)
+            require_finite(recorder.trajectory())
         except Exception as exc:
             status, error = _stopped(exc)
         traj = recorder.trajectory()

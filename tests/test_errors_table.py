@@ -138,6 +138,16 @@ def _default_out_twice(tmp: Path) -> str:
     return "distinct"
 
 
+def _nan_internals(tmp: Path) -> object:
+    from flexbed.recording import Trajectory
+    from flexbed.runner import require_finite
+
+    values = {"controller/internals": np.array([[0.0, 1.0], [0.5, np.inf], [np.nan, 2.0]])}
+    traj = Trajectory(np.array([0.0, 0.1, 0.2]), np.arange(3), {"controller/internals":
+                      ("x_hat", "e")}, values)  # fmt: skip
+    return require_finite(traj)
+
+
 def _plant_flags(tmp: Path) -> str:
     from flexbed.models import FlexibleJointParams, build_flexible_joint
     from flexbed.plant import Plant
@@ -365,6 +375,8 @@ CASES = [
          fragment="passive=None warning=None"),
     Case("api-run-twice", call=_run_twice, fragment="boundary recorded once"),
     Case("api-run-twice-compiled", call=_run_twice_compiled, fragment="boundary recorded once"),
+    Case("api-non-finite-internals-diverge", call=_nan_internals, code=1,
+         fragment="non-finite value in controller/internals/e at t=0.1 s (step 1)"),
     Case("api-plant-flags-documented", call=_plant_flags, fragment="given=True copy=False"),
     Case("api-overflowing-hysteresis", call=_overflowing_hysteresis, code=2,
          fragment="derived corners/intercepts overflow"),
