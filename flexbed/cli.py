@@ -364,7 +364,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     except KeyboardInterrupt as exc:
         from pathlib import Path
 
-        if (Path(args.out) / "results.jsonl").exists():
+        if (Path(args.out) / "campaign.json").exists():
             exc.saved = (
                 f"finished samples are saved in {args.out}; rerun the same command to resume"
             )
