@@ -116,6 +116,7 @@ def _parser() -> argparse.ArgumentParser:
         help="replay with a changed parameter",
     )
     rep.add_argument("--out", help="run directory for --resimulate (default: a temporary one)")
+    rep.add_argument("--overwrite", action="store_true", help="replace the run already in --out")
 
     diff = sub.add_parser("diff", help="per-channel comparison of two traces")
     diff.add_argument("a")
@@ -254,7 +255,9 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
     overrides = parse_assignments(args.overrides)
     if args.resimulate:
-        deviations, meta, out = resimulate(args.trace, overrides, args.atol, args.rtol, args.out)
+        deviations, meta, out = resimulate(
+            args.trace, overrides, args.atol, args.rtol, args.out, args.overwrite
+        )
         print(f"re-simulated {meta['scenario']} into {out}")
     else:
         deviations, meta = replay_controller(args.trace, overrides, args.atol, args.rtol)

@@ -187,8 +187,10 @@ def resimulate(
     atol: float = 1e-9,
     rtol: float = 1e-9,
     out_dir: str | Path | None = None,
+    overwrite: bool = False,
 ) -> tuple[list[Deviation], dict[str, Any], Path]:
-    """Re-run the recorded scenario/parameters/seed and compare every recorded channel."""
+    """Re-run the recorded scenario/parameters/seed and compare every recorded channel
+    (``overwrite``: replace a run already in ``out_dir``)."""
     import tempfile
 
     from .runner import run_scenario
@@ -197,7 +199,9 @@ def resimulate(
     scenario, params = _params_from_metadata(meta, overrides or {})
     sets = {f.name: _as_text(getattr(params, f.name)) for f in dataclasses.fields(params)}
     out = Path(out_dir) if out_dir else Path(tempfile.mkdtemp(prefix="flexbed-resim-"))
-    run_scenario(scenario.name, sets, seed=int(meta.get("seed", 0)), out_dir=out)
+    run_scenario(
+        scenario.name, sets, seed=int(meta.get("seed", 0)), out_dir=out, overwrite=overwrite
+    )
     _, fresh = read_trace(out / "trace.rrd")
     names = [g for g in recorded if g != POSE_GROUP]
     deviations, unmatched = compare(fresh, recorded, atol, rtol, groups=names)
