@@ -148,6 +148,20 @@ def _nan_internals(tmp: Path) -> object:
     return require_finite(traj)
 
 
+def _counted_warning(which: str) -> Callable[[Path], object]:
+    def call(tmp: Path) -> object:
+        from flexbed.mjwarnings import raise_on_warnings
+        from flexbed.runner import resolve
+
+        sc, p = resolve("joint.pd", {}, 0.01)
+        plant = sc.build(p, 0).plant
+        raise_on_warnings(plant.model, plant.data, plant.warnings)  # nothing counted: returns
+        plant.data.warning[getattr(mujoco.mjtWarning, which)].number = 3
+        return raise_on_warnings(plant.model, plant.data, plant.warnings)
+
+    return call
+
+
 def _plant_flags(tmp: Path) -> str:
     from flexbed.models import FlexibleJointParams, build_flexible_joint
     from flexbed.plant import Plant
@@ -383,6 +397,14 @@ CASES = [
     Case("api-run-twice-compiled", call=_run_twice_compiled, fragment="boundary recorded once"),
     Case("api-non-finite-internals-diverge", call=_nan_internals, code=1,
          fragment="non-finite value in controller/internals/e at t=0.1 s (step 1)"),
+    Case("api-contacts-dropped", call=_counted_warning("mjWARN_CONTACTFULL"), code=1,
+         fragment="contacts were dropped"),
+    Case("api-constraints-dropped", call=_counted_warning("mjWARN_CNSTRFULL"), code=1,
+         fragment="constraints were dropped"),
+    Case("api-singular-inertia", call=_counted_warning("mjWARN_INERTIA"), code=1,
+         fragment="too close to singular"),
+    Case("api-bad-qacc", call=_counted_warning("mjWARN_BADQACC"), code=1,
+         fragment="simulation diverged"),
     Case("api-plant-flags-documented", call=_plant_flags, fragment="given=True copy=False"),
     Case("api-overflowing-hysteresis", call=_overflowing_hysteresis, code=2,
          fragment="derived corners/intercepts overflow"),
