@@ -388,7 +388,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     with signals.handling(), warnings.catch_warnings():
         warnings.simplefilter("ignore")  # a library's warning is never printed (see runner)
         try:
-            return _dispatch(_parser().parse_args(argv))
+            args = _parser().parse_args(argv)
+            signals.check()  # a signal whose exception an import swallowed
+            code = _dispatch(args)
+            signals.check()
+            return code
         except SystemExit:
             raise
         except BrokenPipeError:  # the reader of stdout went away (e.g. `| head`): say nothing

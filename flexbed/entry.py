@@ -9,6 +9,7 @@ from __future__ import annotations
 from . import signals
 
 signals.install()  # this module is only the console script's: handlers before anything else
+_release = signals.hold()  # a signal before main() runs is raised inside it
 
 import sys  # noqa: E402
 
@@ -17,14 +18,17 @@ __all__ = ["main"]
 
 def main() -> int:
     try:
+        _release()
         from .cli import main as cli_main
 
         return cli_main()
-    except KeyboardInterrupt as exc:  # during the import of the command line itself
-        code = 128 + getattr(exc, "signum", 2)
-        print(f"flexbed: {exc if str(exc) else 'interrupted'}; nothing was written yet",
-              file=sys.stderr)  # fmt: skip
-        return code
+    except BaseException as exc:  # a signal during the import of the command line itself
+        interrupt = signals.interrupt_in(exc)
+        if interrupt is None:
+            raise
+        what = interrupt if isinstance(interrupt, signals.Interrupted) else "interrupted"
+        print(f"flexbed: {what}; nothing was written yet", file=sys.stderr)
+        return 128 + getattr(interrupt, "signum", 2)
 
 
 if __name__ == "__main__":

@@ -13,7 +13,7 @@ import signal
 
 from hysteresis import InvalidParameterError
 
-from .signals import Interrupted
+from .signals import Interrupted, acknowledge, interrupt_in
 
 __all__ = [
     "CheckFailed",
@@ -116,6 +116,7 @@ def one_line(text: object) -> str:
 
 def exit_status(exc: BaseException) -> int:
     """The exit status for ``exc`` (see module doc)."""
+    exc = interrupt_in(exc) or exc
     if isinstance(exc, Interrupted):
         return 128 + exc.signum
     if isinstance(exc, KeyboardInterrupt):
@@ -130,6 +131,12 @@ def exit_status(exc: BaseException) -> int:
 def report(exc: BaseException) -> tuple[int, str]:
     """``(exit status, the one line to print)`` for an exception that ended a command."""
     code = exit_status(exc)
+    interrupt = interrupt_in(exc)
+    if interrupt is not None:
+        acknowledge()
+    if interrupt is not None and not isinstance(exc, KeyboardInterrupt):
+        interrupt.saved = getattr(interrupt, "saved", None) or getattr(exc, "saved", None)
+        exc = interrupt
     if isinstance(exc, KeyboardInterrupt):
         where = getattr(exc, "saved", None) or "nothing was written yet"
         what = exc if isinstance(exc, Interrupted) else Interrupted(signal.SIGINT)

@@ -178,6 +178,7 @@ def _checked_tick(plant, progress, n_steps: int):
     dt = plant.model.opt.timestep
 
     def tick(k: int) -> None:
+        signals.check()
         raise_on_warnings(plant.model, plant.data, plant.warnings)
         if progress is not None:
             progress(k * dt, n_steps * dt)
@@ -209,6 +210,9 @@ def require_finite(traj: Trajectory) -> None:
 
 def _stopped(exc: BaseException) -> tuple[str, str]:
     """``(status, error)`` for an exception that ended a run."""
+    exc = signals.interrupt_in(exc) or exc
+    if isinstance(exc, KeyboardInterrupt):
+        signals.acknowledge()
     if isinstance(exc, SimulationError):
         return exc.status, str(exc)
     if isinstance(exc, KeyboardInterrupt):
@@ -258,6 +262,7 @@ def run_scenario(
     exception's ``saved`` attribute says what was kept.
     """
 
+    signals.check()
     backend, _ = split_backend(overrides)
     scenario, params = resolve(name, overrides, duration)
     out = Path(out_dir) if out_dir is not None else _default_out(name)

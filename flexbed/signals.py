@@ -2,8 +2,9 @@
 
 The first signal raises at whatever Python is doing; later ones are ignored, so that the
 clean-up after the first (closing the trace, writing ``run.json``) is never cut short. Inside
-:func:`deferred` a signal is only noted, and raised when the block ends (or as soon as a
-:func:`deferred` block is not active). Standard library only: :mod:`flexbed.entry` installs
+:func:`deferred` a signal is only noted, and raised when the block ends. Where Python swallows
+the handler's exception (it can land in a weakref callback during an import), :func:`check`
+raises it at the next check point instead. Standard library only: :mod:`flexbed.entry` installs
 these handlers before anything heavy is imported.
 """
 
@@ -16,15 +17,26 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from collections.abc import Callable, Iterator
 
-__all__ = ["SIGNALS", "Interrupted", "deferred", "handling", "hold", "install", "restore"]
+__all__ = [
+    "SIGNALS",
+    "Interrupted",
+    "acknowledge",
+    "check",
+    "deferred",
+    "handling",
+    "hold",
+    "install",
+    "interrupt_in",
+    "restore",
+]
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 class _State:
-    raised = False  # the first signal has been raised; ignore the rest
-    depth = 0  # nesting of deferred()
-    pending: int | None = None
+    received: int | None = None  # the first signal; later ones are ignored
+    acknowledged = False  # its Interrupted has been caught by a clean-up path
+    depth = 0  # nesting of hold()/deferred()
 
 
 class Interrupted(KeyboardInterrupt):
@@ -49,19 +61,48 @@ def _interrupted(signum: int) -> Interrupted:
     return Interrupted(signum)
 
 
+def interrupt_in(exc: BaseException) -> KeyboardInterrupt | None:
+    """The interrupt behind ``exc``: itself, or one it was raised from or during, or else the
+    signal received and not yet handled (a signal inside a C extension's import surfaces as
+    an unrelated ``ImportError``, e.g. "initialization failed")."""
+    seen: set[int] = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    if _State.received is not None and not _State.acknowledged:
+        return _interrupted(_State.received)
+    return None
+
+
 def _handler(signum: int, frame) -> None:
-    if _State.raised:
+    if _State.received is not None:
         return
-    if _State.depth:
-        _State.pending = _State.pending or signum
-        return
-    _State.raised = True
-    raise _interrupted(signum)
+    _State.received = signum
+    if not _State.depth:
+        raise _interrupted(signum)
+
+
+def check() -> None:
+    """Raise the signal received if nothing has handled it yet: where Python swallows an
+    exception (a weakref callback, ``__del__``) the handler's raise is lost, so the command
+    line and the runner call this at their check points."""
+    if _State.received is not None and not _State.acknowledged and not _State.depth:
+        _State.acknowledged = True
+        raise _interrupted(_State.received)
+
+
+def acknowledge() -> None:
+    """The signal's Interrupted has been caught by a clean-up path: do not raise it again."""
+    _State.acknowledged = True
 
 
 def install() -> dict[int, object]:
     """Install the handlers (main thread only); returns the previous ones for :func:`restore`."""
-    _State.raised, _State.depth, _State.pending = False, 0, None
+    if signal.getsignal(signal.SIGTERM) is _handler:  # already ours (the console script)
+        return {}
+    _State.received, _State.acknowledged, _State.depth = None, False, 0
     previous = {}
     try:
         for s in SIGNALS:
@@ -99,10 +140,7 @@ def hold() -> Callable[[], None]:
             return
         done = True
         _State.depth -= 1
-        if not _State.depth and _State.pending is not None and not _State.raised:
-            signum, _State.pending = _State.pending, None
-            _State.raised = True
-            raise _interrupted(signum)
+        check()
 
     return release
 

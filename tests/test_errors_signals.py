@@ -57,6 +57,15 @@ def _wait_for(path: Path, timeout: float = 60.0) -> None:
         time.sleep(0.02)
 
 
+def _wait_for_steps(trace: Path, timeout: float = 60.0) -> None:
+    """Wait until the run has written its first chunk of steps (the trace file grows)."""
+    _wait_for(trace, timeout)
+    start, deadline = trace.stat().st_size, time.monotonic() + timeout
+    while trace.stat().st_size <= start:
+        assert time.monotonic() < deadline, "the run never wrote a chunk of steps"
+        time.sleep(0.02)
+
+
 def _one_line(stderr: str) -> str:
     lines = stderr.strip().splitlines()
     assert len(lines) == 1, stderr
@@ -94,8 +103,8 @@ MID = [
 def test_signal_mid_run_closes_the_trace_and_records_the_step(sig, tmp_path):
     out = tmp_path / "r"
     proc, _ = _start([*LONG_RUN, "--out", str(out)])
-    _wait_for(out / "trace.rrd")
-    time.sleep(1.0)
+    _wait_for_steps(out / "trace.rrd")
+    time.sleep(0.3)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 128 + sig, err
