@@ -373,6 +373,7 @@ def _read_log(path: Path) -> dict[int, Row]:
 
 def _open_campaign(spec: CampaignSpec, out: Path, scenario: Scenario) -> dict[int, Row]:
     """Create ``out`` with ``campaign.json``, or check that it holds this same campaign."""
+    from .plugins import plugin_changed, plugin_record
     from .runner import resolve, versions
 
     meta_path = out / "campaign.json"
@@ -394,6 +395,7 @@ def _open_campaign(spec: CampaignSpec, out: Path, scenario: Scenario) -> dict[in
                 f"{out} holds a different campaign ({'; '.join(diff)}); "
                 "rerun with its arguments to resume, or choose another --out"
             )
+        plugin_changed(json.loads(meta_path.read_text()), out)
         return _read_log(out / "results.jsonl")
     if (out / "results.jsonl").exists():
         raise CampaignError(f"{out} has results.jsonl but no campaign.json; choose another --out")
@@ -407,6 +409,7 @@ def _open_campaign(spec: CampaignSpec, out: Path, scenario: Scenario) -> dict[in
             "parameters": dataclasses.asdict(params),
             "versions": versions(),
             "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+            **plugin_record(dict(spec.overrides)),
         }
         tmp = meta_path.with_suffix(".tmp")
         tmp.write_text(json.dumps(meta, indent=2, default=str) + "\n")
@@ -676,8 +679,10 @@ def _validate_inputs(spec: CampaignSpec) -> None:
     """Bad ``--set`` keys or values fail here, before any worker starts; a drawn value the
     scenario rejects is recorded as that sample's failure instead."""
     from .limits import check_work
+    from .plugins import check
     from .runner import build, resolve
 
     scenario, params = resolve(spec.scenario, dict(spec.overrides), spec.duration)
+    check(spec.scenario, dict(spec.overrides), spec.duration)  # a bad plug-in: one line
     setup = build(scenario, params, spec.seed, dict(spec.overrides))  # compile errors too
     check_work(setup.duration, setup.plant.model.opt.timestep)

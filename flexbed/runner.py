@@ -46,6 +46,7 @@ from .errors import (
 from .limits import MAX_STEPS, MAX_TRACE_BYTES, check_work
 from .mjwarnings import raise_on_warnings
 from .overrides import apply_overrides
+from .plugins import split_plugin, with_plugin
 from .recording import Trajectory
 from .scenarios import Metrics
 
@@ -116,6 +117,7 @@ def resolve(name: str, overrides: Mapping[str, str] | None = None, duration: flo
     """The scenario and its validated parameters after overrides (and ``--duration``)."""
     scenario = scenarios.get(name)
     _, overrides = split_backend(overrides)
+    _, overrides = split_plugin(overrides)
     params = apply_overrides(scenario.defaults, dict(overrides or {}))
     if duration is not None:
         params = dataclasses.replace(params, duration=duration)
@@ -266,7 +268,8 @@ def run_scenario(
     backend, _ = split_backend(overrides)
     scenario, params = resolve(name, overrides, duration)
     out = Path(out_dir) if out_dir is not None else _default_out(name)
-    setup = build(scenario, params, seed, split_backend(overrides)[1], max_steps)
+    scenario, plugin = with_plugin(scenario, split_plugin(overrides)[0])
+    setup = build(scenario, params, seed, split_plugin(split_backend(overrides)[1])[1], max_steps)
     loop = setup.loop
     plant = setup.plant
     dt = plant.model.opt.timestep
@@ -282,8 +285,9 @@ def run_scenario(
         release()
         raise
     try:
-        return _run_in(release, out, name, scenario, params, seed, setup, active, backend, n_steps,
-                       width, progress, recording, chunk_size, viewer, spill_bytes)  # fmt: skip
+        return _run_in(release, out, name, scenario, plugin, params, seed, setup, active,
+                       backend, n_steps, width, progress, recording, chunk_size, viewer,
+                       spill_bytes)  # fmt: skip
     except BaseException as exc:
         if not (out / "run.json").exists():
             if created:
@@ -295,8 +299,8 @@ def run_scenario(
         release()
 
 
-def _run_in(release, out, name, scenario, params, seed, setup, active, backend, n_steps, width,
-            progress, recording, chunk_size, viewer, spill_bytes) -> RunResult:  # fmt: skip
+def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, backend, n_steps,
+            width, progress, recording, chunk_size, viewer, spill_bytes) -> RunResult:  # fmt: skip
     """The body of :func:`run_scenario` once ``out`` is locked and empty."""
     from .trace import TraceWriter
 
@@ -308,6 +312,7 @@ def _run_in(release, out, name, scenario, params, seed, setup, active, backend, 
         "parameters": dataclasses.asdict(params),
         "laws": [cj.law.describe() for cj in plant.joints],
         "controller": type(loop.controller).__name__,
+        **({"controller_plugin": plugin.describe()} if plugin else {}),
         "seed": seed,
         "backend": backend,
         "steps": n_steps,
@@ -391,6 +396,7 @@ class Evaluation:
     metrics: Metrics
     error: str | None
     parameters: dict[str, Any]
+    trajectory: Trajectory | None = None
 
 
 def evaluate(
@@ -408,7 +414,8 @@ def evaluate(
     """
     backend, _ = split_backend(overrides)
     scenario, params = resolve(name, overrides, duration)
-    setup = build(scenario, params, seed, split_backend(overrides)[1], max_steps)
+    scenario, _ = with_plugin(scenario, split_plugin(overrides)[0])
+    setup = build(scenario, params, seed, split_plugin(split_backend(overrides)[1])[1], max_steps)
     loop, plant = setup.loop, setup.plant
     n_steps = check_work(setup.duration, plant.model.opt.timestep, max_steps=max_steps)
     active = active_loop(loop, backend)  # an unsupported part is bad input, raised
@@ -434,4 +441,4 @@ def evaluate(
             if status == "ok":
                 status = "failed"
             error = error or f"metrics failed: {type(exc).__name__}: {exc}"
-    return Evaluation(status, metrics, error, dataclasses.asdict(params))
+    return Evaluation(status, metrics, error, dataclasses.asdict(params), traj)
