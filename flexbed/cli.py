@@ -15,7 +15,7 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-from . import scenarios, signals
+from . import scenarios, signals, sweep
 from .errors import CheckFailed, FlexbedError, OverrideError, report
 from .limits import MAX_STEPS, MAX_TRACE_BYTES
 from .overrides import parse_assignments
@@ -106,6 +106,17 @@ def _parser() -> argparse.ArgumentParser:
     viewer.add_argument("--spawn", action="store_true", help="also stream to a new local viewer")
     viewer.add_argument("--connect", metavar="URL", help="also stream to a viewer at URL")
     viewer.add_argument("--serve", action="store_true", help="also serve the stream over gRPC")
+    live = run.add_argument_group("MuJoCo's interactive viewer")
+    live.add_argument(
+        "--viewer",
+        action="store_true",
+        help="watch the run in MuJoCo's viewer at real-time pace; push a body with Ctrl + "
+        "right-drag (recorded in the trace)",
+    )
+    live.add_argument(
+        "--slowdown", type=float, default=1.0, metavar="FACTOR",
+        help="with --viewer: run FACTOR times slower than real time (default 1)",
+    )  # fmt: skip
 
     rep = sub.add_parser(
         "replay", help="feed a trace's sensors through the current controller and compare"
@@ -190,6 +201,7 @@ def _parser() -> argparse.ArgumentParser:
     from .identify.cli import add_parser as add_identify_parser
 
     add_identify_parser(sub)
+    sweep.add_parser(sub)
     return parser
 
 
@@ -233,11 +245,10 @@ def _cmd_list() -> int:
 
 
 def _cmd_params(name: str) -> int:
-    import dataclasses
+    from .glossary import format_params
 
-    defaults = scenarios.get(name).defaults
-    for f in dataclasses.fields(defaults):
-        print(f"{f.name} = {getattr(defaults, f.name)!r}")
+    scenario = scenarios.get(name)
+    print(format_params(scenario.defaults, f"{name}: {scenario.description}"))
     return 0
 
 
@@ -251,6 +262,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         overrides = {**params_from(args.name, args.params_from), **overrides}
     progress = _Progress()
+    live = None
+    if args.viewer:
+        from .live_viewer import LiveViewer
+
+        try:
+            live = LiveViewer(slowdown=args.slowdown)
+        except ValueError as exc:
+            raise OverrideError(f"--slowdown: {exc}") from None
     try:
         result = run_scenario(
             args.name,
@@ -263,15 +282,39 @@ def _cmd_run(args: argparse.Namespace) -> int:
             overwrite=args.overwrite,
             max_steps=args.max_steps,
             max_trace_bytes=round(args.max_trace_mb * 2**20),
+            live=live,
         )
     finally:
         progress.close()
+    if live is not None:
+        print(_live_summary(live), file=sys.stderr if live.error else sys.stdout)
     if result.viewer_error:
         print(f"flexbed: warning: live viewer: {result.viewer_error}", file=sys.stderr)
-    print(f"wrote {result.out_dir} (metrics.json, run.json, trace.rrd)")
+    files = sorted(p.name for p in result.out_dir.iterdir() if p.is_file())
+    print(f"wrote {result.out_dir}: {', '.join(files)}")
     for key, value in (result.metrics or {}).items():
         print(f"  {key} = {value:.6g}" if isinstance(value, float) else f"  {key} = {value}")
+    _print_settling(args.name, result)
+    print(f"look at the trace: rerun {result.out_dir / 'trace.rrd'}")
     return 0
+
+
+def _live_summary(live) -> str:
+    if live.error:
+        return f"flexbed: warning: --viewer: {live.error}"
+    pace = f"{live.achieved:.2f}x real time" if live.achieved else "unknown pace"
+    return f"viewer: ran at {pace} (asked 1/{live.slowdown:g}); {live.pushes} pushes recorded"
+
+
+def _print_settling(name: str, result) -> None:
+    import json
+
+    from .diagnosis import not_settled
+
+    info = json.loads((result.out_dir / "run.json").read_text())
+    line = not_settled(name, info["parameters"], result.metrics or {}, info["simulated_duration"])
+    if line:
+        print(f"note: {line}")
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
@@ -412,7 +455,10 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         raise
     s = result.summary
     counts = ", ".join(f"{n} {k}" for k, n in s["status_counts"].items())
-    print(f"wrote {result.out_dir} (results.csv, results.jsonl, summary.json, histograms.png)")
+    print(
+        f"wrote {result.out_dir} (results.csv, results.jsonl, summary.json; when complete: "
+        "report.md, histograms.png, sensitivity.png)"
+    )
     print(f"  {s['samples_done']} samples ({s['corners']} corners, {s['random']} random): {counts}")
     print(f"  success {s['success']}/{s['samples_done']} ({100 * (s['success_rate'] or 0):.1f} %)")
     return 0
@@ -460,6 +506,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         from .identify.cli import run as run_identify
 
         return run_identify(args)
+    if args.command == "sweep":
+        return sweep.command(args)
     return _cmd_run(args)
 
 

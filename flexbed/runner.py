@@ -27,6 +27,7 @@ import subprocess
 import time
 import warnings
 from collections.abc import Callable, Mapping
+from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -49,6 +50,7 @@ from .overrides import apply_overrides
 from .plugins import split_plugin, with_plugin
 from .recording import Trajectory
 from .scenarios import Metrics
+from .sensing import check_backend
 
 __all__ = ["Evaluation", "RunResult", "evaluate", "resolve", "run_scenario", "versions"]
 
@@ -249,8 +251,12 @@ def run_scenario(
     overwrite: bool = False,
     max_steps: int | None = MAX_STEPS,
     max_trace_bytes: int | None = MAX_TRACE_BYTES,
+    live: Any = None,
 ) -> RunResult:
     """Run ``name`` with ``overrides``; write ``out_dir`` (default ``runs/<name>-<time>``).
+
+    ``live`` (a :class:`flexbed.live_viewer.LiveViewer`) shows the run in MuJoCo's viewer,
+    paced to real time, and records the viewer's pushes in the trace.
 
     A run whose record would exceed ``spill_bytes`` keeps it in memory-mapped files under
     ``out_dir/.trajectory`` (removed at the end) instead of in memory.
@@ -272,6 +278,7 @@ def run_scenario(
     setup = build(scenario, params, seed, split_plugin(split_backend(overrides)[1])[1], max_steps)
     loop = setup.loop
     plant = setup.plant
+    backend = check_backend(loop, backend)
     dt = plant.model.opt.timestep
     width = sum(len(v) for v in loop.channel_groups().values()) + 2
     n_steps = check_work(
@@ -287,7 +294,7 @@ def run_scenario(
     try:
         return _run_in(release, out, name, scenario, plugin, params, seed, setup, active,
                        backend, n_steps, width, progress, recording, chunk_size, viewer,
-                       spill_bytes)  # fmt: skip
+                       spill_bytes, live)  # fmt: skip
     except BaseException as exc:
         if not (out / "run.json").exists():
             if created:
@@ -300,7 +307,8 @@ def run_scenario(
 
 
 def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, backend, n_steps,
-            width, progress, recording, chunk_size, viewer, spill_bytes) -> RunResult:  # fmt: skip
+            width, progress, recording, chunk_size, viewer, spill_bytes,
+            live) -> RunResult:  # fmt: skip
     """The body of :func:`run_scenario` once ``out`` is locked and empty."""
     from .trace import TraceWriter
 
@@ -353,13 +361,14 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
         if spill is not None:  # the mapped arrays stay readable until released
             shutil.rmtree(spill, ignore_errors=True)
 
+    session = nullcontext(tick) if live is None else live.session(active, writer, tick, plant)
     try:
         release()  # signals were held since the directory was claimed: one raises here
         with warnings.catch_warnings():
             warnings.simplefilter("error", RuntimeWarning)  # numpy overflow/invalid: a failure
-            with active.callback_installed():
+            with active.callback_installed(), session as paced:
                 active.start()
-                active.run(n_steps, recorder, tick)
+                active.run(n_steps, recorder, paced)
                 raise_on_warnings(plant.model, plant.data, plant.warnings)
             traj = recorder.trajectory()
             require_finite(traj)
@@ -417,6 +426,7 @@ def evaluate(
     scenario, _ = with_plugin(scenario, split_plugin(overrides)[0])
     setup = build(scenario, params, seed, split_plugin(split_backend(overrides)[1])[1], max_steps)
     loop, plant = setup.loop, setup.plant
+    backend = check_backend(loop, backend)
     n_steps = check_work(setup.duration, plant.model.opt.timestep, max_steps=max_steps)
     active = active_loop(loop, backend)  # an unsupported part is bad input, raised
     recorder = loop.new_recorder()

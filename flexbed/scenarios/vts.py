@@ -9,19 +9,20 @@ Hmax, e(0), g, the gains) are read from :data:`flexbed.vts_table.TABLE_I`.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from pathlib import Path
 from typing import Literal
 
 import numpy as np
 
 from controllers import TorsionInverse, VTSController, VTSObserver
+from controllers.friction import FrictionObserver, StribeckFriction
 from hysteresis import require
 
+from ..figures import vts_figures
+from ..friction_load import dry_friction
 from ..recording import Trajectory
-from ..simulation import ClosedLoop
 from ..vts_table import TABLE_I
 from .base import Metrics, Scenario, Setup, Uncertainty
-from .joint import JOINT_LOOPS, JointPlantParams, joint_metrics, make_plant
+from .joint import JOINT_LOOPS, JointPlantParams, joint_loop, joint_metrics, make_plant
 
 __all__ = ["SCENARIOS", "VTSParams"]
 
@@ -50,6 +51,18 @@ class VTSParams(JointPlantParams):
         require(self.control_every >= 1, f"need control_every >= 1, got {self.control_every}")
 
 
+def observer_for(params: VTSParams, T: float) -> VTSObserver:
+    """The observer with the friction model ``observer_friction`` (docs/sensing.md)."""
+    kind = params.observer_friction
+    if kind == "plant":
+        model = dry_friction(params, params.B)
+    else:
+        model = StribeckFriction(B=params.B if kind == "viscous" else 0.0)
+    if not model.has_dry_friction:
+        return VTSObserver(params.J, params.L, T, model.B)  # f = B θ̇: the plain observer
+    return FrictionObserver(params.J, params.L, T, model.B, model)
+
+
 def make_controller(params: VTSParams) -> VTSController:
     T = params.dt * params.control_every
     hyst = params.law == "hysteretic"
@@ -63,7 +76,7 @@ def make_controller(params: VTSParams) -> VTSController:
     return VTSController(
         kp=params.kp,
         kd=params.kd,
-        observer=VTSObserver(params.J, params.L, T, params.B),
+        observer=observer_for(params, T),
         inverse=inverse,
         source=params.torsion_feedback,
         u_ff=params.g if params.gravity_ff else 0.0,
@@ -74,49 +87,37 @@ def vts_metrics(traj: Trajectory) -> Metrics:
     out = joint_metrics(traj, q_ref=0.0)
     out["x_hat_final"] = float(traj.channel("controller/internals", "x_hat")[-1])
     out["r_final"] = float(traj.channel("controller/internals", "r")[-1])
+    out.update(last_second_metrics(traj))
     return out
 
 
-def vts_figures(traj: Trajectory, out_dir: Path) -> list[Path]:
-    """Fig. 7 (positions), Fig. 8 (torsion phase portrait), τ–x loop, r against τ."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    t = traj.time
-    s = "plant/sensors"
-    q, theta = traj.channel(s, "link_angle"), traj.channel(s, "motor_angle")
-    x, xd = traj.channel(s, "torsion"), traj.channel(s, "torsion_velocity")
-    tau = traj.channel("plant/joint_torque", "torsion")
-    r = traj.channel("controller/internals", "r")
-    panels = {
-        "positions": (t, [(theta, "motor θ"), (q, "link q")], "t [s]", "angle [rad]"),
-        "torsion_phase": (x, [(xd, "ẋ")], "torsion x [rad]", "ẋ [rad/s]"),
-        "torque_torsion": (x, [(tau, "τ")], "torsion x [rad]", "joint torque τ [N m]"),
-        "observer": (t, [(tau, "true τ"), (r, "observer r")], "t [s]", "torque [N m]"),
+def last_second_metrics(traj: Trajectory) -> Metrics:
+    """Over the last second: link error max |q| and RMS of q, and the chattering of the
+    command, RMS of u − mean(u) (docs/studies/vts-observer-gain.md)."""
+    last = traj.time >= traj.time[-1] - 1.0 - 1e-12
+    q = traj.channel("plant/sensors", "link_angle")[last]
+    u = traj.channel("controller/command", "motor")[last]
+    return {
+        "q_abs_max_last_1s": float(np.max(np.abs(q))),
+        "q_rms_last_1s": float(np.sqrt(np.mean(q**2))),
+        "u_chatter_rms_last_1s": float(np.sqrt(np.mean((u - u.mean()) ** 2))),
     }
-    paths = []
-    for name, (xs, series, xl, yl) in panels.items():
-        fig, ax = plt.subplots(figsize=(6, 3.6), dpi=100)
-        for ys, label in series:
-            ax.plot(xs, ys, label=label, lw=1)
-        ax.set_xlabel(xl)
-        ax.set_ylabel(yl)
-        ax.grid(alpha=0.3)
-        ax.legend()
-        fig.tight_layout()
-        path = out_dir / f"{name}.png"
-        fig.savefig(path)
-        plt.close(fig)
-        paths.append(path)
-    return paths
 
 
 def build_vts(params: VTSParams, seed: int) -> Setup:
     plant = make_plant(params)
-    loop = ClosedLoop(plant, make_controller(params), params.control_every)
-    return Setup(loop, params.duration, vts_metrics, vts_figures, loops=JOINT_LOOPS)
+    loop = joint_loop(params, plant, make_controller(params), seed)
+    case = (
+        f"{params.law} joint, g = {params.g:g}, torsion feedback {params.torsion_feedback}"
+        f", {params.inverse} inverse, H = {params.H:g}"
+    )
+    return Setup(
+        loop,
+        params.duration,
+        vts_metrics,
+        lambda tr, out: vts_figures(tr, out, case),
+        loops=JOINT_LOOPS,
+    )
 
 
 _BASE = VTSParams()
