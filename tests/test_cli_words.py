@@ -55,7 +55,8 @@ def test_spawn_without_display_is_one_line_and_leaves_no_child(tmp_path):
     # in-process too: nothing was started, so there is no child to reap
     os.environ.pop("DISPLAY", None)
     os.environ.pop("WAYLAND_DISPLAY", None)
-    assert main(["run", "joint.sine", "--duration", "0.02", "--out", str(out), "--spawn"]) == 0
+    argv = ["run", "joint.sine", "--duration", "0.02", "--out", str(out), "--spawn"]
+    assert main([*argv, "--overwrite"]) == 0  # the same --out again: replaced explicitly
     try:
         assert os.waitpid(-1, os.WNOHANG) == (0, 0)
     except ChildProcessError:
