@@ -39,6 +39,7 @@ from . import __version__, scenarios, signals
 from .errors import (
     DivergenceError,
     Interrupted,
+    InvalidParameterError,
     ModelCompileError,
     OverrideError,
     SimulationError,
@@ -142,7 +143,7 @@ def build(
     (:class:`ModelCompileError`): MuJoCo's compile errors and warnings, and arithmetic errors
     or numpy warnings while deriving the model and controller from the parameters."""
     if seed < 0:
-        raise OverrideError(f"need --seed >= 0 (a numpy seed), got {seed}")
+        raise InvalidParameterError(f"need --seed >= 0 (a numpy seed), got {seed}")
     if hasattr(params, "duration") and hasattr(params, "dt"):  # building may tabulate the run
         check_work(float(params.duration), float(params.dt), max_steps=max_steps)
     given = ", ".join(f"{k}={v}" for k, v in (overrides or {}).items()) or "the defaults"
