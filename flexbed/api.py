@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from . import scenarios as _registry
-from .errors import DivergenceError, FlexbedError, InvalidParameterError
+from .errors import FlexbedError, InvalidParameterError, SimulationError
 from .plugins import OVERRIDE_KEY, spec_of
 from .recording import Trajectory
 from .replay import _as_text
@@ -157,7 +157,7 @@ def run(
     try:
         rr = run_scenario(scenario, ovr, seed=seed, out_dir=out_dir, duration=duration)
     except (FlexbedError, InvalidParameterError) as exc:
-        if not isinstance(exc, DivergenceError):
+        if not isinstance(exc, SimulationError):  # diverged, or a MuJoCo warning
             raise  # bad input: nothing ran
         failure: BaseException = exc
     except Exception as exc:  # a failure inside the loop: run.json and the trace say where

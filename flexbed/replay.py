@@ -71,6 +71,18 @@ def _deviation(channel: str, a: np.ndarray, b: np.ndarray, atol: float, rtol: fl
     return Deviation(channel, max_abs, rms, atol + rtol * scale, len(diff))
 
 
+def require_comparable(path_a: str, meta_a: Mapping[str, Any], path_b: str,
+                       meta_b: Mapping[str, Any]) -> None:  # fmt: skip
+    """Refuse (:class:`ReplayError`) two recordings of different scenarios or time grids."""
+    for key, what in (("scenario", "scenarios"), ("dt", "time steps")):
+        va, vb = meta_a.get(key), meta_b.get(key)
+        if va != vb:
+            raise ReplayError(
+                f"{path_a} and {path_b} are recordings of different {what} ({key}={va!r} and "
+                f"{vb!r}); diff compares two runs of one scenario on one time grid"
+            )
+
+
 def compare(
     a: Groups, b: Groups, atol: float = 1e-9, rtol: float = 1e-9, groups: list[str] | None = None
 ) -> tuple[list[Deviation], list[str]]:
@@ -183,8 +195,10 @@ def resimulate(
     atol: float = 1e-9,
     rtol: float = 1e-9,
     out_dir: str | Path | None = None,
+    overwrite: bool = False,
 ) -> tuple[list[Deviation], dict[str, Any], Path]:
-    """Re-run the recorded scenario/parameters/seed and compare every recorded channel."""
+    """Re-run the recorded scenario/parameters/seed and compare every recorded channel
+    (``overwrite``: replace a run already in ``out_dir``)."""
     import tempfile
 
     from .runner import run_scenario
@@ -195,7 +209,9 @@ def resimulate(
     if recorded_plugin(meta):
         sets[OVERRIDE_KEY] = recorded_plugin(meta)
     out = Path(out_dir) if out_dir else Path(tempfile.mkdtemp(prefix="flexbed-resim-"))
-    run_scenario(scenario.name, sets, seed=int(meta.get("seed", 0)), out_dir=out)
+    run_scenario(
+        scenario.name, sets, seed=int(meta.get("seed", 0)), out_dir=out, overwrite=overwrite
+    )
     _, fresh = read_trace(out / "trace.rrd")
     names = [g for g in recorded if g != POSE_GROUP]
     deviations, unmatched = compare(fresh, recorded, atol, rtol, groups=names)

@@ -271,7 +271,6 @@ def add_parser(sub: Any) -> None:
 
 def command(args: Any) -> int:
     """``flexbed sweep``: run, then print where the table, summary and plots are."""
-    import sys
 
     from .campaign import parse_runtime_env
     from .overrides import parse_assignments
@@ -286,13 +285,9 @@ def command(args: Any) -> int:
             spec, args.out, workers=args.workers, backend=args.backend, address=args.address,
             runtime_env=parse_runtime_env(args.runtime_env), metrics=metrics, progress=True,
         )  # fmt: skip
-    except KeyboardInterrupt:
-        print(
-            f"flexbed: interrupted; finished runs are saved in {args.out}; "
-            "rerun the same command to resume",
-            file=sys.stderr,
-        )
-        return 130
+    except KeyboardInterrupt as exc:  # SIGINT/SIGTERM/SIGHUP: flexbed.errors.report says it
+        exc.saved = f"finished runs are saved in {args.out}; rerun the same command to resume"
+        raise
     s = result.summary
     counts = ", ".join(f"{n} {k}" for k, n in s["status_counts"].items())
     plots = ", ".join([*(f"sweep_{k}.png" for k, _ in spec.grid), "sweep_table.md"])

@@ -194,6 +194,13 @@ class ExtendedHysteresis(HysteresisOperator):
             + "; ".join(failures)
             + f"; got {corners}",
         )
+        bad = {k: v for k, v in derived.items() if not math.isfinite(v)}
+        require(
+            not bad,
+            f"{name}: derived corners/intercepts overflow float64 "
+            f"({', '.join(f'{k}={v}' for k, v in bad.items())}); scale the slopes and "
+            "intercepts down",
+        )
         for key, value in derived.items():
             object.__setattr__(self, "_" + key, value)
         object.__setattr__(self, "params_vector", (*fields, *geometry))
