@@ -290,7 +290,8 @@ CASES = [
     Case("diverged-smc", ("run", "smc.fig3", "--set", "lambda_=1e6", "--duration", "0.1",
                           "--out", "{tmp}/r"), code=1, fragment="diverged",
          files={"r/run.json": "diverged"}),
-    Case("numpy-overflow-one-line", ("run", "joint.pd", "--set", "B=1e300", *RUN), code=1,
+    Case("numpy-overflow-one-line",  # numpy warnings exist on the Python backend only
+         ("run", "joint.pd", "--set", "B=1e300", "--set", "backend=python", *RUN), code=1,
          fragment="numerical error in the simulation (RuntimeWarning: overflow",
          files={"r/run.json": "failed", "r/trace.rrd": True, "r/metrics.json": False}),
     Case("dropped-commands-vts", ("run", "vts.hyst_grav", "--set", "kp=1e9", *RUN), code=1,

@@ -73,8 +73,8 @@ def _extended_hysteresis_replay(h: ExtendedHysteresis, v: np.ndarray) -> np.ndar
     v3 = (h.m_r * h.c_r + h.c_t) / (h.m_r - h.m_t)
     v4 = (h.m_l * h.c_l + h.c_b) / (h.m_l - h.m_b)
     u3, u4 = T(v3), B(v4)
-    S = lambda x: u3 + h.m_s * (x - v3)  # noqa: E731
-    In = lambda x: u4 + h.m_i * (x - v4)  # noqa: E731
+    S = lambda x: u3 + h.slope_s * (x - v3)  # noqa: E731
+    In = lambda x: u4 + h.slope_i * (x - v4)  # noqa: E731
     v0 = 0.0
     u0 = 0.5 * (max(B(0.0), R(0.0)) + min(T(0.0), L(0.0)))  # virgin: middle of the section
     out = np.empty(len(v))
