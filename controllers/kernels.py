@@ -2,7 +2,7 @@
 
 Same rules as :mod:`hysteresis.kernels`: plain functions in the numba-compatible subset of
 Python; the controller classes call them with their parameter vector
-(:func:`hysteresis.layout.pack`), and :mod:`flexbed.compiled` jit-compiles the same functions.
+(:func:`hysteresis.layout.pack`), and :mod:`flexbed.sim.compiled` jit-compiles the same functions.
 Kernels that update write into arrays the caller provides (``new_state``, ``u``, ``w``) and
 never modify ``state``.
 """

@@ -11,7 +11,7 @@ __all__ = ["Result", "__version__", "params", "run", "scenarios"]
 
 def __getattr__(name: str):
     if name in ("run", "params", "Result"):
-        from . import api
+        from flexbed import api
 
         return getattr(api, name)
     if name == "scenarios":  # the registry module, callable as flexbed.scenarios()

@@ -37,14 +37,14 @@ from typing import Any
 
 import numpy as np
 
-from . import scenarios as _registry
-from .errors import FlexbedError, InvalidParameterError, SimulationError
-from .plugins import OVERRIDE_KEY, spec_of
-from .recording import Trajectory
-from .replay import _as_text
-from .runner import evaluate, resolve, run_scenario
-from .scenarios import Metrics
-from .trace import POSE_GROUP, TIME_ENTITY, read_trace
+from flexbed import scenarios as _registry
+from flexbed.errors import FlexbedError, InvalidParameterError, SimulationError
+from flexbed.plugins import OVERRIDE_KEY, spec_of
+from flexbed.runner import evaluate, resolve, run_scenario
+from flexbed.scenarios import Metrics
+from flexbed.traces.recording import Trajectory
+from flexbed.traces.replay import _as_text
+from flexbed.traces.trace import POSE_GROUP, TIME_ENTITY, read_trace
 
 __all__ = ["Result", "params", "run", "scenarios"]
 

@@ -15,10 +15,10 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-from . import scenarios, signals, sweep
-from .errors import CheckFailed, FlexbedError, OverrideError, report
-from .limits import MAX_STEPS, MAX_TRACE_BYTES
-from .overrides import parse_assignments
+from flexbed import scenarios, signals, sweep
+from flexbed.errors import CheckFailed, FlexbedError, OverrideError, report
+from flexbed.limits import MAX_STEPS, MAX_TRACE_BYTES
+from flexbed.overrides import parse_assignments
 
 __all__ = ["main"]
 
@@ -206,7 +206,7 @@ def _parser() -> argparse.ArgumentParser:
     camp.add_argument("--seed", type=_SEED, default=0, help="campaign seed >= 0 (default 0)")
     camp.add_argument("--out", required=True, help="campaign directory (rerun to resume)")
     camp.add_argument("--controller", metavar="PKG.MODULE:FACTORY", help=_CONTROLLER_HELP)
-    from .identify.cli import add_parser as add_identify_parser
+    from flexbed.analysis.identify.cli import add_parser as add_identify_parser
 
     add_identify_parser(sub)
     sweep.add_parser(sub)
@@ -240,7 +240,7 @@ class _Progress:
 
 def _with_controller(overrides: dict[str, str], spec: str | None) -> dict[str, str]:
     """``--controller X`` travels with the overrides (see :data:`flexbed.plugins.OVERRIDE_KEY`)."""
-    from .plugins import OVERRIDE_KEY
+    from flexbed.plugins import OVERRIDE_KEY
 
     return {**overrides, OVERRIDE_KEY: spec} if spec else overrides
 
@@ -253,7 +253,7 @@ def _cmd_list() -> int:
 
 
 def _cmd_params(name: str) -> int:
-    from .glossary import format_params
+    from flexbed.glossary import format_params
 
     scenario = scenarios.get(name)
     print(format_params(scenario.defaults, f"{name}: {scenario.description}"))
@@ -261,18 +261,18 @@ def _cmd_params(name: str) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from .runner import run_scenario
-    from .trace import Viewer
+    from flexbed.runner import run_scenario
+    from flexbed.traces.trace import Viewer
 
     overrides = _with_controller(parse_assignments(args.overrides), args.controller)
     if args.params_from:
-        from .identify.apply import params_from
+        from flexbed.analysis.identify.apply import params_from
 
         overrides = {**params_from(args.name, args.params_from), **overrides}
     progress = _Progress()
     live = None
     if args.viewer:
-        from .live_viewer import LiveViewer
+        from flexbed.live_viewer import LiveViewer
 
         try:
             live = LiveViewer(slowdown=args.slowdown)
@@ -317,7 +317,7 @@ def _live_summary(live) -> str:
 def _print_settling(name: str, result) -> None:
     import json
 
-    from .diagnosis import not_settled
+    from flexbed.analysis.diagnosis import not_settled
 
     info = json.loads((result.out_dir / "run.json").read_text())
     line = not_settled(name, info["parameters"], result.metrics or {}, info["simulated_duration"])
@@ -326,8 +326,8 @@ def _print_settling(name: str, result) -> None:
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
-    from .plugins import change_note
-    from .replay import format_report, replay_controller, resimulate
+    from flexbed.plugins import change_note
+    from flexbed.traces.replay import format_report, replay_controller, resimulate
 
     overrides = parse_assignments(args.overrides)
     if args.resimulate:
@@ -363,8 +363,8 @@ def _check(deviations, unmatched) -> None:
 
 
 def _cmd_diff(args: argparse.Namespace) -> int:
-    from .replay import compare, format_report, require_comparable
-    from .trace import read_trace
+    from flexbed.traces.replay import compare, format_report, require_comparable
+    from flexbed.traces.trace import read_trace
 
     meta_a, a = read_trace(args.a)
     meta_b, b = read_trace(args.b)
@@ -382,9 +382,9 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from contextlib import ExitStack
     from pathlib import Path
 
-    from .bench import format_table, run_bench
-    from .plugins import substituted
-    from .runner import prepare_out_dir
+    from flexbed.plugins import substituted
+    from flexbed.runner import prepare_out_dir
+    from flexbed.studies.bench import format_table, run_bench
 
     if args.steps < 1:
         raise OverrideError(f"need --steps >= 1, got {args.steps}")
@@ -407,8 +407,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def _cmd_stability(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from .runner import prepare_out_dir
-    from .stability import run_stability
+    from flexbed.analysis.stability import run_stability
+    from flexbed.runner import prepare_out_dir
 
     out = Path(args.out)
     overrides = parse_assignments(args.overrides)
@@ -416,8 +416,8 @@ def _cmd_stability(args: argparse.Namespace) -> int:
     if args.arm:
         import json
 
-        from .arm_stability import stability_report
-        from .overrides import apply_overrides
+        from flexbed.analysis.arm_stability import stability_report
+        from flexbed.overrides import apply_overrides
 
         params = apply_overrides(scenarios.get("arm.regulate").defaults, overrides)
         doc = stability_report(params, out)
@@ -444,7 +444,7 @@ def _cmd_stability(args: argparse.Namespace) -> int:
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
-    from .campaign import CampaignSpec, parse_runtime_env, run_campaign
+    from flexbed.studies.campaign import CampaignSpec, parse_runtime_env, run_campaign
 
     overrides = _with_controller(parse_assignments(args.overrides), args.controller)
     spec = CampaignSpec(
@@ -513,7 +513,7 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "campaign":
         return _cmd_campaign(args)
     if args.command == "identify":
-        from .identify.cli import run as run_identify
+        from flexbed.analysis.identify.cli import run as run_identify
 
         return run_identify(args)
     if args.command == "sweep":

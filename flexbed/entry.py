@@ -6,7 +6,7 @@ first moments of start-up end the process the same way as later (see docs/errors
 
 from __future__ import annotations
 
-from . import signals
+from flexbed import signals
 
 signals.install()  # this module is only the console script's: handlers before anything else
 _release = signals.hold()  # a signal before main() runs is raised inside it
@@ -19,7 +19,7 @@ __all__ = ["main"]
 def main() -> int:
     try:
         _release()
-        from .cli import main as cli_main
+        from flexbed.cli import main as cli_main
 
         return cli_main()
     except BaseException as exc:  # a signal during the import of the command line itself

@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import signal
 
+from flexbed.signals import Interrupted, acknowledge, interrupt_in
 from hysteresis import InvalidParameterError
-
-from .signals import Interrupted, acknowledge, interrupt_in
 
 __all__ = [
     "CheckFailed",

@@ -15,7 +15,7 @@ import re
 import typing
 from dataclasses import dataclass
 
-from .backends import BACKENDS
+from flexbed.sim.backends import BACKENDS
 
 __all__ = ["METRICS", "PARAMETERS", "RUN_OPTIONS", "Term", "metric", "parameter", "parameter_rows"]
 

@@ -45,13 +45,12 @@ import gymnasium as gym
 import numpy as np
 
 from controllers import Controller, ControlStep
-
-from . import scenarios
-from .errors import DivergenceError, InvalidParameterError
-from .overrides import apply_overrides
-from .recording import Recorder
-from .sensing import nonideal_keys
-from .simulation import ClosedLoop, LoopState
+from flexbed import scenarios
+from flexbed.errors import DivergenceError, InvalidParameterError
+from flexbed.overrides import apply_overrides
+from flexbed.sim.sensing import nonideal_keys
+from flexbed.sim.simulation import ClosedLoop, LoopState
+from flexbed.traces.recording import Recorder
 
 __all__ = ["TASKS", "FlexbedEnv", "Task", "register_envs"]
 
@@ -177,7 +176,7 @@ class FlexbedEnv(gym.Env):
         return self.plant.data.sensordata[self._obs].astype(np.float64)
 
     def _open_trace(self) -> None:
-        from .trace import TraceWriter
+        from flexbed.traces.trace import TraceWriter
 
         self._close_trace()
         if self.record_dir is None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from .errors import WorkLimitError
+from flexbed.errors import WorkLimitError
 
 __all__ = ["MAX_STEPS", "MAX_TRACE_BYTES", "check_work"]
 

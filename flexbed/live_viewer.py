@@ -60,7 +60,7 @@ class LiveViewer:
 
     @staticmethod
     def _open(plant):
-        from .trace import has_display
+        from flexbed.traces.trace import has_display
 
         if not has_display():
             raise ViewerUnavailable("no display (DISPLAY/WAYLAND_DISPLAY unset)")

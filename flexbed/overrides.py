@@ -14,7 +14,7 @@ import typing
 from collections.abc import Iterable, Mapping
 from typing import Any, Literal, TypeVar
 
-from .errors import OverrideError
+from flexbed.errors import OverrideError
 
 __all__ = ["apply_overrides", "parse_assignments"]
 

@@ -53,11 +53,10 @@ import mujoco
 import numpy as np
 
 from controllers import Controller
-
-from .errors import FlexbedError, InvalidParameterError
-from .recording import Trajectory
-from .scenarios import Metrics, Scenario, Setup
-from .simulation import ClosedLoop
+from flexbed.errors import FlexbedError, InvalidParameterError
+from flexbed.scenarios import Metrics, Scenario, Setup
+from flexbed.sim.simulation import ClosedLoop
+from flexbed.traces.recording import Trajectory
 
 __all__ = [
     "OVERRIDE_KEY",
@@ -431,7 +430,7 @@ def check(
 ) -> Plugin | None:
     """Build scenario ``name`` with the plug-in in ``overrides`` once, so that a bad plug-in
     fails with its one line before a campaign starts its workers; None without a plug-in."""
-    from .runner import resolve
+    from flexbed.runner import resolve
 
     spec, _ = split_plugin(overrides)
     if spec is None:
@@ -446,7 +445,7 @@ def check(
 def substituted(name: str, spec: str | None) -> Iterator[Plugin | None]:
     """Within the block, the registry's scenario ``name`` runs the plug-in ``spec`` (for code
     that looks scenarios up by name, e.g. ``flexbed bench``); restored on exit."""
-    from . import scenarios
+    from flexbed import scenarios
 
     original = scenarios.get(name)
     wrapped, plugin = with_plugin(original, spec)

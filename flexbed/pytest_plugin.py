@@ -109,7 +109,7 @@ class FlexbedRegression:
     ) -> Any:
         """Run ``scenario`` (with the plug-in ``controller``) in memory and :meth:`check` it."""
         __tracebackhide__ = True
-        from .api import run
+        from flexbed.api import run
 
         result = run(scenario, overrides, controller, duration, seed)
         self.check(result, **check)
@@ -119,7 +119,7 @@ class FlexbedRegression:
 @pytest.fixture
 def flexbed_run():
     """:func:`flexbed.run`."""
-    from .api import run
+    from flexbed.api import run
 
     return run
 

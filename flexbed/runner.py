@@ -6,12 +6,12 @@ A run directory holds:
   ``interrupted``, ``failed``) and, if it stopped early, where (``stopped_at_time``);
 * ``metrics.json`` – a flat JSON object of named numbers (``null`` where undefined),
   written for a completed run;
-* ``trace.rrd`` – every recorded signal (see :mod:`flexbed.trace`); always a valid, closed
+* ``trace.rrd`` – every recorded signal (see :mod:`flexbed.traces.trace`); always a valid, closed
   recording, also when the run stops part-way.
 
 Failure paths (see docs/errors.md): the work is bounded before anything runs
 (:mod:`flexbed.limits`), the directory is locked and never reused silently
-(:mod:`flexbed.rundir`), MuJoCo warnings fail the run (:mod:`flexbed.mjwarnings`), numpy
+(:mod:`flexbed.traces.rundir`), MuJoCo warnings fail the run (:mod:`flexbed.sim.mjwarnings`), numpy
 ``RuntimeWarning`` inside the loop or the metrics is an error, and a signal is turned into
 ``status: interrupted`` with the real step count.
 """
@@ -35,9 +35,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from . import __version__, scenarios, signals
-from .backends import BACKENDS, DEFAULT_BACKEND, select_loop
-from .errors import (
+from flexbed import __version__, scenarios, signals
+from flexbed.errors import (
     DivergenceError,
     Interrupted,
     InvalidParameterError,
@@ -46,18 +45,19 @@ from .errors import (
     SimulationError,
     one_line,
 )
-from .limits import MAX_STEPS, MAX_TRACE_BYTES, check_work
-from .mjwarnings import raise_on_warnings
-from .overrides import apply_overrides
-from .plugins import split_plugin, with_plugin
-from .recording import Trajectory
-from .scenarios import Metrics
-from .sensing import check_backend
+from flexbed.limits import MAX_STEPS, MAX_TRACE_BYTES, check_work
+from flexbed.overrides import apply_overrides
+from flexbed.plugins import split_plugin, with_plugin
+from flexbed.scenarios import Metrics
+from flexbed.sim.backends import BACKENDS, DEFAULT_BACKEND, select_loop
+from flexbed.sim.mjwarnings import raise_on_warnings
+from flexbed.sim.sensing import check_backend
+from flexbed.traces.recording import Trajectory
 
 __all__ = ["Evaluation", "RunResult", "evaluate", "resolve", "run_scenario", "versions"]
 
 
-from .rundir import claim_run_dir, make_dir, remove_if_empty
+from flexbed.traces.rundir import claim_run_dir, make_dir, remove_if_empty
 
 
 @dataclass(frozen=True)
@@ -98,7 +98,7 @@ def versions() -> dict[str, str]:
 
 def split_backend(overrides: Mapping[str, str] | None) -> tuple[str, dict[str, str]]:
     """``backend=auto|python|hybrid|compiled`` is a run option, not a scenario parameter
-    (:mod:`flexbed.backends`)."""
+    (:mod:`flexbed.sim.backends`)."""
     rest = dict(overrides or {})
     backend = rest.pop("backend", DEFAULT_BACKEND)
     if backend not in BACKENDS:
@@ -107,7 +107,7 @@ def split_backend(overrides: Mapping[str, str] | None) -> tuple[str, dict[str, s
 
 
 def active_loop(loop, backend: str):
-    """The loop to run under ``backend`` (see :func:`flexbed.backends.select_loop`)."""
+    """The loop to run under ``backend`` (see :func:`flexbed.sim.backends.select_loop`)."""
     return select_loop(loop, backend)[0]
 
 
@@ -306,7 +306,7 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
             width, progress, recording, chunk_size, viewer, spill_bytes,
             live) -> RunResult:  # fmt: skip
     """The body of :func:`run_scenario` once ``out`` is locked and empty."""
-    from .trace import TraceWriter
+    from flexbed.traces.trace import TraceWriter
 
     loop, plant = setup.loop, setup.plant
     dt = plant.model.opt.timestep

@@ -2,8 +2,9 @@
 
 Read by the joint plant (:class:`flexbed.scenarios.joint.JointPlantParams`), the VTS scenarios
 (:mod:`flexbed.scenarios.vts`: gains, start, gravity, the inertia corners) and the stability
-analysis behind ``flexbed stability`` (:class:`flexbed.stability.StabilityParams`). Importing it
-costs nothing (no MuJoCo), so the analysis does not pull in the simulation stack.
+analysis behind ``flexbed stability``
+(:class:`flexbed.analysis.stability.StabilityParams`). Importing it costs nothing (no
+MuJoCo), so the analysis does not pull in the simulation stack.
 """
 
 from __future__ import annotations

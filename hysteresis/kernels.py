@@ -3,7 +3,7 @@
 Plain functions over floats and float sequences, in the subset of Python that numba compiles
 (no objects, no exceptions, no allocation in the hot functions). The operator classes call them
 with their parameter vector (:func:`hysteresis.layout.pack`, a tuple) and their memory (a numpy
-array); :mod:`flexbed.compiled` jit-compiles the very same functions for ``backend=compiled``,
+array); :mod:`flexbed.sim.compiled` jit-compiles the very same functions for ``backend=compiled``,
 so both backends execute one formula, operation for operation, and give the same bits.
 
 Conventions: ``p`` is the parameter vector, laid out as the ``*_LAYOUT`` names say (a tuple
@@ -15,7 +15,7 @@ field is its length then its values); ``s`` the memory (``state_size`` entries);
 from __future__ import annotations
 
 import math
-from math import cbrt  # numba: np.cbrt, the same libm function (flexbed.compiled.jit)
+from math import cbrt  # numba: np.cbrt, the same libm function (flexbed.sim.compiled.jit)
 
 # Operator kinds, for the compiled joint-law and actuator programs.
 POLYNOMIAL = 0

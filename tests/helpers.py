@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from controllers import SineTorque
-from flexbed.plant import Plant
-from flexbed.recording import Trajectory
-from flexbed.simulation import ClosedLoop
+from flexbed.sim.plant import Plant
+from flexbed.sim.simulation import ClosedLoop
+from flexbed.traces.recording import Trajectory
 
 
 def run_open_loop(plant: Plant, torque: SineTorque, duration: float) -> Trajectory:

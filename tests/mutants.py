@@ -7,7 +7,7 @@ every one must make at least one reference or differential test fail.
 
 from __future__ import annotations
 
-HK, CK, WI = "hysteresis/kernels.py", "controllers/kernels.py", "flexbed/compiled/wiring.py"
+HK, CK, WI = "hysteresis/kernels.py", "controllers/kernels.py", "flexbed/sim/compiled/wiring.py"
 
 MUTANTS: list[tuple[str, str, str, str]] = [
     ("stop_sign", HK, "y = s[1] + p[0] * (x - s[0])", "y = s[1] + p[0] * (x + s[0])"),

@@ -14,7 +14,7 @@ import flexbed.api
 from flexbed.cli import main
 from flexbed.errors import OverrideError
 from flexbed.plugins import PluginError
-from flexbed.trace import POSE_GROUP, TIME_ENTITY, read_trace
+from flexbed.traces.trace import POSE_GROUP, TIME_ENTITY, read_trace
 
 
 def test_doctests_run():

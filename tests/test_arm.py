@@ -10,15 +10,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from flexbed.arm_dynamics import (
-    Arm2Params,
-    build_arm2,
-    build_rigid_arm2,
-    coupled_closed_loop,
-    end_effector_positions,
-    gravity_torque,
-    motor_inertias,
-)
+from flexbed.analysis.stability import StabilityParams, build_A
 from flexbed.runner import evaluate, run_scenario
 from flexbed.scenarios import get
 from flexbed.scenarios.arm import (
@@ -28,7 +20,15 @@ from flexbed.scenarios.arm import (
     build_arm_setup,
     make_table,
 )
-from flexbed.stability import StabilityParams, build_A
+from flexbed.sim.arm_dynamics import (
+    Arm2Params,
+    build_arm2,
+    build_rigid_arm2,
+    coupled_closed_loop,
+    end_effector_positions,
+    gravity_torque,
+    motor_inertias,
+)
 
 
 def _run(params: ArmParams, kind: str, n_steps: int):

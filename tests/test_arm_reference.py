@@ -21,7 +21,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from controllers import Controller, ControlStep
-from flexbed.arm_dynamics import (
+from flexbed.sim.arm_dynamics import (
     Arm2Params,
     build_arm2,
     build_rigid_arm2,
@@ -29,8 +29,8 @@ from flexbed.arm_dynamics import (
     inertia_bounds,
     link_mass_matrix,
 )
-from flexbed.plant import CompliantJoint, Plant
-from flexbed.simulation import ClosedLoop
+from flexbed.sim.plant import CompliantJoint, Plant
+from flexbed.sim.simulation import ClosedLoop
 from hysteresis import JointTorqueLaw
 
 # Transcribed from mjcf/arm2/arm2.xml (payload 1 kg sphere r = 0.05 m).

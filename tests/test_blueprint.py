@@ -14,9 +14,9 @@ import pytest
 from rerun.chunk import RrdReader
 
 from flexbed import scenarios
-from flexbed.channels import MAX_SERIES, QUANTITIES, describe, plan
 from flexbed.runner import run_scenario
-from flexbed.trace import POSE_GROUP
+from flexbed.traces.channels import MAX_SERIES, QUANTITIES, describe, plan
+from flexbed.traces.trace import POSE_GROUP
 
 FAMILIES = {
     "joint.sine": {"overview": {"angles [rad]", "torsion [rad]", "torques [N·m]"}},

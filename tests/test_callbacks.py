@@ -1,5 +1,5 @@
 """Plant callbacks never change another model's forces: two plants alive at once, in every
-order of installation and every pair of backends (flexbed/compiled/callbacks.py)."""
+order of installation and every pair of backends (flexbed/sim/compiled/callbacks.py)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from flexbed.backends import select_loop
 from flexbed.scenarios import get
+from flexbed.sim.backends import select_loop
 
 
 def _setup(name, **extra):

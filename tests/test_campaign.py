@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flexbed.campaign import CampaignSpec, Sample, plan_samples, run_campaign, run_sample
 from flexbed.cli import main
+from flexbed.studies.campaign import CampaignSpec, Sample, plan_samples, run_campaign, run_sample
 
 SCENARIO = "vts.hyst_grav"
 SPEC = CampaignSpec(SCENARIO, samples=5, seed=7, duration=0.2)

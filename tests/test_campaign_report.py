@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from flexbed.campaign import CampaignSpec, rerun_command, run_campaign
-from flexbed.campaign_report import split_columns, worst_cases
+from flexbed.studies.campaign import CampaignSpec, rerun_command, run_campaign
+from flexbed.studies.campaign_report import split_columns, worst_cases
 
 
 def _row(i, kind, name, overrides, metrics, success=True, status="ok", error=None):

@@ -12,7 +12,7 @@ import pytest
 
 from flexbed import scenarios
 from flexbed.cli import main
-from flexbed.trace import read_trace
+from flexbed.traces.trace import read_trace
 
 PY = [sys.executable, "-m", "flexbed.cli"]
 

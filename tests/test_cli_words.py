@@ -10,8 +10,8 @@ import sys
 import pytest
 from helpers import run_cli_without_display
 
+from flexbed.analysis.diagnosis import not_settled
 from flexbed.cli import main
-from flexbed.diagnosis import not_settled
 
 PY = [sys.executable, "-m", "flexbed.cli"]
 

@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from flexbed.compiled import UnsupportedBackendError, compile_loop
 from flexbed.scenarios import get
+from flexbed.sim.compiled import UnsupportedBackendError, compile_loop
 
 CASES = [
     ("smc.fig3", {}),
@@ -56,9 +56,9 @@ def test_compiled_backend_is_bit_identical(name, extra):
 
 def test_parts_without_kernels_fall_back_and_are_refused_when_asked_for(tmp_path):
     from controllers import MotorPD
-    from flexbed.backends import select_loop
-    from flexbed.plant import Plant
-    from flexbed.simulation import ClosedLoop
+    from flexbed.sim.backends import select_loop
+    from flexbed.sim.plant import Plant
+    from flexbed.sim.simulation import ClosedLoop
 
     class PluginPD(MotorPD):  # a subclass may change the law: it has no kernel
         pass
@@ -83,7 +83,7 @@ def test_run_json_records_the_backend_that_ran(tmp_path):
     import json
 
     from flexbed.runner import run_scenario
-    from flexbed.trace import read_trace
+    from flexbed.traces.trace import read_trace
 
     for backend, ran in (("auto", "compiled"), ("hybrid", "hybrid"), ("python", "python")):
         out = tmp_path / backend
@@ -140,8 +140,8 @@ def test_compiled_loop_state_survives_a_failing_sink():
 def test_an_observer_with_its_own_friction_model_is_not_compiled():
     from controllers import VTSController
     from controllers.friction import FrictionObserver, StribeckFriction
-    from flexbed.backends import select_loop
-    from flexbed.simulation import ClosedLoop
+    from flexbed.sim.backends import select_loop
+    from flexbed.sim.simulation import ClosedLoop
 
     setup = get("vts.hyst_grav").build(get("vts.hyst_grav").defaults, 0)
     ctl = setup.loop.controller

@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 
 from controllers import MotorPD, SineTorque, TorsionInverse, VTSController, VTSObserver
-from flexbed.backends import select_loop
-from flexbed.models import FlexibleJointParams, build_flexible_joint
-from flexbed.plant import CompliantJoint, Plant
 from flexbed.scenarios import REGISTRY, get
-from flexbed.simulation import ClosedLoop
+from flexbed.sim.backends import select_loop
+from flexbed.sim.models import FlexibleJointParams, build_flexible_joint
+from flexbed.sim.plant import CompliantJoint, Plant
+from flexbed.sim.simulation import ClosedLoop
 from hysteresis import (
     BoucWen,
     Dahl,

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from flexbed.cli import main
-from flexbed.trace import read_trace
+from flexbed.traces.trace import read_trace
 
 FLEXBED = Path(sys.executable).with_name("flexbed")
 LONG_RUN = ["run", "vts.hyst_grav", "--duration", "60"]

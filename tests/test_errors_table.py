@@ -53,7 +53,7 @@ def _foreign_file(tmp: Path) -> None:
 
 
 def _campaign_dir(tmp: Path) -> Path:
-    from flexbed.campaign import CampaignSpec, run_campaign
+    from flexbed.studies.campaign import CampaignSpec, run_campaign
 
     spec = CampaignSpec("vts.hyst_grav", 2, 0, True, (), 0.01)
     run_campaign(spec, tmp / "c", limit=0, plots=False)  # campaign.json, no samples run
@@ -75,8 +75,8 @@ def _file(tmp: Path) -> None:
 
 # ----------------------------------------------------------------------------- API calls
 def _callbacks_out_of_order(tmp: Path) -> str:
-    from flexbed.callbacks import captured_warnings, installed_passive
     from flexbed.runner import resolve
+    from flexbed.sim.callbacks import captured_warnings, installed_passive
 
     sc, p = resolve("joint.pd", {}, 0.01)
     a, b = sc.build(p, 0).plant, sc.build(p, 0).plant
@@ -106,8 +106,8 @@ def _run_twice(tmp: Path) -> str:
 
 
 def _run_twice_compiled(tmp: Path) -> str:
-    from flexbed.compiled import compile_loop
     from flexbed.runner import resolve
+    from flexbed.sim.compiled import compile_loop
 
     sc, p = resolve("joint.pd", {}, 0.01)
     loop = compile_loop(sc.build(p, 0).loop)
@@ -139,8 +139,8 @@ def _default_out_twice(tmp: Path) -> str:
 
 
 def _nan_internals(tmp: Path) -> object:
-    from flexbed.recording import Trajectory
     from flexbed.runner import require_finite
+    from flexbed.traces.recording import Trajectory
 
     values = {"controller/internals": np.array([[0.0, 1.0], [0.5, np.inf], [np.nan, 2.0]])}
     traj = Trajectory(np.array([0.0, 0.1, 0.2]), np.arange(3), {"controller/internals":
@@ -150,8 +150,8 @@ def _nan_internals(tmp: Path) -> object:
 
 def _counted_warning(which: str) -> Callable[[Path], object]:
     def call(tmp: Path) -> object:
-        from flexbed.mjwarnings import raise_on_warnings
         from flexbed.runner import resolve
+        from flexbed.sim.mjwarnings import raise_on_warnings
 
         sc, p = resolve("joint.pd", {}, 0.01)
         plant = sc.build(p, 0).plant
@@ -163,8 +163,8 @@ def _counted_warning(which: str) -> Callable[[Path], object]:
 
 
 def _plant_flags(tmp: Path) -> str:
-    from flexbed.models import FlexibleJointParams, build_flexible_joint
-    from flexbed.plant import Plant
+    from flexbed.sim.models import FlexibleJointParams, build_flexible_joint
+    from flexbed.sim.plant import Plant
 
     model = build_flexible_joint(FlexibleJointParams())
     kept = copy.copy(model)
@@ -200,8 +200,8 @@ def _run_into_existing(tmp: Path) -> object:
 
 
 def _campaign_api_busy(tmp: Path) -> object:
-    from flexbed.campaign import CampaignSpec, run_campaign
-    from flexbed.rundir import lock
+    from flexbed.studies.campaign import CampaignSpec, run_campaign
+    from flexbed.traces.rundir import lock
 
     (tmp / "c").mkdir()
     held = lock(tmp / "c", "test")  # another open file description: flock conflicts

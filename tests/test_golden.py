@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import flexbed
-from flexbed.golden import GROUPS, ROWS, RTOL, paper_scenarios
 from flexbed.pytest_plugin import regression_tolerances
+from flexbed.traces.golden import GROUPS, ROWS, RTOL, paper_scenarios
 
 DATA = Path(__file__).resolve().parent / "test_golden"
 
@@ -40,9 +40,9 @@ def test_golden_comparison_detects_a_change(tmp_path, flexbed_regression):
 
 
 def test_golden_data_sits_in_the_source_tree_not_in_the_package():
-    import flexbed.golden
+    import flexbed.traces.golden
 
-    assert not hasattr(flexbed.golden, "GOLDEN_DIR")
+    assert not hasattr(flexbed.traces.golden, "GOLDEN_DIR")
     assert DATA.is_dir() and not (Path(flexbed.__file__).parent / "test_golden").exists()
 
 

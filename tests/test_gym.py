@@ -13,7 +13,7 @@ gym = pytest.importorskip("gymnasium")
 import flexbed  # noqa: E402
 import flexbed.gym_env as fg  # noqa: E402
 from flexbed.errors import InvalidParameterError  # noqa: E402
-from flexbed.trace import read_trace  # noqa: E402
+from flexbed.traces.trace import read_trace  # noqa: E402
 
 
 @pytest.mark.parametrize("name", list(fg.TASKS))

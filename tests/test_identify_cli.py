@@ -11,7 +11,7 @@ from identify_cases import CASES, Case
 
 from flexbed import scenarios
 from flexbed.cli import main
-from flexbed.trace import read_trace
+from flexbed.traces.trace import read_trace
 from hysteresis import JointTorqueLaw
 
 # Low frequencies (far below the 19.5 Hz joint resonance): the re-run's stick-slip timing then
@@ -215,8 +215,8 @@ def test_params_from_checks_the_scenario(tmp_path, capsys) -> None:
 
 
 def test_params_from_a_joint_of_the_arm(tmp_path) -> None:
-    from flexbed.identify.apply import params_from
-    from flexbed.identify.data import IdentifyInputError
+    from flexbed.analysis.identify.apply import params_from
+    from flexbed.analysis.identify.data import IdentifyInputError
 
     case = CASES["hysteretic"]
     out = tmp_path / "id"

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from controllers.excitation import ChirpTorque
+from flexbed.analysis.identify import Request, identify
 from flexbed.cli import main
-from flexbed.identify import Request, identify
 from flexbed.runner import run_scenario
 from hysteresis import InvalidParameterError
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from identify_cases import CASES
 
-from flexbed.identify import LAWS, Request, identify
+from flexbed.analysis.identify import LAWS, Request, identify
 
 EXACT_RTOL = 1e-6
 NOISE = 0.02
@@ -77,7 +77,7 @@ def test_long_records_fitted_on_reversals_then_polished(law, tmp_path, monkeypat
     """Above ``MAX_FIT_SAMPLES`` the starts run on a subsequence that keeps every reversal
     (exact for these operators) and the optimum is polished on every sample, so the estimate
     is the one its standard errors describe."""
-    from flexbed.identify import fit as fit_module
+    from flexbed.analysis.identify import fit as fit_module
 
     monkeypatch.setattr(fit_module, "MAX_FIT_SAMPLES", 120)
     case = CASES[law]

@@ -9,8 +9,8 @@ import pytest
 from controllers import kernels as CK
 from controllers.smc import OneLinkModel
 from controllers.vts import TorsionInverse, VTSController
-from flexbed.backends import UnsupportedBackendError
-from flexbed.compiled.programs import LAYOUTS, TABLE_FIELDS, check_layout
+from flexbed.sim.backends import UnsupportedBackendError
+from flexbed.sim.compiled.programs import LAYOUTS, TABLE_FIELDS, check_layout
 from hysteresis import Stop
 from hysteresis.layout import choices, flat_names, pack
 

@@ -13,7 +13,7 @@ from helpers import run_cli_without_display
 
 from flexbed.live_viewer import FORCE_NAMES, LiveViewer
 from flexbed.runner import run_scenario
-from flexbed.trace import has_display, read_trace
+from flexbed.traces.trace import has_display, read_trace
 
 
 def test_viewer_without_display_is_one_line_and_runs_headless(tmp_path):

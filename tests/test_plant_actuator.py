@@ -6,8 +6,8 @@ import mujoco
 import numpy as np
 
 from controllers import SineTorque
-from flexbed.plant import HystereticActuator, Plant
-from flexbed.simulation import ClosedLoop
+from flexbed.sim.plant import HystereticActuator, Plant
+from flexbed.sim.simulation import ClosedLoop
 from hysteresis import Play
 
 XML = """

@@ -8,9 +8,9 @@ from helpers import run_open_loop, signals
 from reference_models import JointEquations, integrate
 
 from controllers import SineTorque
-from flexbed.models import FlexibleJointParams, flexible_joint_spec
-from flexbed.plant import CompliantJoint, Plant
 from flexbed.scenarios.joint import JointPlantParams, make_plant
+from flexbed.sim.models import FlexibleJointParams, flexible_joint_spec
+from flexbed.sim.plant import CompliantJoint, Plant
 from hysteresis import JointTorqueLaw
 
 TORQUE = SineTorque((3000.0, 800.0), (2.0, 7.0))

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from controllers import SineTorque
-from flexbed.plant import CompliantJoint, Plant
 from flexbed.scenarios.joint import JointPlantParams, make_plant
-from flexbed.simulation import ClosedLoop
+from flexbed.sim.plant import CompliantJoint, Plant
+from flexbed.sim.simulation import ClosedLoop
 from hysteresis import JointTorqueLaw
 from mjcf import MODELS_DIR
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from flexbed.cli import main
-from flexbed.trace import read_trace
+from flexbed.traces.trace import read_trace
 
 HERE = Path(__file__).resolve().parent
 PD = "plugin_controllers:pd"

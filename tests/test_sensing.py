@@ -12,10 +12,10 @@ from scipy.optimize import brentq
 
 from controllers.friction import StribeckFriction
 from flexbed.errors import FlexbedError, InvalidParameterError
-from flexbed.replay import replay_controller, resimulate
 from flexbed.runner import run_scenario
-from flexbed.sensing import NOISE_BLOCK, noise_rows
-from flexbed.trace import read_trace
+from flexbed.sim.sensing import NOISE_BLOCK, noise_rows
+from flexbed.traces.replay import replay_controller, resimulate
+from flexbed.traces.trace import read_trace
 
 MEAS, APPLIED, CMD, SENS = (
     "controller/measured",
@@ -178,7 +178,7 @@ def test_smc_gets_the_layer_on_its_encoder_and_command(tmp_path):
 
 
 def test_compiled_backend_refuses_a_non_ideal_layer_before_running(tmp_path):
-    from flexbed.compiled import UnsupportedBackendError
+    from flexbed.sim.compiled import UnsupportedBackendError
 
     out = tmp_path / "c"
     with pytest.raises(UnsupportedBackendError, match=r"counts_motor.*backend=python"):

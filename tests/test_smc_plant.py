@@ -27,7 +27,7 @@ from flexbed.scenarios.smc import (
     make_bounds,
     make_plant,
 )
-from flexbed.simulation import ClosedLoop
+from flexbed.sim.simulation import ClosedLoop
 from hysteresis import ExtendedHysteresis, InvalidParameterError
 
 
@@ -178,7 +178,7 @@ def test_remaining_difference_is_rk4_truncation_error():
 def test_generalized_force_is_pure_and_rejects_unknown_joint():
     model = build_one_link(1.0, 34.335, 9.81, 0.2, 1e-3, "rk4")
     op = ExtendedHysteresis()
-    from flexbed.plant import HystereticActuator
+    from flexbed.sim.plant import HystereticActuator
 
     with pytest.raises(InvalidParameterError, match="nope"):
         ForcedPlant(model, (), [], [GeneralizedForce("nope", 1.0, lambda q, qd: q)])

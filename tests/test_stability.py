@@ -19,8 +19,7 @@ import numpy as np
 import pytest
 
 from flexbed import scenarios
-from flexbed.errors import OverrideError
-from flexbed.stability import (
+from flexbed.analysis.stability import (
     StabilityParams,
     analyze,
     build_A,
@@ -35,6 +34,7 @@ from flexbed.stability import (
     state_space,
     transfer_function,
 )
+from flexbed.errors import OverrideError
 from flexbed.vts_table import TABLE_I
 from hysteresis import InvalidParameterError
 

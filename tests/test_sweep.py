@@ -7,11 +7,11 @@ import json
 
 import pytest
 
-from flexbed.campaign import CampaignError
 from flexbed.cli import main
 from flexbed.errors import OverrideError
 from flexbed.runner import run_scenario
-from flexbed.sweep import SweepSpec, parse_grid, run_sweep
+from flexbed.studies.campaign import CampaignError
+from flexbed.studies.sweep import SweepSpec, parse_grid, run_sweep
 
 BASE = ["--set", "torque_noise=2", "--set", "counts_motor=65536", "--duration", "0.1"]
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from flexbed.runner import run_scenario
-from flexbed.trace import TraceWriter, read_trace
+from flexbed.traces.trace import TraceWriter, read_trace
 
 PY = [sys.executable, "-m", "flexbed.cli"]
 
@@ -171,7 +171,7 @@ def test_diff_check_fails_for_a_shortened_recording(recorded, tmp_path):
 
 
 def test_recorder_does_not_duplicate_rows_when_the_sink_fails():
-    from flexbed.recording import Recorder
+    from flexbed.traces.recording import Recorder
 
     calls = []
 

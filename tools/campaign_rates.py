@@ -14,8 +14,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from flexbed.campaign import CampaignSpec, run_campaign
 from flexbed.overrides import parse_assignments
+from flexbed.studies.campaign import CampaignSpec, run_campaign
 
 
 def main(argv: list[str]) -> int:

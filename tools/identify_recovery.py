@@ -16,7 +16,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from identify_cases import CASES
 
-from flexbed.identify import Request, identify
+from flexbed.analysis.identify import Request, identify
 
 NOISE, SEEDS = 0.02, (1, 2, 3)
 

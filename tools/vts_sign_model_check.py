@@ -26,11 +26,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from flexbed.plant import CompliantJoint, Plant
 from flexbed.scenarios import get
 from flexbed.scenarios.joint import make_plant
 from flexbed.scenarios.vts import make_controller
-from flexbed.simulation import ClosedLoop
+from flexbed.sim.plant import CompliantJoint, Plant
+from flexbed.sim.simulation import ClosedLoop
 from hysteresis import JointTorqueLaw, Polynomial
 from hysteresis.elementary import cubic_inverse
 

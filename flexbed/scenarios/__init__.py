@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import sys
 
-from ..errors import UnknownScenarioError
-from . import arm, excitation, joint, smc, vts
-from .base import Metrics, Scenario, Setup
+from flexbed.errors import UnknownScenarioError
+from flexbed.scenarios import arm, excitation, joint, smc, vts
+from flexbed.scenarios.base import Metrics, Scenario, Setup
 
 __all__ = ["REGISTRY", "Metrics", "Scenario", "Setup", "get", "names"]
 

@@ -1,6 +1,6 @@
 """Two-joint flexible arm (``mjcf/arm2``): regulation against gravity and a C⁴ point-to-point move.
 
-Plant: :func:`flexbed.arm_dynamics.build_arm2` with one :class:`CompliantJoint` per joint, each
+Plant: :func:`flexbed.sim.arm_dynamics.build_arm2` with one :class:`CompliantJoint` per joint, each
 with its own torsion–torque law ``τ_j = h_j[x_j] + D_j ẋ_j`` (``law_j``). Controller:
 :class:`controllers.arm.ArmController` (decentralised PD + torsion feedback per joint), with the
 feed-forward table from the rigid copy's inverse dynamics for the payload the controller
@@ -33,9 +33,9 @@ import numpy as np
 
 from controllers.arm import ArmController, JointServo, ReferenceTable
 from controllers.vts import TorsionInverse, VTSObserver
-from hysteresis import Dahl, JointTorqueLaw, Parallel, Polynomial, require
-
-from ..arm_dynamics import (
+from flexbed.scenarios.base import Metrics, Scenario, Setup, Uncertainty
+from flexbed.scenarios.metrics import time_to_band
+from flexbed.sim.arm_dynamics import (
     JOINTS,
     Arm2Params,
     build_arm2,
@@ -46,11 +46,10 @@ from ..arm_dynamics import (
     inertia_bounds,
     motor_inertias,
 )
-from ..plant import CompliantJoint, Plant
-from ..recording import Loop2D, Trajectory
-from ..simulation import ClosedLoop
-from .base import Metrics, Scenario, Setup, Uncertainty
-from .metrics import time_to_band
+from flexbed.sim.plant import CompliantJoint, Plant
+from flexbed.sim.simulation import ClosedLoop
+from flexbed.traces.recording import Loop2D, Trajectory
+from hysteresis import Dahl, JointTorqueLaw, Parallel, Polynomial, require
 
 __all__ = [
     "PAYLOAD_RANGE",

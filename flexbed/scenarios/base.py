@@ -7,9 +7,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..plant import Plant
-from ..recording import Loop2D, Trajectory
-from ..simulation import ClosedLoop
+from flexbed.sim.plant import Plant
+from flexbed.sim.simulation import ClosedLoop
+from flexbed.traces.recording import Loop2D, Trajectory
 
 __all__ = ["Metrics", "Scenario", "Setup", "Uncertainty"]
 

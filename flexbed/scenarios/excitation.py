@@ -13,10 +13,15 @@ import math
 from dataclasses import dataclass
 
 from controllers.excitation import ChirpTorque
+from flexbed.scenarios.base import Scenario, Setup
+from flexbed.scenarios.joint import (
+    JOINT_LOOPS,
+    JointPlantParams,
+    joint_loop,
+    joint_metrics,
+    make_plant,
+)
 from hysteresis import require
-
-from .base import Scenario, Setup
-from .joint import JOINT_LOOPS, JointPlantParams, joint_loop, joint_metrics, make_plant
 
 __all__ = ["SCENARIOS", "ExcitationParams"]
 

@@ -14,17 +14,21 @@ from typing import Literal
 import numpy as np
 
 from controllers import MotorPD, SineTorque
+from flexbed.scenarios.base import Metrics, Scenario, Setup
+from flexbed.scenarios.metrics import time_to_band
+from flexbed.sim.friction_load import FrictionLoadParams, apply_load, friction_forces
+from flexbed.sim.models import (
+    FlexibleJointParams,
+    Integrator,
+    build_flexible_joint,
+    flexible_joint_spec,
+)
+from flexbed.sim.plant import CompliantJoint, Plant
+from flexbed.sim.sensing import SensingLayer, SensingParams, SensorRoles
+from flexbed.sim.simulation import ClosedLoop
+from flexbed.traces.recording import Loop2D, Trajectory
+from flexbed.vts_table import TABLE_I
 from hysteresis import JointTorqueLaw, require
-
-from ..friction_load import FrictionLoadParams, apply_load, friction_forces
-from ..models import FlexibleJointParams, Integrator, build_flexible_joint, flexible_joint_spec
-from ..plant import CompliantJoint, Plant
-from ..recording import Loop2D, Trajectory
-from ..sensing import SensingLayer, SensingParams, SensorRoles
-from ..simulation import ClosedLoop
-from ..vts_table import TABLE_I
-from .base import Metrics, Scenario, Setup
-from .metrics import time_to_band
 
 __all__ = [
     "JOINT_LOOPS",
@@ -97,7 +101,7 @@ def make_plant(params: JointPlantParams) -> Plant:
     joints = [CompliantJoint("torsion", make_law(params))]
     forces = friction_forces(params)
     if forces:
-        from .smc import ForcedPlant
+        from flexbed.scenarios.smc import ForcedPlant
 
         plant: Plant = ForcedPlant(model, joints, (), forces)
     else:

@@ -4,7 +4,7 @@ Plant (eq. 11): ``ẋ1 = x2``, ``ẋ2 = −a1 x2 + a2 φ(x) − a3 sin x1 + u``,
 nominal ``â1 = 1/T``, ``â2 = m a``, ``â3 = m g a`` (T = 1 s, m = 1 kg, a = 3.5 m) and the MJCF
 model ``mjcf/one_link`` (unit inertia, joint damping a1, gravity lever a3; the term ``a2 φ`` is
 a generalized force added in ``mjcb_passive``, see :class:`ForcedPlant`). The actuator delivers
-``u = f(v)`` through :class:`~flexbed.plant.HystereticActuator`.
+``u = f(v)`` through :class:`~flexbed.sim.plant.HystereticActuator`.
 
 Controllers (:mod:`controllers.smc`): ``theorem31`` (default), ``lemma31``, ``classic`` (ignores
 the hysteresis), ``backlash`` and ``deadzone`` (special cases, with ``hysteresis=backlash`` /
@@ -48,15 +48,14 @@ from controllers.smc import (
     SlidingController,
     Theorem31SMC,
 )
+from flexbed.scenarios.base import Metrics, Scenario, Setup, Uncertainty
+from flexbed.scenarios.metrics import time_to_band
+from flexbed.sim.models import Integrator, build_one_link
+from flexbed.sim.plant import ForcedPlant, GeneralizedForce, HystereticActuator
+from flexbed.sim.sensing import SensingLayer, SensingParams, SensorRoles
+from flexbed.sim.simulation import ClosedLoop
+from flexbed.traces.recording import Loop2D, Trajectory
 from hysteresis import ExtendedHysteresis, Segment, require
-
-from ..models import Integrator, build_one_link
-from ..plant import ForcedPlant, GeneralizedForce, HystereticActuator
-from ..recording import Loop2D, Trajectory
-from ..sensing import SensingLayer, SensingParams, SensorRoles
-from ..simulation import ClosedLoop
-from .base import Metrics, Scenario, Setup, Uncertainty
-from .metrics import time_to_band
 
 __all__ = [
     "CORNERS",
@@ -114,7 +113,7 @@ class SMCParams(SensingParams):
     slopes/intercepts, ``outer`` (m_s = m_r, m_i = m_l tied or perturbed freely),
     ``backlash_u_max`` (|c_t| = |c_b| for backlash).
     Uncertainty: ``delta_a, delta_m, delta_c`` and ``perturbation``. Sensing/actuation on
-    ``angle``, ``velocity`` and the command v: :class:`~flexbed.sensing.SensingParams`.
+    ``angle``, ``velocity`` and the command v: :class:`~flexbed.sim.sensing.SensingParams`.
     """
 
     controller: ControllerKind = "theorem31"
@@ -354,8 +353,8 @@ def smc_figure(
     traj: Trajectory, out_dir: Path, actual: ExtendedHysteresis, nominal: ExtendedHysteresis,
     title: str,
 ) -> list[Path]:  # fmt: skip
-    """Fig. 3/4 panels (:func:`flexbed.figures.smc_overview`)."""
-    from ..figures import smc_overview
+    """Fig. 3/4 panels (:func:`flexbed.traces.figures.smc_overview`)."""
+    from flexbed.traces.figures import smc_overview
 
     return smc_overview(
         traj,

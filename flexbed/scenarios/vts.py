@@ -15,14 +15,19 @@ import numpy as np
 
 from controllers import TorsionInverse, VTSController, VTSObserver
 from controllers.friction import FrictionObserver, StribeckFriction
+from flexbed.scenarios.base import Metrics, Scenario, Setup, Uncertainty
+from flexbed.scenarios.joint import (
+    JOINT_LOOPS,
+    JointPlantParams,
+    joint_loop,
+    joint_metrics,
+    make_plant,
+)
+from flexbed.sim.friction_load import dry_friction
+from flexbed.traces.figures import vts_figures
+from flexbed.traces.recording import Trajectory
+from flexbed.vts_table import TABLE_I
 from hysteresis import require
-
-from ..figures import vts_figures
-from ..friction_load import dry_friction
-from ..recording import Trajectory
-from ..vts_table import TABLE_I
-from .base import Metrics, Scenario, Setup, Uncertainty
-from .joint import JOINT_LOOPS, JointPlantParams, joint_loop, joint_metrics, make_plant
 
 __all__ = ["SCENARIOS", "VTSParams"]
 

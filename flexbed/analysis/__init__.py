@@ -1,0 +1,1 @@
+"""Analysis: stability criteria, identification, run diagnosis."""

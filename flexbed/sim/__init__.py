@@ -1,0 +1,1 @@
+"""Simulation: plant, callbacks, models, the closed loop and its backends, sensing."""

@@ -1,0 +1,74 @@
+"""Which loop runs a scenario: ``backend=auto|python|hybrid|compiled``.
+
+* ``python``: :class:`~flexbed.sim.simulation.ClosedLoop` as written — Python callback, Python
+  controller.
+* ``hybrid``: the same Python loop and controller, with the plant's callbacks and memory commit
+  compiled (:mod:`flexbed.sim.compiled`). Needs a kernel for every plant part.
+* ``compiled``: the whole loop in one compiled function. Needs a kernel for every plant part and
+  for the controller.
+* ``auto`` (the default): compiled if possible, else hybrid, else python.
+
+All four give bit-identical trajectories (``tests/test_differential.py``).
+
+A part has a kernel when it is one of the exact types :mod:`flexbed.sim.compiled.programs` knows.
+Any other part — a subclass, a plug-in controller, a sensing or actuation stage — either simply
+is not one of those types, or says so explicitly: a class attribute ``has_kernel = False`` on
+the plant, the controller or the loop, or an :class:`UnsupportedBackendError` raised while its
+program is built. ``auto`` then falls back; an explicit ``compiled``/``hybrid`` is refused with
+that error before anything runs.
+
+This module imports neither numba nor the kernels' compiled forms until they are needed.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from flexbed.errors import FlexbedError
+
+__all__ = ["BACKENDS", "Backend", "UnsupportedBackendError", "select_loop"]
+
+Backend = Literal["auto", "python", "hybrid", "compiled"]
+BACKENDS: tuple[str, ...] = ("auto", "python", "hybrid", "compiled")
+DEFAULT_BACKEND: Backend = "auto"
+
+
+class UnsupportedBackendError(FlexbedError):
+    """A plant or controller part that has no compiled kernel (names the part)."""
+
+
+def declared_without_kernel(part: Any, role: str) -> None:
+    """Raise :class:`UnsupportedBackendError` if ``part`` declares ``has_kernel = False``."""
+    if getattr(part, "has_kernel", True) is False:
+        raise UnsupportedBackendError(
+            f"{role} {type(part).__name__} declares no compiled kernel; use backend=python"
+        )
+
+
+def select_loop(loop: Any, backend: str = DEFAULT_BACKEND) -> tuple[Any, str]:
+    """``(runnable loop, backend that will actually run)`` for ``loop`` under ``backend``.
+
+    The runnable loop has the :class:`~flexbed.sim.simulation.ClosedLoop` interface
+    (``callback_installed``, ``start``, ``run``, ``snapshot``, ``restore``). Raises
+    :class:`UnsupportedBackendError` if an explicitly requested backend cannot run ``loop``.
+    """
+    if backend not in BACKENDS:
+        raise UnsupportedBackendError(
+            f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}"
+        )
+    if backend == "python":
+        return loop, "python"
+    from flexbed import compiled
+
+    if backend == "compiled":
+        return compiled.compile_loop(loop), "compiled"
+    if backend == "hybrid":
+        return compiled.hybrid_loop(loop), "hybrid"
+    try:
+        return compiled.compile_loop(loop), "compiled"
+    except UnsupportedBackendError:
+        pass
+    try:
+        return compiled.hybrid_loop(loop), "hybrid"
+    except UnsupportedBackendError:
+        return loop, "python"

@@ -1,0 +1,111 @@
+"""jit-compile the shared kernels: the same functions the Python classes call, under numba.
+
+:func:`jit_module` takes a kernel module (:mod:`hysteresis.kernels`, :mod:`controllers.kernels`,
+or the wiring in :mod:`flexbed.sim.compiled.programs`) and returns a namespace in which each of its
+functions is ``numba.njit(cache=True)`` applied to a copy of that very function whose globals
+resolve the other kernels to their compiled forms. No source is rewritten: the bytecode is the
+module's own.
+
+Compiled code is cached on disk. numba keys a cache entry on its own source file only, so a
+kernel compiled into a caller from another file would go stale when that file changes; the cache
+entries of these functions are therefore stamped with a hash of every kernel and wiring source
+together (:data:`SOURCES`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import types
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+from numba.core import caching
+
+import controllers.kernels
+import hysteresis.kernels
+
+__all__ = ["SOURCES", "jit_module"]
+
+SOURCES: tuple[str, ...] = tuple(
+    sorted(
+        {
+            os.path.abspath(hysteresis.kernels.__file__),
+            os.path.abspath(controllers.kernels.__file__),
+            *(os.path.abspath(p) for p in Path(__file__).parent.glob("*.py")),
+        }
+    )
+)
+
+
+def _stamp() -> bytes:
+    h = hashlib.sha256()
+    for path in SOURCES:
+        h.update(Path(path).read_bytes())
+    return h.digest()
+
+
+_STAMP = _stamp()
+
+
+class _Stamped:
+    """Cache locator mixin: only for :data:`SOURCES`, stamped with all of them."""
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if os.path.abspath(py_file) not in SOURCES:
+            return None
+        return super().from_function(py_func, py_file)
+
+    def get_source_stamp(self):
+        return _STAMP
+
+
+class _UserProvided(_Stamped, caching.UserProvidedCacheLocator):
+    pass
+
+
+class _InTree(_Stamped, caching.InTreeCacheLocator):
+    pass
+
+
+class _UserWide(_Stamped, caching.UserWideCacheLocator):
+    pass
+
+
+if not any(issubclass(c, _Stamped) for c in caching.CacheImpl._locator_classes):
+    caching.CacheImpl._locator_classes[0:0] = [_UserProvided, _InTree, _UserWide]
+
+
+
+@njit(cache=True)
+def _cbrt(x):
+    return np.cbrt(x)
+
+
+#: Library functions numba lacks, by their nopython equivalent (same libm routine, same bits:
+#: the differential tests compare both backends bit for bit).
+_COMPILED: dict[object, object] = {math.cbrt: _cbrt}  # Python function -> its compiled form
+
+
+def jit_module(module: types.ModuleType) -> dict[str, object]:
+    """``{name: compiled function}`` for every function defined in ``module`` (and the
+    already-compiled kernels it imports), plus its other globals unchanged."""
+    ns = dict(vars(module))
+    own = []
+    for name, obj in vars(module).items():
+        if isinstance(obj, types.FunctionType | types.BuiltinFunctionType) and obj in _COMPILED:
+            ns[name] = _COMPILED[obj]
+        elif isinstance(obj, types.FunctionType) and obj.__module__ == module.__name__:
+            own.append((name, obj))
+    for name, fn in own:
+        copy = types.FunctionType(fn.__code__, ns, name, fn.__defaults__, fn.__closure__)
+        copy.__qualname__ = fn.__qualname__
+        copy.__module__ = fn.__module__
+        copy.__doc__ = fn.__doc__
+        compiled = njit(cache=True)(copy)
+        ns[name] = compiled
+        _COMPILED[fn] = compiled
+    return ns

@@ -1,0 +1,240 @@
+"""Programs for the compiled plant and controller, built from the parts' own parameter vectors.
+
+A part has a kernel when its exact type is listed here (a subclass may change the maths, so it
+does not inherit the kernel). Each part's parameters are its ``params_vector``
+(:func:`hysteresis.layout.pack` of its dataclass fields), and :data:`LAYOUTS` names, per type,
+the field entries its kernel reads: :func:`check_layout` refuses a type whose fields are no
+longer exactly those (``tests/test_kernels.py`` runs it for every type).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from controllers import MotorPD, SineTorque, VTSController
+from controllers import kernels as CK
+from controllers.arm import ArmController, JointServo
+from controllers.excitation import ChirpTorque
+from controllers.smc import (
+    BacklashSMC,
+    ClassicSMC,
+    DeadZoneSMC,
+    Lemma31SMC,
+    PhiTerm,
+    SlidingController,
+    Theorem31SMC,
+)
+from flexbed.sim.backends import UnsupportedBackendError, declared_without_kernel
+from hysteresis import (
+    BoucWen,
+    Dahl,
+    ExtendedHysteresis,
+    MaxwellSlip,
+    Parallel,
+    Play,
+    Polynomial,
+    PrandtlIshlinskii,
+    Stop,
+)
+from hysteresis import kernels as HK
+from hysteresis.layout import flat_names
+
+__all__ = [
+    "LAYOUTS",
+    "ControllerProgram",
+    "PlantProgram",
+    "check_layout",
+    "controller_program",
+    "plant_program",
+]
+
+OPERATOR_KINDS: dict[type, int] = {
+    Polynomial: HK.POLYNOMIAL,
+    Stop: HK.STOP,
+    Play: HK.PLAY,
+    Dahl: HK.DAHL,
+    BoucWen: HK.BOUC_WEN,
+    PrandtlIshlinskii: HK.PRANDTL_ISHLINSKII,
+    MaxwellSlip: HK.MAXWELL_SLIP,
+    ExtendedHysteresis: HK.EXTENDED,
+}
+SMC_KINDS: dict[type, int] = {
+    Theorem31SMC: CK.SMC_THEOREM,
+    Lemma31SMC: CK.SMC_THEOREM,
+    ClassicSMC: CK.SMC_CLASSIC,
+    BacklashSMC: CK.SMC_BACKLASH,
+    DeadZoneSMC: CK.SMC_DEADZONE,
+}
+#: Per supported type: the entries of its parameter vector its kernel reads, in order.
+LAYOUTS: dict[type, tuple[str, ...]] = {
+    Polynomial: HK.POLYNOMIAL_LAYOUT,
+    Stop: HK.STOP_LAYOUT,
+    Play: HK.PLAY_LAYOUT,
+    Dahl: HK.DAHL_LAYOUT,
+    BoucWen: HK.BOUC_WEN_LAYOUT,
+    PrandtlIshlinskii: HK.PRANDTL_ISHLINSKII_LAYOUT,
+    MaxwellSlip: HK.MAXWELL_SLIP_LAYOUT,
+    ExtendedHysteresis: HK.EXTENDED_LAYOUT,
+    SineTorque: CK.SINE_LAYOUT,
+    ChirpTorque: CK.CHIRP_LAYOUT,
+    MotorPD: CK.PD_LAYOUT,
+    VTSController: CK.VTS_LAYOUT,
+    JointServo: CK.SERVO_LAYOUT,
+    Theorem31SMC: CK.SLIDING_LAYOUT,
+    Lemma31SMC: CK.SLIDING_LAYOUT,
+    ClassicSMC: CK.CLASSIC_LAYOUT,
+    BacklashSMC: CK.BACKLASH_LAYOUT,
+    DeadZoneSMC: CK.DEADZONE_LAYOUT,
+}
+#: Fields that reach a kernel another way (tables, wiring) rather than the parameter vector.
+TABLE_FIELDS: dict[type, tuple[str, ...]] = {
+    ArmController: ("joints", "table"),
+    Theorem31SMC: Theorem31SMC.table_fields,
+    Lemma31SMC: Lemma31SMC.table_fields,
+}
+
+
+def check_layout(cls: type) -> None:
+    """Raise :class:`UnsupportedBackendError` unless ``cls``'s fields are its kernel layout."""
+    skip = TABLE_FIELDS.get(cls, ())
+    have = flat_names(cls, skip=skip)
+    want = LAYOUTS.get(cls, ())
+    if have != want:
+        raise UnsupportedBackendError(
+            f"{cls.__name__}'s fields {have} are not its kernel's layout {want}; teach "
+            "the kernel the new field (see hysteresis/layout.py) or use backend=python"
+        )
+
+
+def _vector(obj) -> np.ndarray:
+    check_layout(type(obj))
+    return np.asarray(obj.params_vector, dtype=float)
+
+
+def _operator_parts(op) -> tuple[bool, list]:
+    if type(op) is Parallel:
+        for p in op.parts:
+            if type(p) not in OPERATOR_KINDS:
+                raise UnsupportedBackendError(
+                    f"no compiled kernel for a {type(p).__name__} inside a Parallel law "
+                    "(nested or unknown parts); use backend=python"
+                )
+        return True, list(op.parts)
+    if type(op) in OPERATOR_KINDS:  # exact types: a subclass may change the maths
+        return False, [op]
+    raise UnsupportedBackendError(
+        f"backend=compiled has no kernel for {type(op).__name__}; use backend=python"
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class PlantProgram:
+    """The plant's joints, forces and actuators for :mod:`flexbed.sim.compiled.wiring`."""
+
+    cfg: np.ndarray
+    par: np.ndarray
+
+
+def plant_program(plant) -> PlantProgram:
+    """Encode ``plant``'s laws, generalized forces and hysteretic actuators."""
+    from flexbed.sim.plant import Plant
+
+    declared_without_kernel(plant, "plant")
+    if type(plant).passive is not Plant.passive or type(plant).commit is not Plant.commit or (
+        type(plant).actuator_bias is not Plant.actuator_bias
+    ):
+        raise UnsupportedBackendError(
+            f"{type(plant).__name__} computes its forces in Python code of its own; "
+            "use backend=python"
+        )
+    par: list[float] = []
+
+    def add(op, mem_start: int) -> list[float]:
+        vec = _vector(op)
+        rec = [float(OPERATOR_KINDS[type(op)]), float(len(par)), float(len(vec))]
+        par.extend(vec)
+        return [*rec, float(mem_start), float(op.state_size)]
+
+    joints, forces, acts = [], [], []
+    for cj, (qadr, dadr, mem) in zip(plant.joints, plant.joint_addresses(), strict=True):
+        parallel, parts = _operator_parts(cj.law.torsion_map)
+        rec = [float(qadr), float(dadr), float(cj.law.damping), float(parallel), len(parts)]
+        offset = mem.start
+        for p in parts:
+            rec += add(p, offset)
+            offset += p.state_size
+        joints += rec
+    for gf, (qadr, dadr) in zip(plant.forces, plant.force_addresses(), strict=True):
+        if type(gf.fn) is not PhiTerm:
+            raise UnsupportedBackendError(
+                f"no compiled kernel for the generalized force on '{gf.joint}' (a Python "
+                "function); use backend=python"
+            )
+        forces += [float(qadr), float(dadr), float(gf.gain), float(gf.fn.code)]
+    for ha, (aid, mem) in zip(plant.actuators, plant.actuator_addresses(), strict=True):
+        _, parts = _operator_parts(ha.operator)
+        if type(ha.operator) is Parallel:
+            raise UnsupportedBackendError("no compiled kernel for a Parallel actuator operator")
+        acts += [float(aid), *add(parts[0], mem.start)]
+    cfg = [float(len(plant.joints)), float(len(plant.forces)), float(len(plant.actuators))]
+    cfg += joints + forces + acts
+    return PlantProgram(np.array(cfg, dtype=float), np.array(par or [0.0], dtype=float))
+
+
+@dataclass(frozen=True, eq=False)
+class ControllerProgram:
+    """A controller for :func:`flexbed.sim.compiled.wiring.control`."""
+
+    kind: int
+    sub: int
+    par: np.ndarray
+    table: np.ndarray
+    rise: np.ndarray
+    fall: np.ndarray
+
+
+_NO_TABLE = np.zeros((1, 1))
+_NO_LINES = np.zeros((0, len(CK.LINE_ROW)))
+
+
+def _lines(rows) -> np.ndarray:
+    return np.array(rows, dtype=float).reshape(-1, len(CK.LINE_ROW))
+
+
+def controller_program(ctl) -> ControllerProgram:
+    """The program of a supported controller (exact types only)."""
+    declared_without_kernel(ctl, "controller")
+    t = type(ctl)
+    if t is SineTorque:
+        return ControllerProgram(CK.SINE, 0, _vector(ctl), _NO_TABLE, _NO_LINES, _NO_LINES)
+    if t is MotorPD:
+        return ControllerProgram(CK.PD, 0, _vector(ctl), _NO_TABLE, _NO_LINES, _NO_LINES)
+    if t is ChirpTorque:
+        return ControllerProgram(CK.CHIRP, 0, _vector(ctl), _NO_TABLE, _NO_LINES, _NO_LINES)
+    if t is VTSController:
+        if not ctl.kernel_observer:
+            raise UnsupportedBackendError(
+                f"backend=compiled has no kernel for the observer {type(ctl.observer).__name__}"
+                "; use backend=python or hybrid"
+            )
+        return ControllerProgram(CK.VTS, 0, _vector(ctl), _NO_TABLE, _NO_LINES, _NO_LINES)
+    if t is ArmController:
+        for s in ctl.joints:
+            check_layout(type(s))
+            if type(s) is not JointServo:
+                raise UnsupportedBackendError(f"no compiled kernel for {type(s).__name__}")
+        par = np.asarray(ctl.params_vector, dtype=float)
+        return ControllerProgram(CK.ARM, 0, par, ctl.table_matrix, _NO_LINES, _NO_LINES)
+    if t in SMC_KINDS:
+        assert isinstance(ctl, SlidingController)
+        return ControllerProgram(
+            CK.SMC, SMC_KINDS[t], _vector(ctl), _NO_TABLE, _lines(ctl.rise_table),
+            _lines(ctl.fall_table),
+        )  # fmt: skip
+    raise UnsupportedBackendError(
+        f"backend=compiled has no kernel for controller {t.__name__}; use backend=python or "
+        "hybrid"
+    )
+

@@ -1,0 +1,1 @@
+"""Studies: campaigns, sweeps and their reports, benchmarks."""

@@ -1,0 +1,338 @@
+"""``flexbed bench``: per-step cost of each paper scenario as ratios to a bare MuJoCo loop.
+
+For every scenario, measured side by side in one process (best of ``repeats``, interleaved,
+so machine load affects all variants alike):
+
+* ``bare``: a Python loop of ``mj_step`` on the same model, integrator and time step, with the
+  compliant joint replaced by MuJoCo's native linear spring–damper (no callback, no control);
+* ``python``: the closed loop with the Python backend (callback + controller + recording);
+* ``hybrid``: the Python loop and controller with the compiled plant callbacks
+  (``backend=hybrid``, what a plug-in Python controller gets);
+* ``compiled``: the same with ``backend=compiled`` (every part's kernel compiled);
+* the split of the Python loop: physics (``bare``), callback (``mj_step`` with the Python
+  callback minus ``bare``), controller (its ``step`` over the recorded sensor stream), and
+  logging (the loop with a recorder minus the loop without) and the Rerun file writing
+  (``send_columns`` of every chunk into an ``.rrd``, per step);
+* for the VTS scenarios without hysteresis, the wall time of the whole scenario against a
+  scipy ``solve_ivp`` (DOP853) integration of the same closed-loop equations at an accuracy
+  comparable to the testbed's (rtol 1e-8).
+
+With ``--campaign N`` it also times whole ``flexbed campaign`` processes (``backend=auto`` and
+``backend=python``, alternated), and with ``--fresh`` whole ``flexbed run`` processes (a
+compiled run after a first one has filled the kernel cache, against a Python run).
+
+Timings are wall-clock on a shared machine: read the ratios, not the microseconds.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import mujoco
+
+from flexbed import scenarios
+from flexbed.traces.golden import paper_scenarios
+from hysteresis.kernels import cubic_inverse
+
+__all__ = ["bench_scenario", "run_bench"]
+
+
+def _best(fn, repeats: int) -> float:
+    return min(fn() for _ in range(repeats))
+
+
+def _linear_stiffness(op) -> float:
+    parts = getattr(op, "parts", (op,))
+    return float(sum(getattr(p, "k", 0.0) for p in parts)) or 1.0
+
+
+def _bare_model(setup) -> mujoco.MjModel:
+    """The scenario's model with each compliant hinge as a native linear spring–damper."""
+    m = copy.copy(setup.plant.model)
+    for cj in setup.plant.joints:
+        jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, cj.joint)
+        m.jnt_stiffness[jid] = _linear_stiffness(cj.law.torsion_map)
+        m.dof_damping[m.jnt_dofadr[jid]] = cj.law.damping
+    return m
+
+
+def _time_bare(model: mujoco.MjModel, n: int) -> float:
+    d = mujoco.MjData(model)
+    step = mujoco.mj_step
+    t0 = time.perf_counter()
+    for _ in range(n):
+        step(model, d)
+    return (time.perf_counter() - t0) / n
+
+
+def _time_loop(name: str, params, n: int, backend: str, record: bool) -> float:
+    from flexbed.runner import active_loop
+
+    setup = scenarios.get(name).build(params, 0)
+    loop = active_loop(setup.loop, backend)
+    rec = setup.loop.new_recorder() if record else None
+    with loop.callback_installed():
+        loop.start()
+        t0 = time.perf_counter()
+        loop.run(n, rec)
+        return (time.perf_counter() - t0) / n
+
+
+def _time_callback(name: str, params, n: int) -> float:
+    setup = scenarios.get(name).build(params, 0)
+    m, d = setup.plant.model, setup.plant.data
+    with setup.plant.callback_installed():
+        mujoco.mj_forward(m, d)
+        t0 = time.perf_counter()
+        for _ in range(n):
+            mujoco.mj_step(m, d)
+        return (time.perf_counter() - t0) / n
+
+
+def _recorded(name: str, params, n: int):
+    """A scenario's setup and the recorder of its first ``n`` steps (Python backend)."""
+    setup = scenarios.get(name).build(params, 0)
+    rec = setup.loop.new_recorder()
+    with setup.loop.callback_installed():
+        setup.loop.start()
+        setup.loop.run(n, rec)
+    return setup, rec
+
+
+def _time_controller(name: str, params, n: int) -> float:
+    setup, rec = _recorded(name, params, n)
+    loop = setup.loop
+    traj = rec.trajectory()
+    names = traj.groups["plant/sensors"]
+    cols = [names.index(s) for s in loop.controller.sensors]
+    ys = traj.values["plant/sensors"][:, cols]
+    ctl = loop.controller
+    state = ctl.initial_state(ys[0])
+    t0 = time.perf_counter()
+    for i in range(len(ys)):
+        _, state, _ = ctl.step(traj.time[i], ys[i], state)
+    return (time.perf_counter() - t0) / len(ys)
+
+
+def _time_rerun(name: str, params, n: int) -> float:
+    """Per-step cost of streaming a recorded run into an .rrd file (send_columns + flush)."""
+    import tempfile
+
+    from flexbed.traces.trace import TraceWriter
+
+    setup, rec = _recorded(name, params, n)
+    chunks = list(rec._done)
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        writer = TraceWriter(Path(tmp) / "t.rrd", rec.all_groups, {"scenario": name},
+                             model=setup.plant.model, loops=setup.loops)  # fmt: skip
+        for c in chunks:
+            writer.send(c)
+        writer.close()
+        return (time.perf_counter() - t0) / (n + 1)
+
+
+def _scipy_vts(params) -> tuple[float, float]:
+    """Wall time of solve_ivp on the VTS closed loop without hysteresis, and its final q."""
+    from scipy.integrate import solve_ivp
+
+    J, H, B, D, k, p, g, L = (params.J, params.H, params.B, params.D, params.k, params.p,
+                              params.g, params.L)  # fmt: skip
+    u_ff = g if params.gravity_ff else 0.0
+    fb = params.torsion_feedback
+
+    def h_inv(r):
+        return cubic_inverse(k, p, r)
+
+    def rhs(t, y):
+        th, thd, q, qd, r = y
+        x, xd = th - q, thd - qd
+        tau = k * x + p * x**3 + D * xd
+        x_fb = {"none": 0.0, "vts": h_inv(r), "encoder": x}[fb]
+        u = u_ff + params.kp * (-th + x_fb) - params.kd * thd
+        return [thd, (u - tau - B * thd) / J, qd, (tau - g) / H, L * (tau - r)]
+
+    y0 = [params.theta0, 0.0, params.theta0, 0.0, 0.0]
+    t0 = time.perf_counter()
+    sol = solve_ivp(rhs, (0.0, params.duration), y0, method="DOP853", rtol=1e-8, atol=1e-10)
+    return time.perf_counter() - t0, float(sol.y[2, -1])
+
+
+def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str, Any]:
+    scenario = scenarios.get(name)
+    params = scenario.defaults
+    n = min(steps, round(params.duration / params.dt))
+    setup = scenario.build(params, 0)
+    bare_model = _bare_model(setup)
+    from flexbed.sim.backends import UnsupportedBackendError, select_loop
+
+    ok = {}
+    for backend in ("hybrid", "compiled"):
+        try:
+            select_loop(setup.loop, backend)
+            _time_loop(name, dataclasses.replace(params), 10, backend, True)  # JIT warm-up
+            ok[backend] = True
+        except UnsupportedBackendError:
+            ok[backend] = False
+    rows: dict[str, list[float]] = {
+        k: [] for k in ("bare", "python", "python_norec", "cb", "hybrid", "compiled")
+    }
+    for _ in range(repeats):
+        rows["bare"].append(_time_bare(bare_model, n))
+        rows["python"].append(_time_loop(name, params, n, "python", True))
+        rows["python_norec"].append(_time_loop(name, params, n, "python", False))
+        rows["cb"].append(_time_callback(name, params, n))
+        for backend in ("hybrid", "compiled"):
+            if ok[backend]:
+                rows[backend].append(_time_loop(name, params, n, backend, True))
+    best = {k: min(v) if v else None for k, v in rows.items()}
+    ctl = _best(lambda: _time_controller(name, params, min(n, 5000)), repeats)
+    rerun_cost = _best(lambda: _time_rerun(name, params, n), repeats)
+    bare = best["bare"]
+    out: dict[str, Any] = {
+        "scenario": name,
+        "steps": n,
+        "integrator": params.integrator,
+        "dt": params.dt,
+        "bare_us": bare * 1e6,
+        "python_us": best["python"] * 1e6,
+        "python_ratio": best["python"] / bare,
+        "hybrid_us": best["hybrid"] * 1e6 if best["hybrid"] else None,
+        "hybrid_ratio": best["hybrid"] / bare if best["hybrid"] else None,
+        "compiled_us": best["compiled"] * 1e6 if best["compiled"] else None,
+        "compiled_ratio": best["compiled"] / bare if best["compiled"] else None,
+        "split_us": {
+            "physics": bare * 1e6,
+            "callback": max(best["cb"] - bare, 0.0) * 1e6,
+            "controller": ctl * 1e6,
+            "logging": max(best["python"] - best["python_norec"], 0.0) * 1e6,
+            "rerun_file": rerun_cost * 1e6,
+        },
+    }
+    if name.startswith("vts.nohyst"):
+        wall_scipy, q_scipy = min(_scipy_vts(params) for _ in range(repeats))
+        full = round(params.duration / params.dt)
+        out["scenario_wall_s"] = {
+            "scipy_dop853": wall_scipy,
+            "python": best["python"] * full,
+            "compiled": best["compiled"] * full if best["compiled"] else None,
+            "q_final_scipy": q_scipy,
+        }
+    return out
+
+
+def _wall(cmd: list[str]) -> float:
+    import subprocess
+    import sys
+
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "flexbed.cli", *cmd], check=True, capture_output=True)
+    return time.perf_counter() - t0
+
+
+def bench_campaign(out_dir: Path, name: str, samples: int, workers: int = 2) -> dict[str, Any]:
+    """Whole-process wall time of ``flexbed campaign`` with ``backend=auto`` and ``python``."""
+    import shutil
+
+    times: dict[str, float] = {}
+    for backend in ("auto", "python"):  # one after the other, in the same bench run
+        out = out_dir / f"campaign-{backend}"
+        shutil.rmtree(out, ignore_errors=True)
+        times[backend] = _wall([
+            "campaign", name, "--samples", str(samples), "--workers", str(workers),
+            "--set", f"backend={backend}", "--out", str(out),
+        ])  # fmt: skip
+    same = (out_dir / "campaign-auto" / "results.csv").read_text() == (
+        out_dir / "campaign-python" / "results.csv"
+    ).read_text()
+    return {"scenario": name, "samples": samples, "workers": workers, "auto_s": times["auto"],
+            "python_s": times["python"], "ratio": times["auto"] / times["python"],
+            "tables_equal": same}  # fmt: skip
+
+
+def bench_fresh(out_dir: Path, name: str) -> dict[str, Any]:
+    """Whole-process ``flexbed run``: compiled twice (the second after the cache is filled)
+    and python once."""
+    args = ["run", name, "--out"]
+    first = _wall([*args, str(out_dir / "fresh-c1"), "--set", "backend=compiled"])
+    second = _wall([*args, str(out_dir / "fresh-c2"), "--set", "backend=compiled"])
+    python = _wall([*args, str(out_dir / "fresh-py"), "--set", "backend=python"])
+    return {"scenario": name, "compiled_first_s": first, "compiled_s": second,
+            "python_s": python, "ratio": second / python}  # fmt: skip
+
+
+def run_bench(
+    out_dir: Path,
+    names: list[str] | None = None,
+    steps: int = 20_000,
+    campaign: int | None = None,
+    fresh: bool = False,
+) -> dict:
+    """Benchmark ``names`` (default: every paper scenario); write ``out_dir/bench.json``."""
+    names = names or paper_scenarios()
+    results = [bench_scenario(n, steps) for n in names]
+    out_dir.mkdir(parents=True, exist_ok=True)
+    report: dict[str, Any] = {
+        "results": results, "note": "ratios to a bare mj_step loop measured in the same run"
+    }
+    if campaign:
+        report["campaign"] = bench_campaign(out_dir, "smc.fig3", campaign)
+    if fresh:
+        report["fresh"] = [bench_fresh(out_dir, n) for n in ("smc.fig3", "vts.hyst_grav")]
+    (out_dir / "bench.json").write_text(json.dumps(report, indent=2) + "\n")
+    return report
+
+
+def format_table(report: dict) -> str:
+    head = (
+        f"{'scenario':<18} {'integ':<6} {'bare µs':>8} {'python':>8} {'×bare':>6} "
+        f"{'hybrid':>8} {'×bare':>6} {'compiled':>9} {'×bare':>6} | split µs: {'phys':>6} "
+        f"{'cb':>6} {'ctl':>6} {'log':>6} {'rrd':>6}"
+    )
+    lines = [head]
+    for r in report["results"]:
+        s = r["split_us"]
+        hyb = (
+            f"{r['hybrid_us']:8.2f} {r['hybrid_ratio']:6.2f}"
+            if r.get("hybrid_us")
+            else f"{'n/a':>8} {'':>6}"
+        )
+        comp = (
+            f"{r['compiled_us']:9.2f} {r['compiled_ratio']:6.2f}"
+            if r["compiled_us"]
+            else f"{'n/a':>9} {'':>6}"
+        )
+        lines.append(
+            f"{r['scenario']:<18} {r['integrator']:<6} {r['bare_us']:8.2f} {r['python_us']:8.2f} "
+            f"{r['python_ratio']:6.2f} {hyb} {comp} |           {s['physics']:6.2f} "
+            f"{s['callback']:6.2f} {s['controller']:6.2f} {s['logging']:6.2f} "
+            f"{s['rerun_file']:6.2f}"
+        )
+    for r in report["results"]:
+        if "scenario_wall_s" in r:
+            w = r["scenario_wall_s"]
+            comp = f"{w['compiled']:.3f} s" if w["compiled"] else "n/a"
+            lines.append(
+                f"{r['scenario']}: whole-scenario wall time: "
+                f"scipy DOP853 {w['scipy_dop853']:.3f} s, "
+                f"python {w['python']:.3f} s, compiled {comp}"
+            )
+    if "campaign" in report:
+        c = report["campaign"]
+        lines.append(
+            f"campaign {c['scenario']} --samples {c['samples']} --workers {c['workers']}: "
+            f"auto {c['auto_s']:.1f} s, python {c['python_s']:.1f} s (×{c['ratio']:.2f}), "
+            f"tables equal: {c['tables_equal']}"
+        )
+    for f in report.get("fresh", []):
+        lines.append(
+            f"fresh process {f['scenario']}: compiled {f['compiled_s']:.2f} s (first after "
+            f"install {f['compiled_first_s']:.2f} s), python {f['python_s']:.2f} s "
+            f"(×{f['ratio']:.2f})"
+        )
+    return "\n".join(lines)
