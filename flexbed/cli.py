@@ -15,10 +15,11 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-from flexbed import scenarios, signals, sweep
+from flexbed import scenarios, signals
 from flexbed.errors import CheckFailed, FlexbedError, OverrideError, report
 from flexbed.limits import MAX_STEPS, MAX_TRACE_BYTES
 from flexbed.overrides import parse_assignments
+from flexbed.studies import sweep
 
 __all__ = ["main"]
 

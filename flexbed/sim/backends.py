@@ -58,7 +58,7 @@ def select_loop(loop: Any, backend: str = DEFAULT_BACKEND) -> tuple[Any, str]:
         )
     if backend == "python":
         return loop, "python"
-    from flexbed import compiled
+    from flexbed.sim import compiled
 
     if backend == "compiled":
         return compiled.compile_loop(loop), "compiled"
