@@ -321,7 +321,13 @@ def _print_settling(name: str, result) -> None:
     from flexbed.analysis.diagnosis import not_settled
 
     info = json.loads((result.out_dir / "run.json").read_text())
-    line = not_settled(name, info["parameters"], result.metrics or {}, info["simulated_duration"])
+    line = not_settled(
+        name,
+        info["parameters"],
+        result.metrics or {},
+        info["simulated_duration"],
+        scenarios.get(name).tags,
+    )
     if line:
         print(f"note: {line}")
 

@@ -10,6 +10,7 @@ import sys
 import pytest
 from helpers import run_cli_without_display
 
+from flexbed import scenarios
 from flexbed.analysis.diagnosis import not_settled
 from flexbed.cli import main
 
@@ -38,7 +39,10 @@ def test_a_run_that_does_not_settle_says_why(tmp_path, capsys):
 
 def test_settled_and_open_loop_runs_say_nothing():
     assert not_settled("vts.nohyst_nograv", {}, {"settling_time_q": 0.58}, 5.0) is None
-    assert not_settled("joint.sine", {}, {"settling_time_q": None}, 2.0) is None
+    for open_loop in ("joint.sine", "joint.excite"):
+        tags = scenarios.get(open_loop).tags
+        assert not_settled(open_loop, {}, {"settling_time_q": None}, 2.0, tags) is None
+    assert not_settled("joint.pd", {}, {"settling_time_q": None}, 2.0) is not None
     line = not_settled("smc.fig3", {}, {"time_to_band": None, "x1_final": 0.2}, 0.5)
     assert line.startswith("link angle x1 did not settle") and "likely reason" not in line
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-__all__ = ["not_settled"]
+__all__ = ["OPEN_LOOP_TAG", "not_settled"]
 
 #: settling metric -> (what did not settle, final-value metric, band)
 SETTLING: dict[str, tuple[str, str, str]] = {
@@ -20,8 +20,8 @@ SETTLING: dict[str, tuple[str, str, str]] = {
     "ee_settling_time": ("end effector", "ee_error_final", "1 mm of the reference"),
 }
 
-#: Scenarios without a target to settle at (open-loop excitation).
-OPEN_LOOP = ("joint.sine",)
+#: The scenario tag of runs without a target to settle at (open-loop excitation).
+OPEN_LOOP_TAG = "open-loop"
 
 
 def _reason(scenario: str, params: Mapping[str, Any]) -> str | None:
@@ -49,10 +49,15 @@ def _reason(scenario: str, params: Mapping[str, Any]) -> str | None:
 
 
 def not_settled(
-    scenario: str, params: Mapping[str, Any], metrics: Mapping[str, Any], duration: float
+    scenario: str,
+    params: Mapping[str, Any],
+    metrics: Mapping[str, Any],
+    duration: float,
+    tags: tuple[str, ...] = (),
 ) -> str | None:
-    """The line to print when the run did not settle, else None."""
-    if scenario in OPEN_LOOP:
+    """The line to print when the run did not settle, else None (always None for a scenario
+    tagged :data:`OPEN_LOOP_TAG`)."""
+    if OPEN_LOOP_TAG in tags:
         return None
     for key, (what, final, band) in SETTLING.items():
         if key in metrics and metrics[key] is None:

@@ -66,6 +66,6 @@ SCENARIOS = (
         "torsion from the motor and link encoders, joint torque recorded",
         ExcitationParams(),
         build_excitation,
-        ("identification",),
+        ("identification", "open-loop"),
     ),
 )

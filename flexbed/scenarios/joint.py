@@ -190,7 +190,7 @@ SCENARIOS = (
         "open-loop sine torque on one flexible joint with hysteresis (torque-torsion loop)",
         SineParams(),
         build_sine,
-        ("foundation",),
+        ("foundation", "open-loop"),
     ),
     Scenario(
         "joint.pd",
