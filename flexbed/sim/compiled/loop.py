@@ -213,6 +213,7 @@ class CompiledLoop(_CompiledPlant):
 
     def run(self, n_steps: int, recorder=None, progress=None):
         """Advance ``n_steps`` physics steps (see :meth:`ClosedLoop.run`)."""
+        from flexbed import signals
         from flexbed.errors import DivergenceError
         from flexbed.sim.simulation import LoopResult, LoopState
 
@@ -237,6 +238,7 @@ class CompiledLoop(_CompiledPlant):
         out_t = np.empty(0)
         next_k = k0  # the loop's step index after the rows done so far
         warn = d.warning.number
+        release = None
         try:
             while done < rows_total:
                 n = min(chunk, rows_total - done)
@@ -250,6 +252,9 @@ class CompiledLoop(_CompiledPlant):
                 out_int = np.empty((n, max(n_int, 1)))
                 out_t = np.empty(n)
                 out_k = np.empty(n, dtype=np.int64)
+                # A signal must not land between the chunk's physics and its recording: the
+                # loop state would count rows the trace does not hold.
+                release = signals.hold()
                 rows, _, status = _run(
                     _FNS, n, k0 + done, loop.control_every, m._address, d._address, rk4,
                     m.opt.timestep, d.time, d.sensordata, loop.sensor_index, d.ctrl,
@@ -272,6 +277,7 @@ class CompiledLoop(_CompiledPlant):
                     if n_int:
                         values["controller/internals"] = out_int[:rows, :n_int]
                     recorder.extend(out_t[:rows], out_k[:rows], values)
+                release()
                 if progress is not None:
                     progress(done - 1)
                 if status:
@@ -280,6 +286,8 @@ class CompiledLoop(_CompiledPlant):
             loop.set_loop_state(LoopState(cstate, u, w[:n_int], next_k))
             if recorder is not None:
                 recorder.flush()
+            if release is not None:
+                release()  # idempotent; raises a signal deferred by an exception's path
         if status:
             raise DivergenceError.in_step(float(out_t[rows - 1]), next_k, plant.last_warning())
         return LoopResult(steps=done - 1, time=float(d.time))
