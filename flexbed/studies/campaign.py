@@ -42,7 +42,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from flexbed import scenarios
+from flexbed import scenarios, signals
 from flexbed.errors import FlexbedError, one_line
 from flexbed.scenarios import Metrics, Scenario
 from flexbed.traces.rundir import lock, make_dir, remove_if_empty
@@ -235,7 +235,11 @@ def _run_local(spec: CampaignSpec, todo: list[Sample], workers: int, task: Task)
                 while queue and len(inflight) < window:
                     s = queue.pop()
                     try:
-                        inflight[pool.submit(task, spec.scenario, base, s, spec.duration)] = s
+                        # submit may spawn a worker: a signal must not cut that in half (the
+                        # child would die reading its start-up data and print a traceback)
+                        with signals.deferred():
+                            future = pool.submit(task, spec.scenario, base, s, spec.duration)
+                        inflight[future] = s
                     except cf.process.BrokenProcessPool:
                         queue.append(s)
                         broken = True
@@ -260,7 +264,9 @@ def _run_local(spec: CampaignSpec, todo: list[Sample], workers: int, task: Task)
         for s in sorted(suspects, key=lambda s: s.id):
             with cf.ProcessPoolExecutor(1, mp_context=ctx, initializer=_worker_init) as solo:
                 try:
-                    row = solo.submit(task, spec.scenario, base, s, spec.duration).result()
+                    with signals.deferred():
+                        future = solo.submit(task, spec.scenario, base, s, spec.duration)
+                    row = future.result()
                 except cf.process.BrokenProcessPool as exc:
                     if not finished:
                         raise CampaignError(
