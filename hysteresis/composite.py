@@ -1,4 +1,9 @@
-"""Operators built from others: a parallel sum ``y = Σ_i H_i[u]``."""
+"""Operators built from others: a parallel sum ``y = Σ_i H_i[u]``.
+
+The sum is :func:`hysteresis.kernels.parallel_output`, which the compiled joint program takes
+over its part records too; here a part is an operator object, so any operator (one without a
+kernel, a user subclass, a nested ``Parallel``) can be a part.
+"""
 
 from __future__ import annotations
 
@@ -6,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import kernels as K
 from .base import HysteresisOperator, require
 
 __all__ = ["Parallel"]
@@ -44,10 +50,8 @@ class Parallel(HysteresisOperator):
         return np.concatenate([p.initial_state(u0) for p in self.parts])
 
     def output(self, u: float, state: np.ndarray) -> float:
-        total = 0.0
-        for p, s in zip(self.parts, self._slices(), strict=True):
-            total += p.output(u, state[s])
-        return total
+        parts = (self.parts, self._slices(), state)
+        return K.parallel_output(_part_output, parts, len(self.parts), u)
 
     def advance(self, u: float, state: np.ndarray) -> np.ndarray:
         out = np.empty(self.state_size)
@@ -65,9 +69,8 @@ class Parallel(HysteresisOperator):
 
     def output_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
         states = np.asarray(states, dtype=float).reshape(len(u), self.state_size)
-        return sum(
-            p.output_batch(u, states[:, s]) for p, s in zip(self.parts, self._slices(), strict=True)
-        )
+        parts = (self.parts, self._slices(), states)
+        return K.parallel_output(_part_output_batch, parts, len(self.parts), u)
 
     def advance_batch(self, u: np.ndarray, states: np.ndarray) -> np.ndarray:
         states = np.asarray(states, dtype=float).reshape(len(u), self.state_size)
@@ -85,3 +88,14 @@ class Parallel(HysteresisOperator):
             for key, value in p.describe().items():
                 out[f"part{i}.{key}"] = value
         return out
+
+
+# Part ``i`` of a Parallel for the kernel: ``parts = (operators, memory slices, memory)``.
+def _part_output(parts, i, u):
+    ops, slices, state = parts
+    return ops[i].output(u, state[slices[i]])
+
+
+def _part_output_batch(parts, i, u):
+    ops, slices, states = parts
+    return ops[i].output_batch(u, states[:, slices[i]])

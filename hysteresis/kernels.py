@@ -351,6 +351,19 @@ def operator_advance(kind, p, s, x):
         extended_advance(p, s, x)
 
 
+# ----------------------------------------------------------------------------- parallel
+def parallel_output(part_output, parts, n, x):
+    """``Σ_i H_i[x]`` of a parallel law: the ``n`` parts' outputs summed in part order from 0.0.
+
+    ``part_output(parts, i, x)`` is part ``i``'s output: an operator object's ``output`` (or
+    ``output_batch``) in :class:`hysteresis.Parallel`, a part record's kernel in the compiled
+    joint program (``flexbed/sim/compiled/wiring.py``), so both backends take this one sum."""
+    total = 0.0
+    for i in range(n):
+        total += part_output(parts, i, x)
+    return total
+
+
 def joint_torque(h, damping, xdot):
     """``τ = h[x] + D ẋ`` (eq. 3)."""
     return h + damping * xdot
