@@ -17,6 +17,9 @@ from __future__ import annotations
 import math
 from math import cbrt  # numba: np.cbrt, the same libm function (flexbed.sim.compiled.jit)
 
+#: Inlined into their compiled callers: they take a function argument (see parallel_output).
+INLINE = ("parallel_output",)
+
 # Operator kinds, for the compiled joint-law and actuator programs.
 POLYNOMIAL = 0
 STOP = 1

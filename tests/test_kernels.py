@@ -51,3 +51,33 @@ def test_pack_walks_nested_fields_in_order():
         TorsionInverse(7.0, 8.0, 9.0, 10.0, "hysteretic"), "encoder", 11.0, 12.0,
     )  # fmt: skip
     assert pack(ctl) == (1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 1.0, 2.0, 11.0, 12.0)
+
+
+def test_the_compiled_plant_and_loop_hold_no_process_address():
+    """A kernel called with a function argument (``parallel_output``) must be inlined into its
+    compiled caller (``INLINE``): otherwise numba embeds the function object's address, and the
+    plant callbacks and the loop silently stop being cached on disk (``has_dynamic_globals``)."""
+    import numpy as np
+
+    from controllers import MotorPD
+    from flexbed.sim.backends import select_loop
+    from flexbed.sim.compiled import callbacks, kernels, loop
+    from flexbed.sim.models import FlexibleJointParams, build_flexible_joint
+    from flexbed.sim.plant import CompliantJoint, Plant
+    from flexbed.sim.simulation import ClosedLoop
+    from hysteresis import JointTorqueLaw, Parallel, Polynomial
+
+    model = build_flexible_joint(FlexibleJointParams(1.0, 2.0, 0.1, 5.0, 1e-4, "euler"))
+    law = JointTorqueLaw(Parallel((Polynomial(1e4), Stop(1e7, 20.0))), 2.0)
+    plant = Plant(model, [CompliantJoint("torsion", law)])
+    plant.reset(qpos=np.array([-0.2, 0.0]))
+    for backend in ("hybrid", "compiled"):  # Python calls the wiring; the loop runs it
+        closed = ClosedLoop(plant, MotorPD(4e3, 120.0, theta_ref=0.3), 1)
+        active, _ = select_loop(closed, backend)
+        with active.callback_installed():
+            active.start()
+            active.run(3, closed.new_recorder(chunk_size=8))
+    libraries = [c.library for fn in (kernels.plant_commit, loop._run) for c in fn.overloads.values()]
+    libraries += [callbacks._passive_cfunc._library, callbacks._act_bias_cfunc._library]
+    assert {lib.name for lib in libraries} >= {"plant_commit", "_run", "_passive_cfunc"}
+    assert not [lib.name for lib in libraries if lib.has_dynamic_globals]

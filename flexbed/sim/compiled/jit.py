@@ -92,7 +92,11 @@ _COMPILED: dict[object, object] = {math.cbrt: _cbrt}  # Python function -> its c
 
 def jit_module(module: types.ModuleType) -> dict[str, object]:
     """``{name: compiled function}`` for every function defined in ``module`` (and the
-    already-compiled kernels it imports), plus its other globals unchanged."""
+    already-compiled kernels it imports), plus its other globals unchanged.
+
+    The functions named in the module's ``INLINE`` are inlined into their compiled callers
+    (numba ``inline="always"``): a kernel that takes a function argument must be, or numba
+    embeds that function's address in its callers, which then cannot be cached on disk."""
     ns = dict(vars(module))
     own = []
     for name, obj in vars(module).items():
@@ -105,7 +109,8 @@ def jit_module(module: types.ModuleType) -> dict[str, object]:
         copy.__qualname__ = fn.__qualname__
         copy.__module__ = fn.__module__
         copy.__doc__ = fn.__doc__
-        compiled = njit(cache=True)(copy)
+        inline = "always" if name in getattr(module, "INLINE", ()) else "never"
+        compiled = njit(cache=True, inline=inline)(copy)
         ns[name] = compiled
         _COMPILED[fn] = compiled
     return ns

@@ -29,8 +29,9 @@ from controllers.kernels import (
     smc_step,
     vts_step,
 )
-from hysteresis.kernels import joint_torque, operator_advance, operator_output
+from hysteresis.kernels import joint_torque, operator_advance, operator_output, parallel_output
 
+INLINE = ("part_output",)  # see hysteresis.kernels.INLINE
 HEADER = 3
 JOINT = 5
 PART = 5
@@ -38,20 +39,21 @@ FORCE = 4
 ACTUATOR = 6
 
 
+def part_output(parts, i, x):
+    """Output of part ``i`` of the part records ``parts = (cfg, first record, par, mem)``."""
+    cfg, o, par, mem = parts
+    o += PART * i
+    ps, pl, ms, ml = int(cfg[o + 1]), int(cfg[o + 2]), int(cfg[o + 3]), int(cfg[o + 4])
+    return operator_output(int(cfg[o]), par[ps : ps + pl], mem[ms : ms + ml], x)
+
+
 def law_output(cfg, b, par, mem, x):
-    """``torsion_map.output(x, memory)`` of the joint record at ``b`` (a Parallel sums its parts
-    from 0.0, a bare operator is its own output)."""
-    n = int(cfg[b + 4])
-    o = b + JOINT
+    """``torsion_map.output(x, memory)`` of the joint record at ``b``: a Parallel's sum
+    :func:`hysteresis.kernels.parallel_output`, a bare operator its own output."""
+    parts = (cfg, b + JOINT, par, mem)
     if cfg[b + 3] == 0.0:
-        ps, pl, ms, ml = int(cfg[o + 1]), int(cfg[o + 2]), int(cfg[o + 3]), int(cfg[o + 4])
-        return operator_output(int(cfg[o]), par[ps : ps + pl], mem[ms : ms + ml], x)
-    total = 0.0
-    for _ in range(n):
-        ps, pl, ms, ml = int(cfg[o + 1]), int(cfg[o + 2]), int(cfg[o + 3]), int(cfg[o + 4])
-        total += operator_output(int(cfg[o]), par[ps : ps + pl], mem[ms : ms + ml], x)
-        o += PART
-    return total
+        return part_output(parts, 0, x)
+    return parallel_output(part_output, parts, int(cfg[b + 4]), x)
 
 
 def plant_passive(cfg, par, qpos, qvel, qfrc, mem):
