@@ -8,6 +8,7 @@ every one must make at least one reference or differential test fail.
 from __future__ import annotations
 
 HK, CK, WI = "hysteresis/kernels.py", "controllers/kernels.py", "flexbed/sim/compiled/wiring.py"
+HC = "hysteresis/composite.py"
 
 MUTANTS: list[tuple[str, str, str, str]] = [
     ("stop_sign", HK, "y = s[1] + p[0] * (x - s[0])", "y = s[1] + p[0] * (x + s[0])"),
@@ -21,6 +22,18 @@ MUTANTS: list[tuple[str, str, str, str]] = [
      "total += max(x - r, min(x + r, s[i])) * p[1 + n + i]"),
     ("maxwell_sum_sign", HK, "return p[2 + 2 * n] * x + total", "return p[2 + 2 * n] * x - total"),
     ("extended_right_line", HK, "return m_r * (v - c_r), RIGHT", "return m_r * (v + c_r), RIGHT"),
+    ("parallel_drops_last_part", HK, "    for i in range(n):\n        total += part_output(",
+     "    for i in range(n - 1):\n        total += part_output("),
+    ("parallel_first_part_twice", HK,
+     "    total = 0.0\n    for i in range(n):\n        total += part",
+     "    total = part_output(parts, 0, x)\n    for i in range(n):\n        total += part"),
+    ("parallel_one_entry_memory_stale", HC,
+     "out = np.empty(self.state_size)\n        for p, s in zip(self.parts, self._slices(), "
+     "strict=True):\n            if s.stop > s.start:",
+     "out = np.array(state, dtype=float)\n        for p, s in zip(self.parts, self._slices(), "
+     "strict=True):\n            if s.stop > s.start + 1:"),
+    ("parallel_batch_first_slice", HC, "return ops[i].output_batch(u, states[:, slices[i]])",
+     "return ops[i].output_batch(u, states[:, slices[0]])"),
     ("pd_ignores_theta_ref", CK, "    e = p[2] - theta\n    return", "    e = -theta\n    return"),
     ("vts_ignores_u_ff", CK, "u[0] = p[13] + p[0] * (e + x_fb)", "u[0] = p[0] * (e + x_fb)"),
     ("observer_gain", CK, "return a * r + (1.0 - a) * tau_mean",
@@ -35,6 +48,10 @@ MUTANTS: list[tuple[str, str, str, str]] = [
      "v = 0.5 * (1.0 + sigma) * up[0] + 0.5 * (1.0 - sigma) * down[0]"),
     ("phi_square", CK, "return x2 * x2 * math.cos(x1)", "return x2 * math.cos(x1)"),
     ("sine_offset", CK, "return p[2 + 2 * n] + acc", "return acc"),
+    ("wiring_part_stride", WI, "    o += PART * i\n", "    o += i\n"),
+    ("wiring_commit_skips_last_part", WI,
+     "        for _ in range(int(cfg[b + 4])):\n            ps,",
+     "        for _ in range(int(cfg[b + 4]) - 1):\n            ps,"),
     ("wiring_force_gain", WI, "qfrc[dadr] += cfg[b + 2] * phi_term(", "qfrc[dadr] += phi_term("),
     ("wiring_pd_velocity", WI, "u[0], w[0] = motor_pd(par, y[0], y[1])",
      "u[0], w[0] = motor_pd(par, y[0], 0.0)"),
