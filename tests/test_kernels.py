@@ -77,7 +77,50 @@ def test_the_compiled_plant_and_loop_hold_no_process_address():
         with active.callback_installed():
             active.start()
             active.run(3, closed.new_recorder(chunk_size=8))
-    libraries = [c.library for fn in (kernels.plant_commit, loop._run) for c in fn.overloads.values()]
+    fns = (kernels.plant_commit, loop._run)
+    libraries = [c.library for fn in fns for c in fn.overloads.values()]
     libraries += [callbacks._passive_cfunc._library, callbacks._act_bias_cfunc._library]
     assert {lib.name for lib in libraries} >= {"plant_commit", "_run", "_passive_cfunc"}
     assert not [lib.name for lib in libraries if lib.has_dynamic_globals]
+
+
+def test_a_parallel_with_a_part_without_kernel_runs_in_python():
+    """A part whose type has no kernel (a user subclass may change the maths) keeps the law in
+    Python: ``auto`` picks python, ``compiled`` is refused, and the subclass's output is used."""
+    import numpy as np
+
+    from controllers import MotorPD
+    from flexbed.sim.backends import select_loop
+    from flexbed.sim.models import FlexibleJointParams, build_flexible_joint
+    from flexbed.sim.plant import CompliantJoint, Plant
+    from flexbed.sim.simulation import ClosedLoop
+    from hysteresis import JointTorqueLaw, Parallel, Polynomial
+
+    @dataclasses.dataclass(frozen=True)
+    class DoubledStop(Stop):
+        def output(self, u, state):
+            return 2.0 * super().output(u, state)
+
+    x = 1e-5
+    law = Parallel((Polynomial(1e4), DoubledStop(1e7, 20.0)))
+    assert law.output(x, law.initial_state(0.0)) == 0.0 + 1e4 * x + 2.0 * 20.0
+
+    def torque(stop, backend):
+        model = build_flexible_joint(FlexibleJointParams(1.0, 2.0, 0.1, 5.0, 1e-4, "euler"))
+        joint_law = JointTorqueLaw(Parallel((Polynomial(1e4), stop)), 2.0)
+        plant = Plant(model, [CompliantJoint("torsion", joint_law)])
+        plant.reset(qpos=np.array([-0.2, 0.0]))
+        closed = ClosedLoop(plant, MotorPD(4e3, 120.0, theta_ref=0.3), 1)
+        active, ran = select_loop(closed, backend)
+        rec = closed.new_recorder(chunk_size=64)
+        with active.callback_installed():
+            active.start()
+            active.run(200, rec)
+        return ran, rec.trajectory().channel("plant/joint_torque", "torsion")
+
+    with pytest.raises(UnsupportedBackendError, match="DoubledStop"):
+        torque(DoubledStop(1e7, 20.0), "compiled")
+    ran, doubled = torque(DoubledStop(1e7, 20.0), "auto")
+    assert ran == "python"
+    _, plain = torque(Stop(1e7, 20.0), "python")
+    assert np.max(np.abs(doubled - plain)) > 1.0  # the subclass's maths ran
