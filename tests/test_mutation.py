@@ -22,7 +22,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def _copy(tmp: Path) -> Path:
     dst = tmp / "src"
     ignore = shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc", ".venv", "runs")
-    for name in ("hysteresis", "controllers", "flexbed", "mjcf", "tests", "pyproject.toml"):
+    names = ("hysteresis", "controllers", "flexbed", "mjcf", "tests", "tools", "pyproject.toml")
+    for name in names:
         src = ROOT / name
         if src.is_dir():
             shutil.copytree(src, dst / name, ignore=ignore)
@@ -31,15 +32,19 @@ def _copy(tmp: Path) -> Path:
     return dst
 
 
-def killed(tmp: Path, name: str, killers=KILLERS) -> bool:
-    """Apply mutant ``name`` to a copy under ``tmp`` and run ``killers``: True if one fails."""
-    _, rel, old, new = next(m for m in MUTANTS if m[0] == name)
-    src = _copy(tmp / name)
-    path = src / rel
-    text = path.read_text()
-    assert text.count(old) == 1, f"mutant {name}: the original text must occur once in {rel}"
-    path.write_text(text.replace(old, new))
-    env = dict(os.environ, PYTHONPATH=str(src), NUMBA_CACHE_DIR=str(tmp / name / "numba"))
+def killed(tmp: Path, name: str | None, killers=KILLERS) -> bool:
+    """Apply mutant ``name`` to a copy under ``tmp`` and run ``killers``: True if one fails.
+
+    ``name=None`` runs them on the unmutated copy (the control: it must be False, or a
+    failure that has nothing to do with a mutant would count as killing every one)."""
+    src = _copy(tmp / str(name))
+    if name is not None:
+        _, rel, old, new = next(m for m in MUTANTS if m[0] == name)
+        path = src / rel
+        text = path.read_text()
+        assert text.count(old) == 1, f"mutant {name}: the original text must occur once in {rel}"
+        path.write_text(text.replace(old, new))
+    env = dict(os.environ, PYTHONPATH=str(src), NUMBA_CACHE_DIR=str(tmp / str(name) / "numba"))
     proc = subprocess.run(
         [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
          "-m", "not slow", *killers],
@@ -56,7 +61,9 @@ def test_every_mutant_applies_once():
 
 
 def test_a_seeded_kernel_edit_is_caught(tmp_path):
-    assert killed(tmp_path, "stop_sign", ("tests/test_hysteresis_elementary.py",))
+    killers = ("tests/test_hysteresis_elementary.py",)
+    assert not killed(tmp_path, None, killers)
+    assert killed(tmp_path, "stop_sign", killers)
 
 
 @pytest.mark.slow
@@ -66,6 +73,7 @@ def test_a_seeded_kernel_edit_is_caught(tmp_path):
     "tests/test_mutation.py",
 )
 def test_mutation_score(tmp_path):
+    assert not killed(tmp_path, None), "the killing tests fail on the unmutated sources"
     survivors = [name for name, *_ in MUTANTS if not killed(tmp_path, name)]
     score = 1 - len(survivors) / len(MUTANTS)
     print(f"mutation score {score:.0%} ({len(MUTANTS) - len(survivors)}/{len(MUTANTS)} killed)")
