@@ -78,6 +78,7 @@ MUTANTS: list[tuple[str, str, str, str]] = [
 
 #: Tests that must kill them, cheapest first (pytest stops at the first failure).
 KILLERS = (
+    "tests/test_kernel_references.py",
     "tests/test_hysteresis_elementary.py",
     "tests/test_hysteresis_operators.py",
     "tests/test_hysteresis_dahl_bouc_wen.py",
@@ -85,6 +86,7 @@ KILLERS = (
     "tests/test_hysteresis_extended.py",
     "tests/test_controller_references.py",
     "tests/test_smc_controllers.py",
+    "tests/test_identify_excitation.py::test_chirp_is_a_decaying_linear_sweep",
     "tests/test_vts.py",
     "tests/test_arm.py",
     "tests/test_golden.py",
