@@ -13,10 +13,20 @@ from __future__ import annotations
 import ctypes
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from pathlib import Path
 
 import mujoco
 
-__all__ = ["captured_warnings", "installed_act_bias", "installed_passive"]
+__all__ = [
+    "LIBMUJOCO",
+    "captured_warnings",
+    "installed_act_bias",
+    "installed_passive",
+    "profiling_timers_off",
+]
+
+#: The ``libmujoco`` the bindings use, for the C globals and functions they do not expose.
+LIBMUJOCO = ctypes.CDLL(str(next(Path(mujoco.__file__).parent.glob("libmujoco.so*"))))
 
 PassiveFn = Callable[[mujoco.MjModel, mujoco.MjData], None]
 
@@ -146,3 +156,42 @@ def captured_warnings(sink: list[str]):
     """Collect MuJoCo's warning texts into ``sink`` instead of printing them (the newest
     active block collects)."""
     return _registered(_WARNING, None, sink.append)
+
+
+_TIMER = ctypes.c_void_p.in_dll(LIBMUJOCO, "mjcb_time")
+
+
+class _TimerSwitch:
+    """The clock saved by the first open :func:`profiling_timers_off` block."""
+
+    depth = 0
+    saved: int | None = None
+
+
+@contextmanager
+def profiling_timers_off() -> Iterator[None]:
+    """Within the block MuJoCo's profiling timers (``mjData.timer``) are off.
+
+    The Python bindings install a clock as ``mjcb_time`` when they load; MuJoCo then reads it
+    around every pipeline stage, about 40 % of a step of these small models (RK4: 2.8 µs of
+    6.6 µs, ``flexbed bench``). The clock only feeds ``mjData.timer``, never the physics, so a
+    run turns it off and computes the same state bit for bit. A clock the user installed
+    (``mujoco.set_mjcb_time``) is left alone. Blocks nest and may end in any order; the clock
+    comes back when the last one ends.
+    """
+    if mujoco.get_mjcb_time() is not None:  # the user's own clock: theirs to keep
+        yield
+        return
+    sw = _TimerSwitch
+    if sw.depth == 0:
+        sw.saved = _TIMER.value
+        _TIMER.value = None
+    sw.depth += 1
+    try:
+        yield
+    finally:
+        sw.depth -= 1
+        if sw.depth == 0:
+            if mujoco.get_mjcb_time() is None:
+                _TIMER.value = sw.saved
+            sw.saved = None

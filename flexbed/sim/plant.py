@@ -36,7 +36,12 @@ import mujoco
 import numpy as np
 
 from flexbed.errors import DivergenceError, InvalidParameterError
-from flexbed.sim.callbacks import captured_warnings, installed_act_bias, installed_passive
+from flexbed.sim.callbacks import (
+    captured_warnings,
+    installed_act_bias,
+    installed_passive,
+    profiling_timers_off,
+)
 from hysteresis import HysteresisOperator, JointTorqueLaw
 
 __all__ = ["CompliantJoint", "ForcedPlant", "GeneralizedForce", "HystereticActuator", "Plant"]
@@ -213,6 +218,7 @@ class Plant:
             if self._bound_act:
                 stack.enter_context(installed_act_bias(self.model, self.actuator_bias))
             stack.enter_context(captured_warnings(self.warnings))
+            stack.enter_context(profiling_timers_off())
             yield
 
     # -- memory --------------------------------------------------------------------------------

@@ -25,7 +25,12 @@ from numba import carray, cfunc, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from flexbed.sim.callbacks import captured_warnings, installed_act_bias, installed_passive
+from flexbed.sim.callbacks import (
+    captured_warnings,
+    installed_act_bias,
+    installed_passive,
+    profiling_timers_off,
+)
 from flexbed.sim.compiled.kernels import actuator_force, plant_passive
 from flexbed.sim.compiled.programs import PlantProgram
 
@@ -207,4 +212,5 @@ def installed(plant, program: PlantProgram) -> Iterator[None]:
                     installed_act_bias(plant.model, _python_act_bias(plant, program))
                 )
         stack.enter_context(captured_warnings(plant.warnings))
+        stack.enter_context(profiling_timers_off())
         yield

@@ -6,6 +6,12 @@ functions is ``numba.njit(cache=True)`` applied to a copy of that very function 
 resolve the other kernels to their compiled forms. No source is rewritten: the bytecode is the
 module's own.
 
+Every function is inlined into its compiled callers (numba's ``inline="always"``): a plant
+callback then runs as one function instead of a chain of calls that pass arrays as structures,
+which made up a third of the compiled loop's own cost. The per-kind fan-outs in
+:data:`NOT_INLINED` stay calls: inlined, each call site would get a copy of every operator or
+controller, and the first compilation would take three times as long.
+
 Compiled code is cached on disk. numba keys a cache entry on its own source file only, so a
 kernel compiled into a caller from another file would go stale when that file changes; the cache
 entries of these functions are therefore stamped with a hash of every kernel and wiring source
@@ -27,7 +33,10 @@ from numba.core import caching
 import controllers.kernels
 import hysteresis.kernels
 
-__all__ = ["SOURCES", "jit_module"]
+__all__ = ["NOT_INLINED", "SOURCES", "jit_module"]
+
+#: Dispatchers over every operator / controller kind: compiled once each, called.
+NOT_INLINED = frozenset({"operator_output", "operator_advance", "control"})
 
 SOURCES: tuple[str, ...] = tuple(
     sorted(
@@ -105,7 +114,8 @@ def jit_module(module: types.ModuleType) -> dict[str, object]:
         copy.__qualname__ = fn.__qualname__
         copy.__module__ = fn.__module__
         copy.__doc__ = fn.__doc__
-        compiled = njit(cache=True)(copy)
+        inline = "never" if name in NOT_INLINED else "always"
+        compiled = njit(cache=True, inline=inline)(copy)
         ns[name] = compiled
         _COMPILED[fn] = compiled
     return ns

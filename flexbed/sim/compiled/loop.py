@@ -1,10 +1,18 @@
 """The compiled closed loop (``backend=compiled``) and the hybrid loop (``backend=hybrid``).
 
-The compiled loop runs :meth:`ClosedLoop.run` — controller update, recording, the step (the
-libmujoco calls of :meth:`Plant.step`), memory commit, ``mj_step1``, the divergence check — in one
-``njit`` function that calls ``libmujoco`` directly; the plant's laws run in the compiled
-callbacks (:mod:`flexbed.sim.compiled.callbacks`). The hybrid loop is the Python loop and controller
-with those compiled callbacks and commit. Both call the shared kernels only.
+Both loops record and step through the same two compiled functions, which call ``libmujoco``
+directly and reach every buffer through one integer table of addresses (:class:`_Wiring`):
+
+* :func:`_record` writes row ``i`` of the chunk being recorded (what :meth:`ClosedLoop.run`
+  records: sensors, qpos, qvel, joint torques, command, body poses, memory, internals);
+* :func:`_advance` applies the command and steps: the libmujoco calls of :meth:`Plant.step`,
+  the memory commit, ``mj_step1`` and the divergence rule (:data:`~flexbed.sim.plant.BAD_WARNINGS`).
+
+The compiled loop (:func:`_run`) runs the controller's kernel, :func:`_record` and
+:func:`_advance` for a whole chunk in one call. The hybrid loop calls the Python controller in
+a Python loop and :func:`_hybrid_row` (record + advance) once per step. The plant's laws run in
+the compiled callbacks (:mod:`flexbed.sim.compiled.callbacks`). All of it calls the shared
+kernels only.
 """
 
 from __future__ import annotations
@@ -12,15 +20,15 @@ from __future__ import annotations
 import ctypes
 from collections.abc import Iterator
 from contextlib import ExitStack, contextmanager
-from pathlib import Path
 
 import mujoco
 import numpy as np
 from llvmlite import ir
-from numba import njit, types
+from numba import carray, njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from flexbed.sim.callbacks import LIBMUJOCO
 from flexbed.sim.compiled.callbacks import _as_ptr, installed
 from flexbed.sim.compiled.kernels import control, plant_commit
 from flexbed.sim.compiled.programs import controller_program, plant_program
@@ -28,17 +36,10 @@ from flexbed.sim.plant import BAD_WARNINGS
 
 __all__ = ["CompiledLoop", "HybridLoop"]
 
-# --- MuJoCo's C functions, called from nopython code through their addresses (passed as
-# arguments, so that the compiled loop holds no process-specific constant and can be cached)
-_LIB = ctypes.CDLL(str(next(Path(mujoco.__file__).parent.glob("libmujoco.so*"))))
-_ADDR = {
-    name: ctypes.cast(getattr(_LIB, name), ctypes.c_void_p).value
-    for name in ("mj_step1", "mj_step2", "mj_checkAcc", "mj_forwardSkip", "mj_RungeKutta")
-}
-_FNS = np.array(
-    [_ADDR[n] for n in ("mj_step1", "mj_step2", "mj_checkAcc", "mj_forwardSkip", "mj_RungeKutta")],
-    dtype=np.int64,
-)
+# --- MuJoCo's C functions, called from nopython code through their addresses (kept in the
+# wiring table, so that the compiled code holds no process-specific constant and can be cached)
+_FN_NAMES = ("mj_step1", "mj_step2", "mj_checkAcc", "mj_forwardSkip", "mj_RungeKutta")
+_FN_ADDR = [ctypes.cast(getattr(LIBMUJOCO, n), ctypes.c_void_p).value for n in _FN_NAMES]
 
 
 @intrinsic
@@ -88,25 +89,111 @@ def _call_mdii(typingctx, fn, m, d, i, j):
 _STAGE_VEL = int(mujoco.mjtStage.mjSTAGE_VEL)
 _BAD0, _BAD1, _BAD2 = (int(w) for w in BAD_WARNINGS)
 
+# --- the wiring table: entry name -> index (addresses, then sizes)
+_ENTRIES = (
+    "step1", "step2", "check_acc", "forward_skip", "runge_kutta",
+    "m", "d", "rk4",
+    "sensordata", "n_sens", "gather", "n_gather", "ctrl", "n_ctrl", "act", "n_act",
+    "qpos", "nq", "qvel", "nv", "qfrc", "tau", "n_tau", "userdata", "n_user", "mem_n",
+    "xpos", "xquat", "n_body", "warn", "warn_stride", "cfg", "n_cfg", "par", "n_par", "n_int",
+    "rows", "out_t", "out_k", "out_sens", "out_qpos", "out_qvel", "out_tau", "out_cmd",
+    "out_pose", "out_mem", "out_int", "mem_w", "int_w",
+)  # fmt: skip
+_AT = {name: i for i, name in enumerate(_ENTRIES)}
+(_STEP1, _STEP2, _CHECK_ACC, _FORWARD_SKIP, _RUNGE_KUTTA, _M, _D, _RK4, _SENS, _NS, _GATHER, _NG,
+ _CTRL, _NC, _ACT, _NA, _QPOS, _NQ, _QVEL, _NV, _QFRC, _TAU, _NT, _USER, _NUSER, _MEMN, _XPOS,
+ _XQUAT, _NB, _WARN, _WSTRIDE, _CFG, _NCFG, _PAR, _NPAR, _NINT, _ROWS, _OUT_T, _OUT_K,
+ _OUT_SENS, _OUT_QPOS, _OUT_QVEL, _OUT_TAU, _OUT_CMD, _OUT_POSE, _OUT_MEM, _OUT_INT, _MEMW,
+ _INTW) = range(len(_ENTRIES))  # fmt: skip
+
+
+@njit(inline="always")
+def _f64(ctx, at, n):
+    return carray(_as_ptr(ctx[at]), n, np.float64)
+
+
+@njit(inline="always")
+def _i64(ctx, at, n):
+    return carray(_as_ptr(ctx[at]), n, np.int64)
+
+
+@njit(inline="always")
+def _rows(ctx, at, width):
+    return carray(_as_ptr(ctx[at]), (ctx[_ROWS], width), np.float64)
+
+
+@njit(cache=True, inline="always")
+def _record(ctx, i, t, k, u, w):
+    """Row ``i`` of the chunk: time ``t``, step ``k``, the state, command ``u``, internals ``w``."""
+    ns, nq, nv, nt, nb = ctx[_NS], ctx[_NQ], ctx[_NV], ctx[_NT], ctx[_NB]
+    _f64(ctx, _OUT_T, ctx[_ROWS])[i] = t
+    _i64(ctx, _OUT_K, ctx[_ROWS])[i] = k
+    _rows(ctx, _OUT_SENS, ns)[i, :] = _f64(ctx, _SENS, ns)
+    _rows(ctx, _OUT_QPOS, nq)[i, :] = _f64(ctx, _QPOS, nq)
+    _rows(ctx, _OUT_QVEL, nv)[i, :] = _f64(ctx, _QVEL, nv)
+    qfrc, tau_idx = _f64(ctx, _QFRC, nv), _i64(ctx, _TAU, nt)
+    out_tau = _rows(ctx, _OUT_TAU, nt)
+    for j in range(nt):
+        out_tau[i, j] = -qfrc[tau_idx[j]]
+    _rows(ctx, _OUT_CMD, ctx[_NA])[i, :] = u
+    xpos, xquat = _f64(ctx, _XPOS, 3 * (nb + 1)), _f64(ctx, _XQUAT, 4 * (nb + 1))
+    pose = _rows(ctx, _OUT_POSE, 7 * nb)
+    for b in range(nb):  # body 0, the world, is not recorded
+        for c in range(3):
+            pose[i, 7 * b + c] = xpos[3 * (b + 1) + c]
+        for c in range(4):
+            pose[i, 7 * b + 3 + c] = xquat[4 * (b + 1) + c]
+    mem_n, n_int = ctx[_MEMN], ctx[_NINT]
+    if mem_n:
+        _rows(ctx, _OUT_MEM, ctx[_MEMW])[i, :mem_n] = _f64(ctx, _USER, ctx[_NUSER])[:mem_n]
+    if n_int:
+        _rows(ctx, _OUT_INT, ctx[_INTW])[i, :n_int] = w[:n_int]
+
+
+@njit(cache=True, inline="always")
+def _advance(ctx, u):
+    """Apply ``u`` and step as :meth:`Plant.step` does; 1 if MuJoCo flagged a bad state."""
+    m, d = _as_ptr(ctx[_M]), _as_ptr(ctx[_D])
+    ctrl, act = _f64(ctx, _CTRL, ctx[_NC]), _i64(ctx, _ACT, ctx[_NA])
+    for j in range(len(act)):
+        ctrl[act[j]] = u[j]
+    if ctx[_RK4]:  # the sequence of Plant.step
+        _call_mdii(ctx[_FORWARD_SKIP], m, d, np.int32(_STAGE_VEL), np.int32(0))
+        _call_md(ctx[_CHECK_ACC], m, d)
+        _call_mdi(ctx[_RUNGE_KUTTA], m, d, np.int32(4))
+    else:
+        _call_md(ctx[_STEP2], m, d)
+    plant_commit(
+        _f64(ctx, _CFG, ctx[_NCFG]), _f64(ctx, _PAR, ctx[_NPAR]), _f64(ctx, _QPOS, ctx[_NQ]),
+        ctrl, _f64(ctx, _USER, ctx[_NUSER]),
+    )  # fmt: skip
+    _call_md(ctx[_STEP1], m, d)
+    warn = carray(_as_ptr(ctx[_WARN]), 8 * ctx[_WSTRIDE], np.int32)
+    s = ctx[_WSTRIDE]
+    if warn[_BAD0 * s] or warn[_BAD1 * s] or warn[_BAD2 * s]:
+        return 1
+    return 0
+
 
 @njit(cache=True)
-def _run(
-    fns, n_rows, k0, every, m_addr, d_addr, rk4, dt, t0,
-    sensordata, gather, ctrl, act, qpos, qvel, qfrc, tau_idx, mem, mem_n, xpos, xquat, warn,
-    cfg, par, ckind, csub, cpar, ctab, crise, cfall, cstate, u, w,
-    out_t, out_k, out_sens, out_qpos, out_qvel, out_tau, out_cmd, out_pose, out_mem, out_int,
-    last,
-):  # fmt: skip
-    """Record ``n_rows`` rows; step after every row except, if ``last``, the final one.
+def _hybrid_row(ctx, i, t, k, u, w, last):
+    """One step of the hybrid loop: :func:`_record` row ``i``, then (unless ``last``)
+    :func:`_advance`. Returns the status of :func:`_advance` (0 for the last row)."""
+    _record(ctx, i, t, k, u, w)
+    if last:
+        return 0
+    return _advance(ctx, u)
 
-    Returns ``(rows written, time, status)``; status 1: MuJoCo flagged a bad state
-    (:data:`flexbed.sim.plant.BAD_WARNINGS`, the rule of :meth:`Plant.step`).
-    """
-    m = _as_ptr(m_addr)
-    d = _as_ptr(d_addr)
+
+@njit(cache=True)
+def _run(ctx, n_rows, k0, every, dt, t0, ckind, csub, cpar, ctab, crise, cfall, cstate, u, w,
+         last):  # fmt: skip
+    """Record ``n_rows`` rows, running the controller's kernel every ``every`` steps; step after
+    every row except, if ``last``, the final one. Returns ``(rows written, status)``; status 1:
+    MuJoCo flagged a bad state in the step after the last row written."""
+    sens, gather = _f64(ctx, _SENS, ctx[_NS]), _i64(ctx, _GATHER, ctx[_NG])
     t = t0
     y = np.empty(len(gather))
-    nb = xpos.shape[0]
     new_state = cstate.copy()
     new_u = u.copy()
     new_w = w.copy()
@@ -117,47 +204,113 @@ def _run(
         new_w[:] = w
         if k % every == 0:
             for j in range(len(gather)):
-                y[j] = sensordata[gather[j]]
+                y[j] = sens[gather[j]]
             control(ckind, csub, cpar, ctab, crise, cfall, t, y, cstate, new_state, new_u, new_w)
-        out_t[i] = t
-        out_k[i] = k
-        out_sens[i, :] = sensordata
-        out_qpos[i, :] = qpos
-        out_qvel[i, :] = qvel
-        for j in range(len(tau_idx)):
-            out_tau[i, j] = -qfrc[tau_idx[j]]
-        out_cmd[i, :] = new_u
-        for b in range(nb):
-            for c in range(3):
-                out_pose[i, 7 * b + c] = xpos[b, c]
-            for c in range(4):
-                out_pose[i, 7 * b + 3 + c] = xquat[b, c]
-        for j in range(mem_n):
-            out_mem[i, j] = mem[j]
-        out_int[i, :] = new_w
+        _record(ctx, i, t, k, new_u, new_w)
         if last and i == n_rows - 1:
-            return i + 1, t, 0
-        for j in range(len(act)):
-            ctrl[act[j]] = new_u[j]
+            return i + 1, 0
         cstate[:] = new_state
         u[:] = new_u
         w[:] = new_w
-        if rk4:  # the same sequence as Plant.step
-            _call_mdii(fns[3], m, d, np.int32(_STAGE_VEL), np.int32(0))
-            _call_md(fns[2], m, d)
-            _call_mdi(fns[4], m, d, np.int32(4))
-        else:
-            _call_md(fns[1], m, d)
+        status = _advance(ctx, u)
         t = t + dt
-        plant_commit(cfg, par, qpos, ctrl, mem)
-        _call_md(fns[0], m, d)
-        if warn[_BAD0] or warn[_BAD1] or warn[_BAD2]:
-            return i + 1, t, 1
-    return n_rows, t, 0
+        if status:
+            return i + 1, 1
+    return n_rows, 0
+
+
+_OUT_GROUPS = (
+    ("plant/sensors", "out_sens"),
+    ("plant/qpos", "out_qpos"),
+    ("plant/qvel", "out_qvel"),
+    ("plant/joint_torque", "out_tau"),
+    ("controller/command", "out_cmd"),
+    ("plant/body_pose", "out_pose"),
+)
+
+
+class _Wiring:
+    """The wiring table of one loop: the addresses and sizes of everything :func:`_record`
+    and :func:`_advance` touch, and the arrays they point into (kept alive here)."""
+
+    def __init__(self, loop, program) -> None:
+        plant = loop.plant
+        m, d = plant.model, plant.data
+        self.loop = loop
+        self.ctx = np.zeros(len(_ENTRIES), dtype=np.int64)
+        self._keep: list[np.ndarray] = []
+        gather = self._own(loop.sensor_index, np.int64)
+        act = self._own(loop.actuator_index, np.int64)
+        tau = self._own(loop.torque_dofs, np.int64)
+        warn = d.warning.number
+        if warn.dtype != np.int32 or warn.strides[0] % 4:
+            raise RuntimeError("mjData.warning.number is not an int32 array (MuJoCo changed)")
+        self.mem_n = plant.memory_size
+        self.n_int = len(loop.controller.internal_names)
+        self.groups = loop.channel_groups()
+        sizes = {
+            "m": m._address, "d": d._address, "rk4": int(m.opt.integrator ==
+                                                         mujoco.mjtIntegrator.mjINT_RK4),
+            "sensordata": d.sensordata.ctypes.data, "n_sens": d.sensordata.size,
+            "gather": gather.ctypes.data, "n_gather": gather.size,
+            "ctrl": d.ctrl.ctypes.data, "n_ctrl": d.ctrl.size,
+            "act": act.ctypes.data, "n_act": act.size,
+            "qpos": d.qpos.ctypes.data, "nq": m.nq, "qvel": d.qvel.ctypes.data, "nv": m.nv,
+            "qfrc": d.qfrc_passive.ctypes.data, "tau": tau.ctypes.data, "n_tau": tau.size,
+            "userdata": d.userdata.ctypes.data, "n_user": d.userdata.size, "mem_n": self.mem_n,
+            "xpos": d.xpos.ctypes.data, "xquat": d.xquat.ctypes.data, "n_body": m.nbody - 1,
+            "warn": warn.ctypes.data, "warn_stride": warn.strides[0] // 4,
+            "cfg": program.cfg.ctypes.data, "n_cfg": program.cfg.size,
+            "par": program.par.ctypes.data, "n_par": program.par.size, "n_int": self.n_int,
+            "mem_w": max(self.mem_n, 1), "int_w": max(self.n_int, 1),
+        }  # fmt: skip
+        for name, addr in zip(_FN_NAMES, _FN_ADDR, strict=True):
+            sizes[{"mj_step1": "step1", "mj_step2": "step2", "mj_checkAcc": "check_acc",
+                   "mj_forwardSkip": "forward_skip", "mj_RungeKutta": "runge_kutta"}[name]] = addr
+        for name, value in sizes.items():
+            self.ctx[_AT[name]] = value
+        for a in (d.sensordata, d.ctrl, d.qpos, d.qvel, d.qfrc_passive, d.userdata, d.xpos,
+                  d.xquat, program.cfg, program.par):  # fmt: skip
+            if not a.flags.c_contiguous or a.dtype != np.float64:
+                raise RuntimeError("an mjData/program buffer is not contiguous float64")
+        self._keep += [d.sensordata, d.ctrl, d.qpos, d.qvel, d.qfrc_passive, d.userdata,
+                       d.xpos, d.xquat, warn, program.cfg, program.par]  # fmt: skip
+        self.out: dict[str, np.ndarray] = {}
+
+    def _own(self, a, dtype) -> np.ndarray:
+        a = np.ascontiguousarray(a, dtype=dtype)
+        self._keep.append(a)
+        return a
+
+    def new_chunk(self, n: int) -> None:
+        """Fresh buffers for ``n`` rows, pointed at by the table."""
+        width = {g: len(v) for g, v in self.groups.items()}
+        out = {name: np.empty((n, width[g])) for g, name in _OUT_GROUPS}
+        out["out_mem"] = np.empty((n, max(self.mem_n, 1)))
+        out["out_int"] = np.empty((n, max(self.n_int, 1)))
+        out["out_t"] = np.empty(n)
+        out["out_k"] = np.empty(n, dtype=np.int64)
+        for name, a in out.items():
+            self.ctx[_AT[name]] = a.ctypes.data
+        self.ctx[_ROWS] = n
+        self.out = out
+
+    def to_recorder(self, recorder, rows: int) -> None:
+        """Hand the first ``rows`` rows of the chunk to ``recorder``."""
+        out = self.out
+        values = {g: out[name][:rows] for g, name in _OUT_GROUPS}
+        if self.mem_n:
+            values["hysteresis/memory"] = out["out_mem"][:rows, : self.mem_n]
+        if self.n_int:
+            values["controller/internals"] = out["out_int"][:rows, : self.n_int]
+        recorder.extend(out["out_t"][:rows], out["out_k"][:rows], values)
+
+    def last_time(self, rows: int) -> float:
+        return float(self.out["out_t"][rows - 1])
 
 
 class _CompiledPlant:
-    """Shared by both loops: the plant's program and the compiled callbacks."""
+    """Shared by both loops: the plant's program, the compiled callbacks and the chunked run."""
 
     def __init__(self, loop) -> None:
         self.loop = loop
@@ -175,9 +328,83 @@ class _CompiledPlant:
     def channel_groups(self):
         return self.loop.channel_groups()
 
+    def callback_installed(self):
+        """Install the compiled callbacks for this plant (see :func:`installed`)."""
+        return installed(self.loop.plant, self.plant_program)
+
+    def run(self, n_steps: int, recorder=None, progress=None):
+        """Advance ``n_steps`` physics steps (see :meth:`ClosedLoop.run`), in chunks of the
+        recorder's size, each recorded whole before a signal is let through."""
+        from flexbed import signals
+        from flexbed.errors import DivergenceError
+        from flexbed.sim.simulation import LoopResult, LoopState
+
+        loop = self.loop
+        start = loop.loop_state()
+        plant = loop.plant
+        plant.refresh()
+        wiring = _Wiring(loop, self.plant_program)
+        chunk = recorder.chunk_size if recorder is not None else 10_000
+        rows_total = n_steps + 1
+        k0 = start.step
+        done, status, rows = 0, 0, 0
+        carry = self._begin(start, wiring)
+        release = None
+        next_k = k0  # the loop's step index after the rows done so far
+        try:
+            while done < rows_total:
+                n = min(chunk, rows_total - done)
+                final = done + n == rows_total
+                wiring.new_chunk(n)
+                # A signal must not land between the chunk's physics and its recording: the
+                # loop state would count rows the trace does not hold.
+                release = signals.hold()
+                try:
+                    rows, status = self._chunk(wiring, carry, n, k0 + done, final)
+                finally:
+                    rows = carry.rows
+                    done += rows
+                    # Every row was followed by a step except the final row of the run and a
+                    # row whose step diverged: those leave the index on themselves.
+                    ended = (final and rows == n) or carry.status
+                    next_k = k0 + done - 1 if ended and not carry.failed else k0 + done
+                    if recorder is not None and rows:
+                        wiring.to_recorder(recorder, rows)
+                release()
+                if progress is not None:
+                    progress(done - 1)
+                if status:
+                    break
+        finally:
+            loop.set_loop_state(carry.loop_state(next_k, LoopState))
+            if recorder is not None:
+                recorder.flush()
+            if release is not None:
+                release()  # idempotent; raises a signal deferred by an exception's path
+        if status:
+            raise DivergenceError.in_step(wiring.last_time(rows), next_k, plant.last_warning())
+        return LoopResult(steps=done - 1, time=float(plant.data.time))
+
+
+class _Carry:
+    """What a chunk leaves to the next: the controller state, the command applied and the
+    internals of the last step, the rows it wrote, its status, and whether it ended on an
+    exception (the failing row unrecorded)."""
+
+    def __init__(self, state, u, w, n_int: int) -> None:
+        self.state, self.u, self.w, self.n_int = state, u, w, n_int
+        self.rows, self.status, self.failed = 0, 0, False
+
+    def loop_state(self, step: int, cls):
+        return cls(self.state, self.u.copy(), self.w[: self.n_int].copy(), step)
+
 
 class HybridLoop(_CompiledPlant):
-    """The Python loop and controller with the compiled plant callbacks and commit."""
+    """The Python controller in a Python loop; recording, stepping and the plant's laws compiled.
+
+    A loop with a non-ideal sensing/actuation layer runs :meth:`ClosedLoop.run` itself (that
+    layer is Python code of the loop) with the compiled callbacks and commit.
+    """
 
     @contextmanager
     def callback_installed(self) -> Iterator[None]:
@@ -193,7 +420,57 @@ class HybridLoop(_CompiledPlant):
             yield
 
     def run(self, n_steps: int, recorder=None, progress=None):
-        return self.loop.run(n_steps, recorder, progress)
+        if getattr(self.loop, "sensing", None) is not None and not self.loop.sensing.ideal:
+            return self.loop.run(n_steps, recorder, progress)
+        return super().run(n_steps, recorder, progress)
+
+    def _begin(self, start, wiring) -> _Carry:
+        return _Carry(start.controller, _floats(start.command), _floats(start.internals),
+                      wiring.n_int)  # fmt: skip
+
+    def _chunk(self, wiring, carry: _Carry, n: int, k: int, final: bool) -> tuple[int, int]:
+        loop = self.loop
+        ctl, every = loop.controller, loop.control_every
+        d = loop.plant.data
+        sensordata, gather = d.sensordata, loop.sensor_index
+        ctx, row = wiring.ctx, _hybrid_row
+        n_act, n_int = len(loop.actuator_index), wiring.n_int
+        state, u, w = carry.state, carry.u, carry.w
+        carry.rows = carry.status = 0
+        carry.failed = False
+        try:
+            for i in range(n):
+                t = d.time
+                new_state, new_u, new_w = state, u, w
+                if k % every == 0:
+                    new_u, new_state, new_w = ctl.step(t, sensordata[gather], state)
+                    new_u, new_w = _floats(new_u, n_act), _floats(new_w, n_int)
+                last = final and i == n - 1
+                status = row(ctx, i, t, k, new_u, new_w, last)
+                carry.rows = i + 1
+                if last:  # recorded, not applied (as ClosedLoop.run)
+                    break
+                state, u, w = new_state, new_u, new_w
+                k += 1
+                if status:
+                    carry.status = 1
+                    break
+        except BaseException:
+            carry.failed = True
+            raise
+        finally:
+            carry.state, carry.u, carry.w = state, u, w
+        return carry.rows, carry.status
+
+
+def _floats(a, n: int | None = None) -> np.ndarray:
+    """``a`` as the contiguous float64 array the compiled row reads (no copy when it is one);
+    with ``n``, it must hold exactly ``n`` values (the compiled code does not check bounds)."""
+    if type(a) is not np.ndarray or a.dtype != np.float64 or not a.flags.c_contiguous:
+        a = np.ascontiguousarray(a, dtype=np.float64)
+    if n is not None and a.shape != (n,):
+        raise ValueError(f"the controller returned {a.size} values where {n} are expected")
+    return a
 
 
 class CompiledLoop(_CompiledPlant):
@@ -207,87 +484,19 @@ class CompiledLoop(_CompiledPlant):
         super().__init__(loop)
         self.controller_program = controller_program(loop.controller)
 
-    def callback_installed(self):
-        """Install the compiled callbacks for this plant (see :func:`installed`)."""
-        return installed(self.loop.plant, self.plant_program)
+    def _begin(self, start, wiring) -> _Carry:
+        n_int = len(self.loop.controller.internal_names)
+        w = np.array(start.internals, dtype=float) if n_int else np.zeros(1)
+        return _Carry(np.array(start.controller, dtype=float),
+                      np.array(start.command, dtype=float), w, n_int)  # fmt: skip
 
-    def run(self, n_steps: int, recorder=None, progress=None):
-        """Advance ``n_steps`` physics steps (see :meth:`ClosedLoop.run`)."""
-        from flexbed import signals
-        from flexbed.errors import DivergenceError
-        from flexbed.sim.simulation import LoopResult, LoopState
-
-        loop = self.loop
-        start = loop.loop_state()
-        plant = loop.plant
-        m, d = plant.model, plant.data
-        plant.refresh()
-        ctl = loop.controller
-        cp, pp = self.controller_program, self.plant_program
-        chunk = recorder.chunk_size if recorder is not None else 10_000
-        groups = loop.channel_groups()
-        n_int = len(ctl.internal_names)
-        cstate = np.array(start.controller, dtype=float)
-        u = np.array(start.command, dtype=float)
-        w = np.array(start.internals, dtype=float)
-        rk4 = m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
-        mem_n = plant.memory_size
-        rows_total = n_steps + 1
-        k0, done, status, rows = start.step, 0, 0, 0
-        width = {g: len(v) for g, v in groups.items()}
-        out_t = np.empty(0)
-        next_k = k0  # the loop's step index after the rows done so far
-        warn = d.warning.number
-        release = None
-        try:
-            while done < rows_total:
-                n = min(chunk, rows_total - done)
-                final = done + n == rows_total
-                out = {
-                    g: np.empty((n, width[g]))
-                    for g in ("plant/sensors", "plant/qpos", "plant/qvel", "plant/joint_torque",
-                              "controller/command", "plant/body_pose")
-                }  # fmt: skip
-                out_mem = np.empty((n, max(mem_n, 1)))
-                out_int = np.empty((n, max(n_int, 1)))
-                out_t = np.empty(n)
-                out_k = np.empty(n, dtype=np.int64)
-                # A signal must not land between the chunk's physics and its recording: the
-                # loop state would count rows the trace does not hold.
-                release = signals.hold()
-                rows, _, status = _run(
-                    _FNS, n, k0 + done, loop.control_every, m._address, d._address, rk4,
-                    m.opt.timestep, d.time, d.sensordata, loop.sensor_index, d.ctrl,
-                    loop.actuator_index, d.qpos, d.qvel, d.qfrc_passive,
-                    loop.torque_dofs, d.userdata, mem_n, d.xpos[1:], d.xquat[1:], warn,
-                    pp.cfg, pp.par, cp.kind, cp.sub, cp.par, cp.table, cp.rise, cp.fall,
-                    cstate, u, w if n_int else np.zeros(1),
-                    out_t, out_k, out["plant/sensors"], out["plant/qpos"], out["plant/qvel"],
-                    out["plant/joint_torque"], out["controller/command"], out["plant/body_pose"],
-                    out_mem, out_int, final,
-                )  # fmt: skip
-                done += rows
-                # Every row was followed by a step except the final row of the run and a row
-                # whose step diverged: those leave the index on themselves, as the Python loop.
-                next_k = k0 + done - 1 if (final or status) else k0 + done
-                if recorder is not None:
-                    values = {g: v[:rows] for g, v in out.items()}
-                    if mem_n:
-                        values["hysteresis/memory"] = out_mem[:rows, :mem_n]
-                    if n_int:
-                        values["controller/internals"] = out_int[:rows, :n_int]
-                    recorder.extend(out_t[:rows], out_k[:rows], values)
-                release()
-                if progress is not None:
-                    progress(done - 1)
-                if status:
-                    break
-        finally:
-            loop.set_loop_state(LoopState(cstate, u, w[:n_int], next_k))
-            if recorder is not None:
-                recorder.flush()
-            if release is not None:
-                release()  # idempotent; raises a signal deferred by an exception's path
-        if status:
-            raise DivergenceError.in_step(float(out_t[rows - 1]), next_k, plant.last_warning())
-        return LoopResult(steps=done - 1, time=float(d.time))
+    def _chunk(self, wiring, carry: _Carry, n: int, k: int, final: bool) -> tuple[int, int]:
+        loop, cp = self.loop, self.controller_program
+        d = loop.plant.data
+        rows, status = _run(
+            wiring.ctx, n, k, loop.control_every, loop.plant.model.opt.timestep, d.time,
+            cp.kind, cp.sub, cp.par, cp.table, cp.rise, cp.fall, carry.state, carry.u,
+            carry.w, final,
+        )  # fmt: skip
+        carry.rows, carry.status = rows, status
+        return rows, status
