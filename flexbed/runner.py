@@ -280,7 +280,8 @@ def run_scenario(
     n_steps = check_work(
         setup.duration, dt, width, max_steps=max_steps, max_trace_bytes=max_trace_bytes
     )
-    active, backend = select_loop(loop, backend)  # an unsupported part is bad input: no files
+    # an unsupported part is bad input: no files
+    active, backend = select_loop(loop, backend, steps=n_steps)
     release = signals.hold()  # a signal from here on is raised once the trace can be closed
     try:
         held, created = claim_run_dir(out, overwrite)

@@ -150,3 +150,22 @@ def test_an_observer_with_its_own_friction_model_is_not_compiled():
     with pytest.raises(UnsupportedBackendError, match="FrictionObserver"):
         compile_loop(loop)
     assert select_loop(loop, "auto")[1] == "hybrid"
+
+
+def test_auto_runs_a_short_run_in_python_until_the_compiled_backends_are_loaded():
+    import subprocess
+    import sys
+
+    code = """
+import sys
+from flexbed.scenarios import get
+from flexbed.sim.backends import AUTO_MIN_STEPS, select_loop
+s = get("joint.pd").build(get("joint.pd").defaults, 0)
+print(select_loop(s.loop, "auto", steps=AUTO_MIN_STEPS - 1)[1])
+print("flexbed.sim.compiled.loop" in sys.modules)
+print(select_loop(s.loop, "auto", steps=AUTO_MIN_STEPS)[1])
+print(select_loop(s.loop, "auto", steps=10)[1])  # now loaded: nothing to save
+print(select_loop(s.loop, "compiled", steps=10)[1])
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["python", "False", "compiled", "compiled", "compiled"]

@@ -6,7 +6,10 @@
   compiled (:mod:`flexbed.sim.compiled`). Needs a kernel for every plant part.
 * ``compiled``: the whole loop in one compiled function. Needs a kernel for every plant part and
   for the controller.
-* ``auto`` (the default): compiled if possible, else hybrid, else python.
+* ``auto`` (the default): compiled if possible, else hybrid, else python — except that a run
+  of fewer than :data:`AUTO_MIN_STEPS` steps in a process that has not loaded the compiled
+  backends yet runs python: loading numba and the cached kernels takes longer (≈ 0.45 s) than
+  the Python loop needs for those steps (30–45 µs a step, ``flexbed bench``).
 
 All four give bit-identical trajectories (``tests/test_differential.py``).
 
@@ -22,15 +25,18 @@ This module imports neither numba nor the kernels' compiled forms until they are
 
 from __future__ import annotations
 
+import sys
 from typing import Any, Literal
 
 from flexbed.errors import FlexbedError
 
-__all__ = ["BACKENDS", "Backend", "UnsupportedBackendError", "select_loop"]
+__all__ = ["AUTO_MIN_STEPS", "BACKENDS", "Backend", "UnsupportedBackendError", "select_loop"]
 
 Backend = Literal["auto", "python", "hybrid", "compiled"]
 BACKENDS: tuple[str, ...] = ("auto", "python", "hybrid", "compiled")
 DEFAULT_BACKEND: Backend = "auto"
+#: Below this many steps ``auto`` does not load the compiled backends for a run (module doc).
+AUTO_MIN_STEPS = 15_000
 
 
 class UnsupportedBackendError(FlexbedError):
@@ -45,9 +51,13 @@ def declared_without_kernel(part: Any, role: str) -> None:
         )
 
 
-def select_loop(loop: Any, backend: str = DEFAULT_BACKEND) -> tuple[Any, str]:
+def select_loop(
+    loop: Any, backend: str = DEFAULT_BACKEND, steps: int | None = None
+) -> tuple[Any, str]:
     """``(runnable loop, backend that will actually run)`` for ``loop`` under ``backend``.
 
+    ``steps``: the length of the one run this is for (None: unknown or many runs, as a campaign
+    worker's), which lets ``auto`` skip loading the compiled backends for a short run.
     The runnable loop has the :class:`~flexbed.sim.simulation.ClosedLoop` interface
     (``callback_installed``, ``start``, ``run``, ``snapshot``, ``restore``). Raises
     :class:`UnsupportedBackendError` if an explicitly requested backend cannot run ``loop``.
@@ -56,7 +66,10 @@ def select_loop(loop: Any, backend: str = DEFAULT_BACKEND) -> tuple[Any, str]:
         raise UnsupportedBackendError(
             f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}"
         )
-    if backend == "python":
+    short = steps is not None and steps < AUTO_MIN_STEPS
+    if backend == "python" or (
+        backend == "auto" and short and "flexbed.sim.compiled.loop" not in sys.modules
+    ):
         return loop, "python"
     from flexbed.sim import compiled
 

@@ -4,7 +4,10 @@ For every scenario, measured side by side in one process (best of ``repeats``, i
 so machine load affects all variants alike):
 
 * ``bare``: a Python loop of ``mj_step`` on the same model, integrator and time step, with the
-  compliant joint replaced by MuJoCo's native linear spring–damper (no callback, no control);
+  compliant joint replaced by MuJoCo's native linear spring–damper (no callback, no control),
+  as it runs by default — with the profiling clock the Python bindings install — and ``bare†``,
+  the same loop with that clock off, as flexbed's runs have it
+  (:func:`flexbed.sim.callbacks.profiling_timers_off`); ratios are given to both;
 * ``python``: the closed loop with the Python backend (callback + controller + recording);
 * ``hybrid``: the Python loop and controller with the compiled plant callbacks
   (``backend=hybrid``, what a plug-in Python controller gets);
@@ -61,13 +64,19 @@ def _bare_model(setup) -> mujoco.MjModel:
     return m
 
 
-def _time_bare(model: mujoco.MjModel, n: int) -> float:
+def _time_bare(model: mujoco.MjModel, n: int, clock: bool = True) -> float:
+    """Per-step wall time of a bare ``mj_step`` loop, with or without the profiling clock."""
+    from contextlib import nullcontext
+
+    from flexbed.sim.callbacks import profiling_timers_off
+
     d = mujoco.MjData(model)
     step = mujoco.mj_step
-    t0 = time.perf_counter()
-    for _ in range(n):
-        step(model, d)
-    return (time.perf_counter() - t0) / n
+    with nullcontext() if clock else profiling_timers_off():
+        t0 = time.perf_counter()
+        for _ in range(n):
+            step(model, d)
+        return (time.perf_counter() - t0) / n
 
 
 def _time_loop(name: str, params, n: int, backend: str, record: bool) -> float:
@@ -180,10 +189,11 @@ def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str
         except UnsupportedBackendError:
             ok[backend] = False
     rows: dict[str, list[float]] = {
-        k: [] for k in ("bare", "python", "python_norec", "cb", "hybrid", "compiled")
+        k: [] for k in ("bare", "bare_off", "python", "python_norec", "cb", "hybrid", "compiled")
     }
     for _ in range(repeats):
         rows["bare"].append(_time_bare(bare_model, n))
+        rows["bare_off"].append(_time_bare(bare_model, n, clock=False))
         rows["python"].append(_time_loop(name, params, n, "python", True))
         rows["python_norec"].append(_time_loop(name, params, n, "python", False))
         rows["cb"].append(_time_callback(name, params, n))
@@ -193,22 +203,26 @@ def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str
     best = {k: min(v) if v else None for k, v in rows.items()}
     ctl = _best(lambda: _time_controller(name, params, min(n, 5000)), repeats)
     rerun_cost = _best(lambda: _time_rerun(name, params, n), repeats)
-    bare = best["bare"]
+    bare, bare_off = best["bare"], best["bare_off"]
+
+    def ratios(key: str) -> dict[str, float | None]:
+        v = best[key]
+        return {f"{key}_us": v * 1e6 if v else None, f"{key}_ratio": v / bare if v else None,
+                f"{key}_ratio_clock_off": v / bare_off if v else None}  # fmt: skip
+
     out: dict[str, Any] = {
         "scenario": name,
         "steps": n,
         "integrator": params.integrator,
         "dt": params.dt,
         "bare_us": bare * 1e6,
-        "python_us": best["python"] * 1e6,
-        "python_ratio": best["python"] / bare,
-        "hybrid_us": best["hybrid"] * 1e6 if best["hybrid"] else None,
-        "hybrid_ratio": best["hybrid"] / bare if best["hybrid"] else None,
-        "compiled_us": best["compiled"] * 1e6 if best["compiled"] else None,
-        "compiled_ratio": best["compiled"] / bare if best["compiled"] else None,
+        "bare_clock_off_us": bare_off * 1e6,
+        **ratios("python"),
+        **ratios("hybrid"),
+        **ratios("compiled"),
         "split_us": {
-            "physics": bare * 1e6,
-            "callback": max(best["cb"] - bare, 0.0) * 1e6,
+            "physics": bare_off * 1e6,
+            "callback": max(best["cb"] - bare_off, 0.0) * 1e6,
             "controller": ctl * 1e6,
             "logging": max(best["python"] - best["python_norec"], 0.0) * 1e6,
             "rerun_file": rerun_cost * 1e6,
@@ -288,31 +302,46 @@ def run_bench(
     return report
 
 
+#: The per-step targets ``flexbed bench`` checks (docs/performance.md): backend -> at most ×bare.
+TARGETS = {"compiled": 1.10, "hybrid": 3.0}
+
+
+def _pair(r: dict, key: str) -> str:
+    if not r.get(f"{key}_us"):
+        return f"{'n/a':>8} {'':>11}"
+    return f"{r[f'{key}_us']:8.2f} {r[f'{key}_ratio']:5.2f}/{r[f'{key}_ratio_clock_off']:<5.2f}"
+
+
 def format_table(report: dict) -> str:
     head = (
-        f"{'scenario':<18} {'integ':<6} {'bare µs':>8} {'python':>8} {'×bare':>6} "
-        f"{'hybrid':>8} {'×bare':>6} {'compiled':>9} {'×bare':>6} | split µs: {'phys':>6} "
-        f"{'cb':>6} {'ctl':>6} {'log':>6} {'rrd':>6}"
+        f"{'scenario':<18} {'integ':<6} {'bare µs':>8} {'bare† µs':>8} | {'python':>8} "
+        f"{'×bare/†':>11} {'hybrid':>8} {'×bare/†':>11} {'compiled':>8} {'×bare/†':>11} | "
+        f"split µs: {'phys†':>6} {'cb':>6} {'ctl':>6} {'log':>6} {'rrd':>6}"
     )
     lines = [head]
     for r in report["results"]:
         s = r["split_us"]
-        hyb = (
-            f"{r['hybrid_us']:8.2f} {r['hybrid_ratio']:6.2f}"
-            if r.get("hybrid_us")
-            else f"{'n/a':>8} {'':>6}"
-        )
-        comp = (
-            f"{r['compiled_us']:9.2f} {r['compiled_ratio']:6.2f}"
-            if r["compiled_us"]
-            else f"{'n/a':>9} {'':>6}"
-        )
         lines.append(
-            f"{r['scenario']:<18} {r['integrator']:<6} {r['bare_us']:8.2f} {r['python_us']:8.2f} "
-            f"{r['python_ratio']:6.2f} {hyb} {comp} |           {s['physics']:6.2f} "
-            f"{s['callback']:6.2f} {s['controller']:6.2f} {s['logging']:6.2f} "
-            f"{s['rerun_file']:6.2f}"
+            f"{r['scenario']:<18} {r['integrator']:<6} {r['bare_us']:8.2f} "
+            f"{r['bare_clock_off_us']:8.2f} | {_pair(r, 'python')} {_pair(r, 'hybrid')} "
+            f"{_pair(r, 'compiled')} |           {s['physics']:6.2f} {s['callback']:6.2f} "
+            f"{s['controller']:6.2f} {s['logging']:6.2f} {s['rerun_file']:6.2f}"
         )
+    lines.append(
+        "bare: mj_step as it runs by default (the bindings' profiling clock on); bare†: the same "
+        "with the clock off, as in flexbed's runs"
+    )
+    for key, limit in TARGETS.items():
+        got = [(r[f"{key}_ratio"], r[f"{key}_ratio_clock_off"], r["scenario"])
+               for r in report["results"] if r.get(f"{key}_us")]  # fmt: skip
+        if got:
+            worst, worst_off = max(g[0] for g in got), max(g[1] for g in got)
+            off_name = max(got, key=lambda g: g[1])[2]
+            lines.append(
+                f"target {key} ≤ {limit:.2f}× bare: worst ×{worst:.2f} "
+                f"({'met' if worst <= limit else 'NOT met'}); against bare†: worst "
+                f"×{worst_off:.2f} on {off_name} ({'met' if worst_off <= limit else 'NOT met'})"
+            )
     for r in report["results"]:
         if "scenario_wall_s" in r:
             w = r["scenario_wall_s"]

@@ -36,6 +36,7 @@ import socket
 import sys
 import time
 from collections.abc import Callable, Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -213,6 +214,23 @@ def _died_row(scenario: str, sample: Sample, why: str) -> Row:
 Task = Callable[[str, Mapping[str, str], Sample, "float | None"], Row]
 
 
+#: Thread pools of the numerical libraries, one thread each in a worker (unless set by the
+#: user): the workers already use every core, and idle BLAS threads spin on them.
+_ONE_THREAD = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+@contextmanager
+def _single_threaded_children() -> Iterator[None]:
+    """Processes spawned within the block start with one BLAS/OpenMP thread each."""
+    added = [k for k in _ONE_THREAD if k not in os.environ]
+    os.environ.update({k: "1" for k in added})
+    try:
+        yield
+    finally:
+        for k in added:
+            os.environ.pop(k, None)
+
+
 def _run_local(spec: CampaignSpec, todo: list[Sample], workers: int, task: Task) -> Iterator[Row]:
     """Rows as samples finish on a spawn-context process pool (one sample per process at once).
 
@@ -220,6 +238,11 @@ def _run_local(spec: CampaignSpec, todo: list[Sample], workers: int, task: Task)
     a fresh single-worker pool, so the one that kills its process is recorded as failed. Workers
     that die before any sample has finished abort the campaign instead (a start-up failure).
     """
+    with _single_threaded_children():
+        yield from _run_pool(spec, todo, workers, task)
+
+
+def _run_pool(spec: CampaignSpec, todo: list[Sample], workers: int, task: Task) -> Iterator[Row]:
     ctx = multiprocessing.get_context("spawn")
     base = dict(spec.overrides)
     queue = list(reversed(todo))

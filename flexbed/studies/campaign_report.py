@@ -186,9 +186,12 @@ def plot_sensitivity(
         return None
     worst_ids = {r["sample"] for r, _ in worst}
     ok = np.array([bool(r.get("success")) for r in rows])
-    size = (2.0 * len(ins) + 1.5, 1.5 * len(outs) + 1.2)
-    with figure(path, size, title) as fig, _small_ticks():
-        axes = fig.subplots(len(outs), len(ins), squeeze=False, sharex="col")
+    width, height = 2.0 * len(ins) + 1.5, 1.5 * len(outs) + 1.2
+    with figure(path, (width, height), title, layout=None) as fig, _small_ticks():
+        # fixed margins (inches): room for the row labels, the column labels and the legend
+        fig.subplots_adjust(left=1.3 / width, right=1 - 0.15 / width, bottom=0.9 / height,
+                            top=1 - 0.55 / height, wspace=0.08, hspace=0.12)  # fmt: skip
+        axes = fig.subplots(len(outs), len(ins), squeeze=False, sharex="col", sharey="row")
         for i, out in enumerate(outs):
             for j, inp in enumerate(ins):
                 ax = axes[i, j]
@@ -203,8 +206,9 @@ def plot_sensitivity(
                     ax.set_xlabel(label(inp))
                 if j == 0:
                     ax.set_ylabel(label(out), fontsize=8)
+                ax.label_outer()  # one y scale per outcome row, one x scale per input column
         h, lab = axes[0, 0].get_legend_handles_labels()
-        fig.legend(h, lab, loc="outside lower center", ncols=3)
+        fig.legend(h, lab, loc="lower center", ncols=3)
     return path
 
 

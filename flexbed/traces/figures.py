@@ -35,18 +35,27 @@ DPI = 110
 
 
 @contextmanager
-def figure(path: Path, size: tuple[float, float], title: str | None = None) -> Iterator:
-    """A matplotlib figure in the flexbed style, saved to ``path`` and closed on exit."""
+def figure(
+    path: Path,
+    size: tuple[float, float],
+    title: str | None = None,
+    layout: str | None = "constrained",
+) -> Iterator:
+    """A matplotlib figure in the flexbed style, saved to ``path`` and closed on exit
+    (``layout=None``: the caller places the axes; constrained layout costs seconds for a grid of
+    a hundred panels)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     with plt.rc_context(STYLE):
-        fig = plt.figure(figsize=size, layout="constrained")
+        fig = plt.figure(figsize=size, layout=layout)
         try:
             yield fig
-            if title:
+            if title and layout is None:  # above the caller's axes
+                fig.suptitle(title, y=1 - 0.12 / size[1], va="top")
+            elif title:
                 fig.suptitle(title)
             fig.savefig(path, dpi=DPI)
         finally:
