@@ -269,15 +269,24 @@ def bench_campaign(out_dir: Path, name: str, samples: int, workers: int = 2) -> 
             "tables_equal": same}  # fmt: skip
 
 
-def bench_fresh(out_dir: Path, name: str) -> dict[str, Any]:
-    """Whole-process ``flexbed run``: compiled twice (the second after the cache is filled)
-    and python once."""
-    args = ["run", name, "--out"]
+def bench_fresh(out_dir: Path, name: str, repeats: int = 3) -> dict[str, Any]:
+    """Whole-process ``flexbed run``: compiled once to fill the cache, then compiled, python
+    and auto alternated ``repeats`` times (best of each), and the backend auto chose."""
+    import shutil
+
+    args = ["run", name, "--overwrite", "--out"]
     first = _wall([*args, str(out_dir / "fresh-c1"), "--set", "backend=compiled"])
-    second = _wall([*args, str(out_dir / "fresh-c2"), "--set", "backend=compiled"])
-    python = _wall([*args, str(out_dir / "fresh-py"), "--set", "backend=python"])
-    return {"scenario": name, "compiled_first_s": first, "compiled_s": second,
-            "python_s": python, "ratio": second / python}  # fmt: skip
+    best: dict[str, float] = {}
+    for _ in range(repeats):
+        for b in ("compiled", "python", "auto"):
+            t = _wall([*args, str(out_dir / f"fresh-{b}"), "--set", f"backend={b}"])
+            best[b] = min(best.get(b, t), t)
+    ran = json.loads((out_dir / "fresh-auto" / "run.json").read_text())["backend"]
+    for b in ("c1", "compiled", "python", "auto"):
+        shutil.rmtree(out_dir / f"fresh-{b}", ignore_errors=True)
+    return {"scenario": name, "compiled_first_s": first, "compiled_s": best["compiled"],
+            "python_s": best["python"], "auto_s": best["auto"], "auto_ran": ran,
+            "ratio": best["compiled"] / best["python"]}  # fmt: skip
 
 
 def run_bench(
@@ -362,6 +371,6 @@ def format_table(report: dict) -> str:
         lines.append(
             f"fresh process {f['scenario']}: compiled {f['compiled_s']:.2f} s (first after "
             f"install {f['compiled_first_s']:.2f} s), python {f['python_s']:.2f} s "
-            f"(×{f['ratio']:.2f})"
+            f"(×{f['ratio']:.2f}); auto {f['auto_s']:.2f} s (ran {f['auto_ran']})"
         )
     return "\n".join(lines)
