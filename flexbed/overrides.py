@@ -8,6 +8,7 @@ keys or values, and the dataclass's own validation then runs on the result.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import keyword
 import math
 import typing
@@ -71,6 +72,12 @@ def _parse(name: str, text: str, kind: Any) -> Any:
 
 
 def field_types(params_type: type) -> dict[str, Any]:
+    """``{field: annotation}`` of a parameter dataclass's init fields (a fresh dict)."""
+    return dict(_field_types(params_type))
+
+
+@functools.cache
+def _field_types(params_type: type) -> dict[str, Any]:  # resolving hints: 1 ms a call
     hints = typing.get_type_hints(params_type)
     return {f.name: hints[f.name] for f in dataclasses.fields(params_type) if f.init}
 

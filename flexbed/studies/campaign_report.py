@@ -207,6 +207,7 @@ def plot_sensitivity(
                 if j == 0:
                     ax.set_ylabel(label(out), fontsize=8)
                 ax.label_outer()  # one y scale per outcome row, one x scale per input column
+                ax.locator_params(nbins=3)  # panels of 2 in: three ticks read, ten cost seconds
         h, lab = axes[0, 0].get_legend_handles_labels()
         fig.legend(h, lab, loc="lower center", ncols=3)
     return path
