@@ -185,18 +185,26 @@ def _hybrid_row(ctx, i, t, k, u, w, last):
     return _advance(ctx, u)
 
 
+@njit(inline="always")
+def _borrow(a):
+    """``a`` without its reference count: passing it to a call that is not inlined then costs
+    no atomic increment (the caller keeps ``a`` alive)."""
+    return carray(_as_ptr(a.ctypes.data), a.shape, a.dtype)
+
+
 @njit(cache=True)
 def _run(ctx, n_rows, k0, every, dt, t0, ckind, csub, cpar, ctab, crise, cfall, cstate, u, w,
-         last):  # fmt: skip
+         scratch, last):  # fmt: skip
     """Record ``n_rows`` rows, running the controller's kernel every ``every`` steps; step after
-    every row except, if ``last``, the final one. Returns ``(rows written, status)``; status 1:
-    MuJoCo flagged a bad state in the step after the last row written."""
+    every row except, if ``last``, the final one. ``scratch``: ``(y, state, u, w)`` buffers of
+    the sensor, state, command and internals sizes. Returns ``(rows written, status)``; status
+    1: MuJoCo flagged a bad state in the step after the last row written."""
     sens, gather = _f64(ctx, _SENS, ctx[_NS]), _i64(ctx, _GATHER, ctx[_NG])
+    cpar, ctab, crise, cfall = _borrow(cpar), _borrow(ctab), _borrow(crise), _borrow(cfall)
+    cstate, u, w = _borrow(cstate), _borrow(u), _borrow(w)
+    y, new_state = _borrow(scratch[0]), _borrow(scratch[1])
+    new_u, new_w = _borrow(scratch[2]), _borrow(scratch[3])
     t = t0
-    y = np.empty(len(gather))
-    new_state = cstate.copy()
-    new_u = u.copy()
-    new_w = w.copy()
     for i in range(n_rows):
         k = k0 + i
         new_state[:] = cstate
@@ -493,10 +501,12 @@ class CompiledLoop(_CompiledPlant):
     def _chunk(self, wiring, carry: _Carry, n: int, k: int, final: bool) -> tuple[int, int]:
         loop, cp = self.loop, self.controller_program
         d = loop.plant.data
+        scratch = (np.empty(len(loop.sensor_index)), np.empty_like(carry.state),
+                   np.empty_like(carry.u), np.empty_like(carry.w))  # fmt: skip
         rows, status = _run(
             wiring.ctx, n, k, loop.control_every, loop.plant.model.opt.timestep, d.time,
             cp.kind, cp.sub, cp.par, cp.table, cp.rise, cp.fall, carry.state, carry.u,
-            carry.w, final,
+            carry.w, scratch, final,
         )  # fmt: skip
         carry.rows, carry.status = rows, status
         return rows, status
