@@ -253,15 +253,21 @@ def smc_choose(tab, rise, w, r, rho, kappa):
         form, m, c, rho_m, rho_c, lo, hi = row[1], row[2], row[3], row[4], row[5], row[6], row[7]
         ve = line_v_e(form, m, c, u_eq)
         f = line_margin(form, m, c, rho_m, rho_c, ve, rho, r)
+        # ``a if a > b else b`` is max(b, a), spelled out: this loop is the hot spot of the
+        # Python backend's SMC step, and a builtin call costs more than the comparison
         if rise:
-            theta = kappa if lo == -math.inf else max(kappa, (lo - ve) / f)
+            q = (lo - ve) / f if lo != -math.inf else kappa
+            theta = q if q > kappa else kappa
             v = ve + theta * f
-            ok = v <= hi + 1e-12 * max(1.0, abs(hi))
+            a = abs(hi)
+            ok = v <= hi + 1e-12 * (a if a > 1.0 else 1.0)
             better = (not found) or v < bv
         else:
-            theta = kappa if hi == math.inf else max(kappa, (ve - hi) / f)
+            q = (ve - hi) / f if hi != math.inf else kappa
+            theta = q if q > kappa else kappa
             v = ve - theta * f
-            ok = v >= lo - 1e-12 * max(1.0, abs(lo))
+            a = abs(lo)
+            ok = v >= lo - 1e-12 * (a if a > 1.0 else 1.0)
             better = (not found) or v > bv
         if ok and better:
             found = True
