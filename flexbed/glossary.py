@@ -155,7 +155,8 @@ RUN_OPTIONS: dict[str, Term] = {
     "backend": T(
         "", "|".join(BACKENDS),
         "--set backend=…: auto = compiled if every part has a kernel, else hybrid (compiled "
-        "plant, Python controller), else python (docs/kernels.md)",
+        "plant, Python controller), else python; python for a run too short to repay "
+        "loading numba (docs/kernels.md)",
     ),
     "--seed": T("", "integer", "random seed of the run (noise, random perturbations)"),
     "--duration": T("s", "> 0", "simulated time, overrides the parameter duration"),
