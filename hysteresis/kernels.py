@@ -17,6 +17,9 @@ from __future__ import annotations
 import math
 from math import cbrt  # numba: np.cbrt, the same libm function (flexbed.sim.compiled.jit)
 
+#: Inlined into their compiled callers: they take a function argument (see parallel_output).
+INLINE = ("parallel_output",)
+
 # Operator kinds, for the compiled joint-law and actuator programs.
 POLYNOMIAL = 0
 STOP = 1
@@ -349,6 +352,19 @@ def operator_advance(kind, p, s, x):
         maxwell_slip_advance(p, s, x)
     elif kind == EXTENDED:
         extended_advance(p, s, x)
+
+
+# ----------------------------------------------------------------------------- parallel
+def parallel_output(part_output, parts, n, x):
+    """``Σ_i H_i[x]`` of a parallel law: the ``n`` parts' outputs summed in part order from 0.0.
+
+    ``part_output(parts, i, x)`` is part ``i``'s output: an operator object's ``output`` (or
+    ``output_batch``) in :class:`hysteresis.Parallel`, a part record's kernel in the compiled
+    joint program (``flexbed/sim/compiled/wiring.py``), so both backends take this one sum."""
+    total = 0.0
+    for i in range(n):
+        total += part_output(parts, i, x)
+    return total
 
 
 def joint_torque(h, damping, xdot):

@@ -101,7 +101,12 @@ _COMPILED: dict[object, object] = {math.cbrt: _cbrt}  # Python function -> its c
 
 def jit_module(module: types.ModuleType) -> dict[str, object]:
     """``{name: compiled function}`` for every function defined in ``module`` (and the
-    already-compiled kernels it imports), plus its other globals unchanged."""
+    already-compiled kernels it imports), plus its other globals unchanged.
+
+    Every function is inlined into its compiled callers except the fan-outs of
+    :data:`NOT_INLINED` (module doc); the functions named in the module's ``INLINE`` always are:
+    a kernel that takes a function argument must be, or numba embeds that function's address in
+    its callers, which then cannot be cached on disk."""
     ns = dict(vars(module))
     own = []
     for name, obj in vars(module).items():
@@ -114,7 +119,10 @@ def jit_module(module: types.ModuleType) -> dict[str, object]:
         copy.__qualname__ = fn.__qualname__
         copy.__module__ = fn.__module__
         copy.__doc__ = fn.__doc__
-        inline = "never" if name in NOT_INLINED else "always"
+        # a module's INLINE (kernels that take a function argument) must be inlined even if
+        # it were a fan-out: numba would embed the function's address and stop caching
+        keep_call = name in NOT_INLINED and name not in getattr(module, "INLINE", ())
+        inline = "never" if keep_call else "always"
         compiled = njit(cache=True, inline=inline)(copy)
         ns[name] = compiled
         _COMPILED[fn] = compiled
