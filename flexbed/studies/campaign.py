@@ -453,6 +453,7 @@ def _open_campaign(spec: CampaignSpec, out: Path, scenario: Scenario) -> dict[in
         tmp = meta_path.with_suffix(".tmp")
         tmp.write_text(json.dumps(meta, indent=2, default=str) + "\n")
         tmp.replace(meta_path)
+        (out / "results.jsonl").touch()  # a campaign stopped before its first row has one too
     except OSError as exc:
         raise CampaignError(
             f"cannot write to output directory {out}: {exc.strerror or exc}; choose another --out"
