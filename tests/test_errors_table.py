@@ -390,7 +390,7 @@ CASES = [
          fragment="campaign.json is not a campaign description", setup=_corrupt_meta),
     Case("campaign-other-overrides", (*CAMP, "--set", "kp=5000", "--out", "{tmp}/c"), code=2,
          fragment="holds a different campaign (overrides: {} there, {'kp': '5000'} now)",
-         setup=lambda tmp: _campaign_dir(tmp), files={"c/results.jsonl": False}),
+         setup=lambda tmp: _campaign_dir(tmp), files={"c/results.jsonl": "empty"}),
     # --- library API ------------------------------------------------------------------------
     Case("api-callbacks-out-of-order", call=_callbacks_out_of_order,
          fragment="passive=None warning=None"),
@@ -469,6 +469,8 @@ def test_case(case: Case, tmp_path: Path, traces: Path, capsys) -> None:
         path = tmp_path / rel
         if expected is True or expected is False:
             assert path.exists() is expected, rel
+        elif expected == "empty":  # there, and nothing was added to it
+            assert path.read_text() == "", rel
         else:
             info = json.loads(path.read_text())
             assert info["status"] == expected, info.get("error")
