@@ -77,10 +77,10 @@ def test_the_compiled_plant_and_loop_hold_no_process_address():
         with active.callback_installed():
             active.start()
             active.run(3, closed.new_recorder(chunk_size=8))
-    fns = (kernels.plant_commit, loop._run)
+    fns = (kernels.plant_commit, loop._hybrid_row, loop._run)  # commit: the io fallback's
     libraries = [c.library for fn in fns for c in fn.overloads.values()]
     libraries += [callbacks._passive_cfunc._library, callbacks._act_bias_cfunc._library]
-    assert {lib.name for lib in libraries} >= {"plant_commit", "_run", "_passive_cfunc"}
+    assert {lib.name for lib in libraries} >= {"_hybrid_row", "_run", "_passive_cfunc"}
     assert not [lib.name for lib in libraries if lib.has_dynamic_globals]
 
 
