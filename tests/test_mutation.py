@@ -37,14 +37,15 @@ def killed(tmp: Path, name: str | None, killers=KILLERS) -> bool:
 
     ``name=None`` runs them on the unmutated copy (the control: it must be False, or a
     failure that has nothing to do with a mutant would count as killing every one)."""
-    src = _copy(tmp / str(name))
+    label = name or "control"
+    src = _copy(tmp / label)
     if name is not None:
         _, rel, old, new = next(m for m in MUTANTS if m[0] == name)
         path = src / rel
         text = path.read_text()
         assert text.count(old) == 1, f"mutant {name}: the original text must occur once in {rel}"
         path.write_text(text.replace(old, new))
-    env = dict(os.environ, PYTHONPATH=str(src), NUMBA_CACHE_DIR=str(tmp / str(name) / "numba"))
+    env = dict(os.environ, PYTHONPATH=str(src), NUMBA_CACHE_DIR=str(tmp / label / "numba"))
     proc = subprocess.run(
         [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
          "-m", "not slow", *killers],
