@@ -9,6 +9,7 @@ from __future__ import annotations
 
 HK, CK, WI = "hysteresis/kernels.py", "controllers/kernels.py", "flexbed/sim/compiled/wiring.py"
 HC = "hysteresis/composite.py"
+LO = "flexbed/sim/compiled/loop.py"  # recording and stepping of the compiled and hybrid loops
 
 MUTANTS: list[tuple[str, str, str, str]] = [
     ("stop_sign", HK, "y = s[1] + p[0] * (x - s[0])", "y = s[1] + p[0] * (x + s[0])"),
@@ -74,6 +75,13 @@ MUTANTS: list[tuple[str, str, str, str]] = [
     ("wiring_actuator_commit", WI,
      "operator_advance(int(cfg[b + 1]), par[ps : ps + pl], mem[ms : ms + ml], ctrl[aid])",
      "operator_advance(int(cfg[b + 1]), par[ps : ps + pl], mem[ms : ms + ml], 0.5 * ctrl[aid])"),
+    ("loop_record_torque_sign", LO, "out_tau[i, j] = -qfrc[tau_idx[j]]",
+     "out_tau[i, j] = qfrc[tau_idx[j]]"),
+    ("loop_record_pose_world", LO, "pose[i, 7 * b + c] = xpos[3 * (b + 1) + c]",
+     "pose[i, 7 * b + c] = xpos[3 * b + c]"),
+    ("loop_state_not_kept", LO, "        cstate[:] = new_state\n", ""),
+    ("hybrid_state_not_kept", LO, "                state, u, w = new_state, new_u, new_w\n",
+     "                u, w = new_u, new_w\n"),
 ]  # fmt: skip
 
 #: Tests that must kill them, cheapest first (pytest stops at the first failure).
@@ -91,4 +99,5 @@ KILLERS = (
     "tests/test_arm.py",
     "tests/test_golden.py",
     "tests/test_differential.py",
+    "tests/test_hybrid_loop.py",
 )
