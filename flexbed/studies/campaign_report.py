@@ -204,8 +204,8 @@ def plot_sensitivity(
                         label="worst cases")  # fmt: skip
                 if i == len(outs) - 1:
                     ax.set_xlabel(label(inp))
-                if j == 0:
-                    ax.set_ylabel(label(out), fontsize=8)
+                if j == 0:  # the unit on a line of its own: a row is 1.5 in high
+                    ax.set_ylabel(label(out).replace(" [", "\n["), fontsize=7)
                 ax.label_outer()  # one y scale per outcome row, one x scale per input column
                 ax.locator_params(nbins=3)  # panels of 2 in: three ticks read, ten cost seconds
         h, lab = axes[0, 0].get_legend_handles_labels()
