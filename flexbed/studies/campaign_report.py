@@ -146,7 +146,11 @@ def plot_outcomes(rows: Sequence[Row], cols: Columns, path: Path, title: str) ->
     marks = _corner_markers(rows)
     ncols = min(3, len(names))
     nrows = math.ceil(len(names) / ncols)
-    with figure(path, (4.2 * ncols, 2.9 * nrows + 0.8), title) as fig:
+    width, height = 4.2 * ncols, 2.9 * nrows + 0.8
+    with figure(path, (width, height), title, layout=None) as fig:
+        # fixed margins (inches) for the titles, axis labels and the corner legend
+        fig.subplots_adjust(left=0.75 / width, right=1 - 0.2 / width, bottom=1.0 / height,
+                            top=1 - 0.6 / height, wspace=0.35, hspace=0.55)  # fmt: skip
         axes = fig.subplots(nrows, ncols, squeeze=False)
         for ax, name in zip(axes.flat, names, strict=False):
             col = cols.outcomes[name]
@@ -171,7 +175,7 @@ def plot_outcomes(rows: Sequence[Row], cols: Columns, path: Path, title: str) ->
             handles = [
                 axes.flat[0].plot([], [], m, color=c, ms=8, ls="")[0] for m, c in marks.values()
             ]
-            fig.legend(handles, list(marks), loc="outside lower center", ncols=min(8, len(marks)),
+            fig.legend(handles, list(marks), loc="lower center", ncols=min(8, len(marks)),
                        title="corners")  # fmt: skip
     return path
 
