@@ -38,8 +38,11 @@ __all__ = ["CompiledLoop", "HybridLoop"]
 
 # --- MuJoCo's C functions, called from nopython code through their addresses (kept in the
 # wiring table, so that the compiled code holds no process-specific constant and can be cached)
-_FN_NAMES = ("mj_step1", "mj_step2", "mj_checkAcc", "mj_forwardSkip", "mj_RungeKutta")
-_FN_ADDR = [ctypes.cast(getattr(LIBMUJOCO, n), ctypes.c_void_p).value for n in _FN_NAMES]
+_FN_ADDR = {
+    entry: ctypes.cast(getattr(LIBMUJOCO, name), ctypes.c_void_p).value
+    for entry, name in (("step1", "mj_step1"), ("step2", "mj_step2"), ("check_acc", "mj_checkAcc"),
+                        ("forward_skip", "mj_forwardSkip"), ("runge_kutta", "mj_RungeKutta"))
+}  # fmt: skip
 
 
 @intrinsic
@@ -97,14 +100,14 @@ _ENTRIES = (
     "qpos", "nq", "qvel", "nv", "qfrc", "tau", "n_tau", "userdata", "n_user", "mem_n",
     "xpos", "xquat", "n_body", "warn", "warn_stride", "cfg", "n_cfg", "par", "n_par", "n_int",
     "rows", "out_t", "out_k", "out_sens", "out_qpos", "out_qvel", "out_tau", "out_cmd",
-    "out_pose", "out_mem", "out_int", "mem_w", "int_w",
+    "out_pose", "out_mem", "out_int",
 )  # fmt: skip
 _AT = {name: i for i, name in enumerate(_ENTRIES)}
 (_STEP1, _STEP2, _CHECK_ACC, _FORWARD_SKIP, _RUNGE_KUTTA, _M, _D, _RK4, _SENS, _NS, _GATHER, _NG,
  _CTRL, _NC, _ACT, _NA, _QPOS, _NQ, _QVEL, _NV, _QFRC, _TAU, _NT, _USER, _NUSER, _MEMN, _XPOS,
  _XQUAT, _NB, _WARN, _WSTRIDE, _CFG, _NCFG, _PAR, _NPAR, _NINT, _ROWS, _OUT_T, _OUT_K,
- _OUT_SENS, _OUT_QPOS, _OUT_QVEL, _OUT_TAU, _OUT_CMD, _OUT_POSE, _OUT_MEM, _OUT_INT, _MEMW,
- _INTW) = range(len(_ENTRIES))  # fmt: skip
+ _OUT_SENS, _OUT_QPOS, _OUT_QVEL, _OUT_TAU, _OUT_CMD, _OUT_POSE, _OUT_MEM,
+ _OUT_INT) = range(len(_ENTRIES))  # fmt: skip
 
 
 @njit(inline="always")
@@ -144,10 +147,10 @@ def _record(ctx, i, t, k, u, w):
         for c in range(4):
             pose[i, 7 * b + 3 + c] = xquat[4 * (b + 1) + c]
     mem_n, n_int = ctx[_MEMN], ctx[_NINT]
-    if mem_n:
-        _rows(ctx, _OUT_MEM, ctx[_MEMW])[i, :mem_n] = _f64(ctx, _USER, ctx[_NUSER])[:mem_n]
+    if mem_n:  # the buffers are at least one column wide (see _Wiring.new_chunk)
+        _rows(ctx, _OUT_MEM, mem_n)[i, :] = _f64(ctx, _USER, ctx[_NUSER])[:mem_n]
     if n_int:
-        _rows(ctx, _OUT_INT, ctx[_INTW])[i, :n_int] = w[:n_int]
+        _rows(ctx, _OUT_INT, n_int)[i, :] = w[:n_int]
 
 
 @njit(cache=True, inline="always")
@@ -244,7 +247,6 @@ class _Wiring:
     def __init__(self, loop, program) -> None:
         plant = loop.plant
         m, d = plant.model, plant.data
-        self.loop = loop
         self.ctx = np.zeros(len(_ENTRIES), dtype=np.int64)
         self._keep: list[np.ndarray] = []
         gather = self._own(loop.sensor_index, np.int64)
@@ -270,19 +272,16 @@ class _Wiring:
             "warn": warn.ctypes.data, "warn_stride": warn.strides[0] // 4,
             "cfg": program.cfg.ctypes.data, "n_cfg": program.cfg.size,
             "par": program.par.ctypes.data, "n_par": program.par.size, "n_int": self.n_int,
-            "mem_w": max(self.mem_n, 1), "int_w": max(self.n_int, 1),
+            **_FN_ADDR,
         }  # fmt: skip
-        for name, addr in zip(_FN_NAMES, _FN_ADDR, strict=True):
-            sizes[{"mj_step1": "step1", "mj_step2": "step2", "mj_checkAcc": "check_acc",
-                   "mj_forwardSkip": "forward_skip", "mj_RungeKutta": "runge_kutta"}[name]] = addr
         for name, value in sizes.items():
             self.ctx[_AT[name]] = value
-        for a in (d.sensordata, d.ctrl, d.qpos, d.qvel, d.qfrc_passive, d.userdata, d.xpos,
-                  d.xquat, program.cfg, program.par):  # fmt: skip
+        floats = (d.sensordata, d.ctrl, d.qpos, d.qvel, d.qfrc_passive, d.userdata, d.xpos,
+                  d.xquat, program.cfg, program.par)  # fmt: skip
+        for a in floats:
             if not a.flags.c_contiguous or a.dtype != np.float64:
                 raise RuntimeError("an mjData/program buffer is not contiguous float64")
-        self._keep += [d.sensordata, d.ctrl, d.qpos, d.qvel, d.qfrc_passive, d.userdata,
-                       d.xpos, d.xquat, warn, program.cfg, program.par]  # fmt: skip
+        self._keep += [*floats, warn]
         self.out: dict[str, np.ndarray] = {}
 
     def _own(self, a, dtype) -> np.ndarray:
@@ -368,13 +367,13 @@ class _CompiledPlant:
                 # loop state would count rows the trace does not hold.
                 release = signals.hold()
                 try:
-                    rows, status = self._chunk(wiring, carry, n, k0 + done, final)
+                    self._chunk(wiring, carry, n, k0 + done, final)
                 finally:
-                    rows = carry.rows
+                    rows, status = carry.rows, carry.status
                     done += rows
                     # Every row was followed by a step except the final row of the run and a
                     # row whose step diverged: those leave the index on themselves.
-                    ended = (final and rows == n) or carry.status
+                    ended = (final and rows == n) or status
                     next_k = k0 + done - 1 if ended and not carry.failed else k0 + done
                     if recorder is not None and rows:
                         wiring.to_recorder(recorder, rows)
@@ -436,7 +435,7 @@ class HybridLoop(_CompiledPlant):
         return _Carry(start.controller, _floats(start.command), _floats(start.internals),
                       wiring.n_int)  # fmt: skip
 
-    def _chunk(self, wiring, carry: _Carry, n: int, k: int, final: bool) -> tuple[int, int]:
+    def _chunk(self, wiring, carry: _Carry, n: int, k: int, final: bool) -> None:
         loop = self.loop
         ctl, every = loop.controller, loop.control_every
         d = loop.plant.data
@@ -468,7 +467,6 @@ class HybridLoop(_CompiledPlant):
             raise
         finally:
             carry.state, carry.u, carry.w = state, u, w
-        return carry.rows, carry.status
 
 
 def _floats(a, n: int | None = None) -> np.ndarray:
@@ -498,7 +496,7 @@ class CompiledLoop(_CompiledPlant):
         return _Carry(np.array(start.controller, dtype=float),
                       np.array(start.command, dtype=float), w, n_int)  # fmt: skip
 
-    def _chunk(self, wiring, carry: _Carry, n: int, k: int, final: bool) -> tuple[int, int]:
+    def _chunk(self, wiring, carry: _Carry, n: int, k: int, final: bool) -> None:
         loop, cp = self.loop, self.controller_program
         d = loop.plant.data
         scratch = (np.empty(len(loop.sensor_index)), np.empty_like(carry.state),
@@ -509,4 +507,3 @@ class CompiledLoop(_CompiledPlant):
             carry.w, scratch, final,
         )  # fmt: skip
         carry.rows, carry.status = rows, status
-        return rows, status
