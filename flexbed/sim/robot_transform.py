@@ -1,0 +1,368 @@
+"""Make the actuated hinges of any MJCF robot compliant: motor side → torsion → link.
+
+Editing is done on a :class:`mujoco.MjSpec` (never on XML text). For every selected hinge ``j``
+(default: every hinge driven by exactly one actuator) of body ``B``:
+
+* the **original joint** ``j`` keeps its name, position and axis and becomes the **motor side**:
+  its coordinate is the motor angle θ_j (at the gear output). Its ``armature`` is set to the
+  reflected rotor inertia ``J_j = N_j² J_m,j`` (rotor inertia × gear ratio²; no gyroscopic
+  coupling, Spong's reduced model). Its ``damping`` and ``frictionloss`` stay on it: they are
+  read as motor/gearbox friction (viscous B_j θ̇_j and Coulomb), which the VTS observer's B
+  models. Its native ``stiffness`` (rare on actuated joints) stays on θ as well.
+* a new hinge ``torsion_j`` is appended to ``B`` at the same ``pos`` with the opposite axis, so
+  that the body's rotation about the axis is θ_j − x_j: its coordinate is the torsion
+  **x_j = θ_j − q_j** (the library's sign everywhere: ``τ = h[x] + D ẋ`` is the torque the
+  transmission passes from the motor to the link, J θ̈ = u − τ, the link sees +τ). It has no
+  native stiffness, damping, armature or limits: its torque comes from the plant callback
+  (:class:`flexbed.sim.plant.CompliantJoint`). With both hinges in one body the mass matrix of
+  the pair is ``[[J + H, H], [H, H]]`` (the "serial" topology).
+* a fixed tendon ``link_angle_j = θ_j − x_j`` is the **link angle** q_j (relative to the parent
+  body, as the original joint was). The original joint's **limits** move here (range, solref,
+  solimp, margin, in radians): a joint stop limits the link, not the motor.
+* the robot's **actuator** on ``j`` is untouched and so drives the motor side: ``ctrl`` keeps its
+  meaning and ``ctrlrange``, and ``gear × ctrl`` is now the torque on θ_j (the gearbox output,
+  before the compliance) instead of the torque on the link. An unnamed actuator is named
+  ``motor_j``.
+* sensors ``motor_angle_j``, ``motor_velocity_j``, ``motor_torque_j`` (``jointactuatorfrc`` on
+  θ_j: gear × actuator force, the torque the observer needs), ``link_angle_j``,
+  ``link_velocity_j``, ``torsion_j``, ``torsion_velocity_j``.
+* keyframes get x_j = 0 (and ẋ_j = 0) inserted after θ_j, so that q_j = θ_j keeps the key's pose.
+
+Geometry, contacts, other joints, tendons, equalities and unselected joints are unchanged.
+A selected joint must be the last joint of its body (so its torsion follows it directly).
+
+Refused with :class:`RobotModelError` (bad input, exit 2, one line): a model MuJoCo cannot
+compile (its message on one line), a selected joint that is missing or not a hinge, a selected
+joint with no actuator, with several, or driven through a tendon, an actuator with gear 0, a
+model without any actuated hinge.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from flexbed.errors import ModelCompileError, one_line
+
+__all__ = [
+    "FlexibleJoint",
+    "RobotModel",
+    "RobotModelError",
+    "compile_spec",
+    "load_spec",
+    "select_joints",
+    "transform",
+]
+
+_J = mujoco.mjtObj.mjOBJ_JOINT
+_HINGE = int(mujoco.mjtJoint.mjJNT_HINGE)
+_TRN_JOINTS = (int(mujoco.mjtTrn.mjTRN_JOINT), int(mujoco.mjtTrn.mjTRN_JOINTINPARENT))
+_TRN_TENDON = int(mujoco.mjtTrn.mjTRN_TENDON)
+
+
+class RobotModelError(ModelCompileError):
+    """An MJCF model or joint selection the transform cannot turn into a flexible robot."""
+
+
+@dataclass(frozen=True)
+class FlexibleJoint:
+    """One transformed joint: names of its elements and what the transform put there.
+
+    ``armature`` J (reflected rotor inertia on θ), ``damping`` B and ``frictionloss`` (motor
+    side), ``gear`` of its actuator, ``ctrlrange`` (None if unlimited), ``range`` of the link
+    angle (None if unlimited), and the qpos/dof addresses of θ in the *original* model.
+    """
+
+    name: str
+    actuator: str
+    gear: float
+    armature: float
+    damping: float
+    frictionloss: float
+    ctrlrange: tuple[float, float] | None
+    range: tuple[float, float] | None
+    rigid_qadr: int
+    rigid_dadr: int
+
+    @property
+    def torsion(self) -> str:
+        return f"torsion_{self.name}"
+
+    @property
+    def link(self) -> str:
+        return f"link_angle_{self.name}"
+
+
+@dataclass(frozen=True, eq=False)
+class RobotModel:
+    """The flexible model (compiled), its joints, and the original model (rigid, compiled)."""
+
+    model: mujoco.MjModel
+    rigid: mujoco.MjModel
+    joints: tuple[FlexibleJoint, ...]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(j.name for j in self.joints)
+
+    def addresses(self, kind: str) -> np.ndarray:
+        """qpos addresses in :attr:`model` of θ (``motor``) or x (``torsion``) per joint."""
+        m = self.model
+        names = [j.name if kind == "motor" else j.torsion for j in self.joints]
+        return np.array([m.jnt_qposadr[mujoco.mj_name2id(m, _J, n)] for n in names], int)
+
+    def dofs(self, kind: str) -> np.ndarray:
+        m = self.model
+        names = [j.name if kind == "motor" else j.torsion for j in self.joints]
+        return np.array([m.jnt_dofadr[mujoco.mj_name2id(m, _J, n)] for n in names], int)
+
+    def flexible_qpos(self, rigid_qpos: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """A qpos of :attr:`model` with link pose ``rigid_qpos`` (original coordinates) and
+        torsions ``x``: θ_j = q_j + x_j, every other coordinate copied."""
+        out = np.empty(self.model.nq)
+        src = 0
+        qadr_x = set(self.addresses("torsion").tolist())
+        for i in range(self.model.nq):
+            if i in qadr_x:
+                continue
+            out[i] = rigid_qpos[src]
+            src += 1
+        th, tx = self.addresses("motor"), self.addresses("torsion")
+        out[th] += x
+        out[tx] = x
+        return out
+
+
+def load_spec(path: str | os.PathLike) -> mujoco.MjSpec:
+    """``MjSpec.from_file`` with its failures as one line (with its includes and assets)."""
+    if not os.path.isfile(path):
+        raise RobotModelError(f"model={path}: no such MJCF file; give the path of an .xml file")
+    try:
+        return mujoco.MjSpec.from_file(str(path))
+    except ValueError as exc:
+        raise RobotModelError(f"model={path}: MuJoCo cannot parse it ({one_line(exc)})") from None
+
+
+def compile_spec(spec: mujoco.MjSpec, what: str) -> mujoco.MjModel:
+    """``spec.compile()`` with MuJoCo's message on one line."""
+    try:
+        return spec.compile()
+    except ValueError as exc:
+        text = one_line(exc).removeprefix("Error: ")
+        raise RobotModelError(f"{what}: MuJoCo cannot compile it ({text})") from None
+
+
+def _name(m: mujoco.MjModel, obj: mujoco.mjtObj, i: int) -> str:
+    return mujoco.mj_id2name(m, obj, i) or ""
+
+
+def _tendon_joints(m: mujoco.MjModel, tid: int) -> set[int]:
+    adr, num = int(m.tendon_adr[tid]), int(m.tendon_num[tid])
+    return {
+        int(m.wrap_objid[w])
+        for w in range(adr, adr + num)
+        if int(m.wrap_type[w]) == int(mujoco.mjtWrap.mjWRAP_JOINT)
+    }
+
+
+def _actuators_of(m: mujoco.MjModel) -> tuple[dict[int, list[int]], dict[int, list[int]]]:
+    """Per joint id: the actuators on it directly, and those reaching it through a tendon."""
+    direct: dict[int, list[int]] = {}
+    via_tendon: dict[int, list[int]] = {}
+    for a in range(m.nu):
+        trn, tid = int(m.actuator_trntype[a]), int(m.actuator_trnid[a, 0])
+        if trn in _TRN_JOINTS:
+            direct.setdefault(tid, []).append(a)
+        elif trn == _TRN_TENDON:
+            for j in _tendon_joints(m, tid):
+                via_tendon.setdefault(j, []).append(a)
+    return direct, via_tendon
+
+
+def select_joints(m: mujoco.MjModel, names: Sequence[str] | None = None) -> list[tuple[int, int]]:
+    """``[(joint id, actuator id)]`` of the selected joints, in model order (see module doc)."""
+    direct, via_tendon = _actuators_of(m)
+    if not names:
+        out = [
+            (j, direct[j][0])
+            for j in range(m.njnt)
+            if m.jnt_type[j] == _HINGE and len(direct.get(j, ())) == 1 and j not in via_tendon
+            and m.actuator_gear[direct[j][0], 0] != 0
+        ]  # fmt: skip
+        if not out:
+            raise RobotModelError(
+                "the model has no actuated hinge (a hinge driven by exactly one actuator); "
+                "nothing to make compliant"
+            )
+        return out
+    out = []
+    for name in names:
+        j = mujoco.mj_name2id(m, _J, name)
+        if j < 0:
+            hinges = [_name(m, _J, i) for i in range(m.njnt) if m.jnt_type[i] == _HINGE]
+            raise RobotModelError(
+                f"joints: no joint '{name}' in the model; its hinges: {', '.join(hinges)}"
+            )
+        if m.jnt_type[j] != _HINGE:
+            kind = mujoco.mjtJoint(m.jnt_type[j]).name.removeprefix("mjJNT_").lower()
+            raise RobotModelError(
+                f"joints: '{name}' is a {kind} joint; only hinges can be made compliant"
+            )
+        if j in via_tendon:
+            a = via_tendon[j][0]
+            tendon = _name(m, mujoco.mjtObj.mjOBJ_TENDON, int(m.actuator_trnid[a, 0]))
+            raise RobotModelError(
+                f"joints: '{name}' is driven through tendon '{tendon}' (an actuator on a "
+                "tendon, possibly of several joints); select joints with an actuator of their own"
+            )
+        acts = direct.get(j, [])
+        if not acts:
+            raise RobotModelError(
+                f"joints: '{name}' has no actuator; select actuated hinges only"
+            )
+        if len(acts) > 1:
+            which = ", ".join(_name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a) or f"#{a}" for a in acts)
+            raise RobotModelError(
+                f"joints: '{name}' is driven by {len(acts)} actuators ({which}); need exactly one"
+            )
+        if m.actuator_gear[acts[0], 0] == 0:
+            raise RobotModelError(f"joints: the actuator of '{name}' has gear 0 (it does nothing)")
+        out.append((j, acts[0]))
+    return sorted(set(out))
+
+
+def _check_last_in_body(spec: mujoco.MjSpec, name: str) -> mujoco.MjsJoint:
+    joint = spec.joint(name)
+    body = joint.parent
+    joints = list(body.joints)
+    if joints[-1].name != name:
+        raise RobotModelError(
+            f"joints: '{name}' is followed by joint '{joints[-1].name}' in body '{body.name}'; "
+            "a compliant joint must be the last joint of its body"
+        )
+    return joint
+
+
+def transform(
+    spec: mujoco.MjSpec,
+    names: Sequence[str] | None = None,
+    armature: Mapping[str, float] | None = None,
+    nuserdata: int = 0,
+    what: str = "model",
+) -> tuple[mujoco.MjSpec, RobotModel]:
+    """Edit ``spec`` in place (see module doc) and compile both versions.
+
+    ``armature``: reflected rotor inertia J per joint name (default: the model's own armature,
+    which must then be > 0). ``nuserdata``: userdata slots the plant's laws need (the model's
+    own size is kept if larger). Returns the edited spec and the :class:`RobotModel`.
+    """
+    rigid = compile_spec(spec, what)
+    selected = select_joints(rigid, names)
+    armature = dict(armature or {})
+    unknown = set(armature) - {_name(rigid, _J, j) for j, _ in selected}
+    if unknown:
+        raise RobotModelError(f"armature given for unselected joints: {', '.join(sorted(unknown))}")
+    joints: list[FlexibleJoint] = []
+    for jid, aid in selected:
+        name = _name(rigid, _J, jid)
+        sj = _check_last_in_body(spec, name)
+        J = float(armature.get(name, rigid.dof_armature[rigid.jnt_dofadr[jid]]))
+        if not J > 0:
+            raise RobotModelError(
+                f"joint '{name}': the motor side needs a reflected rotor inertia J > 0 (the model's "
+                "armature is 0); give rotor_inertia and gear_ratio in the actuators file"
+            )
+        act = spec.actuators[aid]
+        if not act.name:
+            act.name = f"motor_{name}"
+        limited = bool(rigid.jnt_limited[jid])
+        lo, hi = (float(v) for v in rigid.jnt_range[jid])
+        ctrl_limited = bool(rigid.actuator_ctrllimited[aid])
+        dadr = int(rigid.jnt_dofadr[jid])
+        joints.append(
+            FlexibleJoint(
+                name=name,
+                actuator=act.name,
+                gear=float(rigid.actuator_gear[aid, 0]),
+                armature=J,
+                damping=float(rigid.dof_damping[dadr]),
+                frictionloss=float(rigid.dof_frictionloss[dadr]),
+                ctrlrange=tuple(float(v) for v in rigid.actuator_ctrlrange[aid])
+                if ctrl_limited
+                else None,
+                range=(lo, hi) if limited else None,
+                rigid_qadr=int(rigid.jnt_qposadr[jid]),
+                rigid_dadr=dadr,
+            )
+        )
+        sj.armature = J
+        sj.limited = mujoco.mjtLimited.mjLIMITED_FALSE
+        axis = -np.asarray(sj.axis, dtype=float)
+        tj = sj.parent.add_joint(
+            name=f"torsion_{name}", type=_HINGE, axis=axis.tolist(), pos=list(sj.pos)
+        )
+        tj.limited = mujoco.mjtLimited.mjLIMITED_FALSE
+        tj.armature = 0.0
+        tj.damping = [0.0, 0.0, 0.0]
+        tj.frictionloss = 0.0
+        tj.stiffness = [0.0, 0.0, 0.0]
+        tj.springref = 0.0
+        tj.ref = 0.0
+        tj.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
+        tendon = spec.add_tendon(name=f"link_angle_{name}")
+        tendon.wrap_joint(name, 1.0)
+        tendon.wrap_joint(f"torsion_{name}", -1.0)
+        tendon.stiffness = [0.0, 0.0, 0.0]
+        tendon.damping = [0.0, 0.0, 0.0]
+        tendon.frictionloss = 0.0
+        tendon.armature = 0.0
+        if limited:
+            tendon.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+            tendon.range = [lo, hi]
+            tendon.solref_limit = list(rigid.jnt_solref[jid])
+            tendon.solimp_limit = list(rigid.jnt_solimp[jid])
+            tendon.margin = float(rigid.jnt_margin[jid])
+        else:
+            tendon.limited = mujoco.mjtLimited.mjLIMITED_FALSE
+        _add_sensors(spec, name)
+    _extend_keyframes(spec, rigid, [j.rigid_qadr for j in joints], [j.rigid_dadr for j in joints])
+    spec.nuserdata = max(int(spec.nuserdata), int(nuserdata))
+    model = compile_spec(spec, f"{what} (made compliant)")
+    return spec, RobotModel(model, rigid, tuple(joints))
+
+
+def _add_sensors(spec: mujoco.MjSpec, name: str) -> None:
+    S, O = mujoco.mjtSensor, mujoco.mjtObj
+    rows = (
+        ("motor_angle", S.mjSENS_JOINTPOS, O.mjOBJ_JOINT, name),
+        ("motor_velocity", S.mjSENS_JOINTVEL, O.mjOBJ_JOINT, name),
+        ("motor_torque", S.mjSENS_JOINTACTFRC, O.mjOBJ_JOINT, name),
+        ("link_angle", S.mjSENS_TENDONPOS, O.mjOBJ_TENDON, f"link_angle_{name}"),
+        ("link_velocity", S.mjSENS_TENDONVEL, O.mjOBJ_TENDON, f"link_angle_{name}"),
+        ("torsion", S.mjSENS_JOINTPOS, O.mjOBJ_JOINT, f"torsion_{name}"),
+        ("torsion_velocity", S.mjSENS_JOINTVEL, O.mjOBJ_JOINT, f"torsion_{name}"),
+    )
+    for prefix, kind, objtype, objname in rows:
+        spec.add_sensor(name=f"{prefix}_{name}", type=kind, objtype=objtype, objname=objname)
+
+
+def _insert_after(values: np.ndarray, addresses: Sequence[int]) -> np.ndarray:
+    out = list(values)
+    for a in sorted(addresses, reverse=True):
+        out.insert(a + 1, 0.0)
+    return np.array(out)
+
+
+def _extend_keyframes(
+    spec: mujoco.MjSpec, rigid: mujoco.MjModel, qadr: Sequence[int], dadr: Sequence[int]
+) -> None:
+    """Zero torsion after each selected θ in every keyframe that sets qpos/qvel."""
+    for key in spec.keys:
+        if len(key.qpos) == rigid.nq:
+            key.qpos = _insert_after(np.asarray(key.qpos), qadr).tolist()
+        if len(key.qvel) == rigid.nv:
+            key.qvel = _insert_after(np.asarray(key.qvel), dadr).tolist()
