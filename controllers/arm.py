@@ -138,12 +138,15 @@ class ArmController(Controller):
     """Per-joint PD + torsion feedback with a tabulated feed-forward (see module doc).
 
     Sensors per joint j (1-based): ``motor_angle_j``, ``motor_velocity_j``, ``motor_torque_j``
-    (+ ``link_angle_j`` for the encoder source). Actuators ``motor_j``. State:
+    (+ ``link_angle_j`` for the encoder source). Actuators ``motor_j``. ``names`` (optional)
+    replaces the suffix ``j`` by joint names, ``actuator_names`` the actuators. State:
     ``[started, (r_j, θ̇⁻_j, inverse memory_j…) for each j]``. Internals ``r_j, x_hat_j, e_j``.
     """
 
     joints: tuple[JointServo, ...]
     table: ReferenceTable
+    names: tuple[str, ...] = ()
+    actuator_names: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         require(len(self.joints) >= 1, "ArmController: need at least one joint")
@@ -151,6 +154,12 @@ class ArmController(Controller):
             self.table.n_joints == len(self.joints),
             f"table has {self.table.n_joints} joints, controller {len(self.joints)}",
         )
+        for field_name in ("names", "actuator_names"):
+            given = getattr(self, field_name)
+            require(
+                not given or len(given) == len(self.joints),
+                f"ArmController: {field_name} has {len(given)} entries, joints {len(self.joints)}",
+            )
         sizes = [2 + s.inverse.state_size for s in self.joints]
         starts = np.concatenate([[1], 1 + np.cumsum(sizes)[:-1]]).astype(int)
         cols, j0 = [], 0
@@ -168,7 +177,7 @@ class ArmController(Controller):
     @property
     def sensors(self) -> tuple[str, ...]:  # type: ignore[override]
         out: list[str] = []
-        for j, s in enumerate(self.joints, start=1):
+        for j, s in zip(self._suffixes, self.joints, strict=True):
             out += [f"motor_angle_{j}", f"motor_velocity_{j}", f"motor_torque_{j}"]
             if s.source == "encoder":
                 out.append(f"link_angle_{j}")
@@ -176,13 +185,15 @@ class ArmController(Controller):
 
     @property
     def actuators(self) -> tuple[str, ...]:  # type: ignore[override]
-        return tuple(f"motor_{j}" for j in range(1, len(self.joints) + 1))
+        return self.actuator_names or tuple(f"motor_{j}" for j in self._suffixes)
+
+    @property
+    def _suffixes(self) -> tuple[str, ...]:
+        return self.names or tuple(str(j) for j in range(1, len(self.joints) + 1))
 
     @property
     def internal_names(self) -> tuple[str, ...]:  # type: ignore[override]
-        return tuple(
-            f"{name}_{j}" for j in range(1, len(self.joints) + 1) for name in ("r", "x_hat", "e")
-        )
+        return tuple(f"{name}_{j}" for j in self._suffixes for name in ("r", "x_hat", "e"))
 
     def initial_state(self, y0: np.ndarray) -> np.ndarray:
         parts = [np.zeros(1)]

@@ -5,13 +5,14 @@ from __future__ import annotations
 import sys
 
 from flexbed.errors import UnknownScenarioError
-from flexbed.scenarios import arm, excitation, joint, smc, vts
+from flexbed.scenarios import arm, excitation, joint, robot, smc, vts
 from flexbed.scenarios.base import Metrics, Scenario, Setup
 
 __all__ = ["REGISTRY", "Metrics", "Scenario", "Setup", "get", "names"]
 
 REGISTRY: dict[str, Scenario] = {
-    s.name: s for s in (*joint.SCENARIOS, *smc.SCENARIOS, *vts.SCENARIOS, *arm.SCENARIOS)
+    s.name: s
+    for s in (*joint.SCENARIOS, *smc.SCENARIOS, *vts.SCENARIOS, *arm.SCENARIOS, *robot.SCENARIOS)
 } | {s.name: s for s in excitation.SCENARIOS}
 
 

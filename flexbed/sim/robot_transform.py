@@ -221,9 +221,7 @@ def select_joints(m: mujoco.MjModel, names: Sequence[str] | None = None) -> list
             )
         acts = direct.get(j, [])
         if not acts:
-            raise RobotModelError(
-                f"joints: '{name}' has no actuator; select actuated hinges only"
-            )
+            raise RobotModelError(f"joints: '{name}' has no actuator; select actuated hinges only")
         if len(acts) > 1:
             which = ", ".join(_name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a) or f"#{a}" for a in acts)
             raise RobotModelError(
@@ -251,21 +249,32 @@ def transform(
     spec: mujoco.MjSpec,
     names: Sequence[str] | None = None,
     armature: Mapping[str, float] | None = None,
+    damping: Mapping[str, float] | None = None,
+    torque_limit: Mapping[str, float] | None = None,
     nuserdata: int = 0,
     what: str = "model",
 ) -> tuple[mujoco.MjSpec, RobotModel]:
     """Edit ``spec`` in place (see module doc) and compile both versions.
 
     ``armature``: reflected rotor inertia J per joint name (default: the model's own armature,
-    which must then be > 0). ``nuserdata``: userdata slots the plant's laws need (the model's
+    which must then be > 0). ``damping``: motor-side viscous friction B per joint name (default:
+    the joint's own damping). ``torque_limit``: the motor torque limit on θ [N m] per joint name
+    (the actuator's ctrlrange becomes ±limit/|gear|; 0: unlimited; default: the model's
+    ctrlrange). ``nuserdata``: userdata slots the plant's laws need (the model's
     own size is kept if larger). Returns the edited spec and the :class:`RobotModel`.
     """
     rigid = compile_spec(spec, what)
     selected = select_joints(rigid, names)
     armature = dict(armature or {})
-    unknown = set(armature) - {_name(rigid, _J, j) for j, _ in selected}
+    damping = dict(damping or {})
+    torque_limit = dict(torque_limit or {})
+    unknown = (set(armature) | set(damping) | set(torque_limit)) - {
+        _name(rigid, _J, j) for j, _ in selected
+    }
     if unknown:
-        raise RobotModelError(f"armature given for unselected joints: {', '.join(sorted(unknown))}")
+        raise RobotModelError(
+            f"motor inertia or friction given for unselected joints: {', '.join(sorted(unknown))}"
+        )
     joints: list[FlexibleJoint] = []
     for jid, aid in selected:
         name = _name(rigid, _J, jid)
@@ -273,15 +282,25 @@ def transform(
         J = float(armature.get(name, rigid.dof_armature[rigid.jnt_dofadr[jid]]))
         if not J > 0:
             raise RobotModelError(
-                f"joint '{name}': the motor side needs a reflected rotor inertia J > 0 (the model's "
-                "armature is 0); give rotor_inertia and gear_ratio in the actuators file"
+                f"joint '{name}': the motor side needs a reflected rotor inertia J > 0 (the "
+                "model's armature is 0); give rotor_inertia and gear_ratio in the actuators file"
             )
         act = spec.actuators[aid]
         if not act.name:
             act.name = f"motor_{name}"
+        if name in torque_limit:
+            limit = float(torque_limit[name]) / abs(float(rigid.actuator_gear[aid, 0]))
+            act.ctrllimited = (
+                mujoco.mjtLimited.mjLIMITED_TRUE if limit else (mujoco.mjtLimited.mjLIMITED_FALSE)
+            )
+            act.ctrlrange = [-limit, limit]
         limited = bool(rigid.jnt_limited[jid])
         lo, hi = (float(v) for v in rigid.jnt_range[jid])
         ctrl_limited = bool(rigid.actuator_ctrllimited[aid])
+        ctrl_range = tuple(float(v) for v in rigid.actuator_ctrlrange[aid])
+        if name in torque_limit:
+            ctrl_limited = bool(torque_limit[name])
+            ctrl_range = (-limit, limit)
         dadr = int(rigid.jnt_dofadr[jid])
         joints.append(
             FlexibleJoint(
@@ -289,17 +308,17 @@ def transform(
                 actuator=act.name,
                 gear=float(rigid.actuator_gear[aid, 0]),
                 armature=J,
-                damping=float(rigid.dof_damping[dadr]),
+                damping=float(damping.get(name, rigid.dof_damping[dadr])),
                 frictionloss=float(rigid.dof_frictionloss[dadr]),
-                ctrlrange=tuple(float(v) for v in rigid.actuator_ctrlrange[aid])
-                if ctrl_limited
-                else None,
+                ctrlrange=ctrl_range if ctrl_limited else None,
                 range=(lo, hi) if limited else None,
                 rigid_qadr=int(rigid.jnt_qposadr[jid]),
                 rigid_dadr=dadr,
             )
         )
         sj.armature = J
+        if name in damping:
+            sj.damping[0] = float(damping[name])
         sj.limited = mujoco.mjtLimited.mjLIMITED_FALSE
         axis = -np.asarray(sj.axis, dtype=float)
         tj = sj.parent.add_joint(
@@ -336,15 +355,15 @@ def transform(
 
 
 def _add_sensors(spec: mujoco.MjSpec, name: str) -> None:
-    S, O = mujoco.mjtSensor, mujoco.mjtObj
+    S, Ob = mujoco.mjtSensor, mujoco.mjtObj
     rows = (
-        ("motor_angle", S.mjSENS_JOINTPOS, O.mjOBJ_JOINT, name),
-        ("motor_velocity", S.mjSENS_JOINTVEL, O.mjOBJ_JOINT, name),
-        ("motor_torque", S.mjSENS_JOINTACTFRC, O.mjOBJ_JOINT, name),
-        ("link_angle", S.mjSENS_TENDONPOS, O.mjOBJ_TENDON, f"link_angle_{name}"),
-        ("link_velocity", S.mjSENS_TENDONVEL, O.mjOBJ_TENDON, f"link_angle_{name}"),
-        ("torsion", S.mjSENS_JOINTPOS, O.mjOBJ_JOINT, f"torsion_{name}"),
-        ("torsion_velocity", S.mjSENS_JOINTVEL, O.mjOBJ_JOINT, f"torsion_{name}"),
+        ("motor_angle", S.mjSENS_JOINTPOS, Ob.mjOBJ_JOINT, name),
+        ("motor_velocity", S.mjSENS_JOINTVEL, Ob.mjOBJ_JOINT, name),
+        ("motor_torque", S.mjSENS_JOINTACTFRC, Ob.mjOBJ_JOINT, name),
+        ("link_angle", S.mjSENS_TENDONPOS, Ob.mjOBJ_TENDON, f"link_angle_{name}"),
+        ("link_velocity", S.mjSENS_TENDONVEL, Ob.mjOBJ_TENDON, f"link_angle_{name}"),
+        ("torsion", S.mjSENS_JOINTPOS, Ob.mjOBJ_JOINT, f"torsion_{name}"),
+        ("torsion_velocity", S.mjSENS_JOINTVEL, Ob.mjOBJ_JOINT, f"torsion_{name}"),
     )
     for prefix, kind, objtype, objname in rows:
         spec.add_sensor(name=f"{prefix}_{name}", type=kind, objtype=objtype, objname=objname)

@@ -1,0 +1,190 @@
+"""Per-joint actuators of a flexible robot from a TOML file (stdlib ``tomllib``).
+
+```toml
+[default]                 # applies to every selected joint (all keys optional)
+law = "hysteretic"        # linear | cubic | hysteretic | dahl
+k = 2.0e4                 # N m/rad;   p [N m/rad³], c [N m], k_stick [N m/rad], D [N m s/rad]
+rotor_inertia = 5e-5      # J_m [kg m²]; with gear_ratio N the motor side gets J = N² J_m
+gear_ratio = 100
+motor_friction = 0.5      # B [N m s/rad] on the motor side (replaces the joint's damping)
+torque_limit = 150        # N m on the motor side: ctrlrange = ±limit/gear (0 = unlimited)
+
+[default.sensing]         # the sensing/actuation layer (flexbed.sim.sensing.SensingParams)
+counts_motor = 4096
+
+[joint.elbow]             # one joint, by its MJCF name; overrides [default] key by key
+identified = "runs/identify/identified.json"   # a law fitted by `flexbed identify`
+```
+
+A key not given falls back to ``[default]``, then to the scenario's rule scaled to the robot
+(:mod:`flexbed.scenarios.robot`). Relative paths are relative to the file. Unknown keys, joints
+that are not selected and values of the wrong type are refused with one line.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from flexbed.errors import FlexbedError
+from flexbed.sim.sensing import SensingParams
+from hysteresis import Dahl, JointTorqueLaw, Parallel, Polynomial, require
+
+__all__ = ["LAWS", "ActuatorFileError", "JointActuator", "load_actuators", "make_law"]
+
+#: The torsion–torque laws a joint can carry (``law =``).
+LAWS = ("linear", "cubic", "hysteretic", "dahl")
+_LAW_KEYS = ("k", "p", "c", "k_stick", "D")
+_KEYS = (
+    "law", *_LAW_KEYS, "identified", "rotor_inertia", "gear_ratio", "motor_friction",
+    "torque_limit",
+)  # fmt: skip
+_SENSING_KEYS = {f.name: f.type for f in fields(SensingParams)}
+
+
+class ActuatorFileError(FlexbedError, ValueError):
+    """A bad actuators file (exit 2, one line)."""
+
+
+@dataclass(frozen=True)
+class JointActuator:
+    """What the file says about one joint; ``None`` means "use the default rule"."""
+
+    law: str | None = None
+    k: float | None = None
+    p: float | None = None
+    c: float | None = None
+    k_stick: float | None = None
+    D: float | None = None
+    rotor_inertia: float | None = None
+    gear_ratio: float | None = None
+    motor_friction: float | None = None
+    torque_limit: float | None = None
+    sensing: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def reflected_inertia(self) -> float | None:
+        """``N² J_m`` if both are given."""
+        if self.rotor_inertia is None or self.gear_ratio is None:
+            return None
+        return self.gear_ratio**2 * self.rotor_inertia
+
+
+def make_law(law: str, k: float, p: float, c: float, k_stick: float, D: float) -> JointTorqueLaw:
+    """``k x + p x³`` (+ a stop or Dahl element of limit c and stiffness k_stick) + ``D ẋ``."""
+    require(law in LAWS, f"unknown law {law!r}; choose one of {', '.join(LAWS)}")
+    if law == "linear":
+        return JointTorqueLaw.linear(k, D)
+    if law == "cubic":
+        return JointTorqueLaw.cubic(k, p, D)
+    if law == "dahl":
+        return JointTorqueLaw(Parallel((Polynomial(k, p), Dahl(k_stick, c))), D)
+    return JointTorqueLaw.hysteretic(k, p, c, D, k_stick)
+
+
+def _number(where: str, key: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ActuatorFileError(f"{where}: {key} = {value!r} is not a finite number")
+    return float(value)
+
+
+def _identified(where: str, path: Path) -> dict[str, Any]:
+    """The law of an ``identified.json`` (``flexbed identify``) as actuator keys."""
+    try:
+        doc = json.loads(path.read_text())
+        overrides = doc["scenario"]["overrides"]
+    except (OSError, ValueError, KeyError, TypeError):
+        raise ActuatorFileError(
+            f"{where}: identified = '{path}' is not an identified.json with a joint law "
+            "(written by flexbed identify)"
+        ) from None
+    out: dict[str, Any] = {}
+    for key, value in overrides.items():
+        if key == "law":
+            out["law"] = str(value)
+        elif key in _LAW_KEYS:
+            out[key] = float(value)
+    return out
+
+
+def _table(where: str, table: Any, base: Path) -> dict[str, Any]:
+    if not isinstance(table, dict):
+        raise ActuatorFileError(f"{where} must be a table")
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        if key == "sensing":
+            if not isinstance(value, dict):
+                raise ActuatorFileError(f"{where}.sensing must be a table")
+            for sk in value:
+                if sk not in _SENSING_KEYS:
+                    raise ActuatorFileError(
+                        f"{where}.sensing: unknown key '{sk}'; keys: {', '.join(_SENSING_KEYS)}"
+                    )
+            out["sensing"] = dict(value)
+        elif key == "identified":
+            path = Path(str(value))
+            out.update(_identified(where, path if path.is_absolute() else base / path))
+        elif key == "law":
+            if value not in LAWS:
+                raise ActuatorFileError(
+                    f"{where}: law = {value!r}; choose one of {', '.join(LAWS)}"
+                )
+            out["law"] = value
+        elif key in _KEYS:
+            out[key] = _number(where, key, value)
+        else:
+            raise ActuatorFileError(
+                f"{where}: unknown key '{key}'; keys: {', '.join((*_KEYS, 'sensing'))}"
+            )
+    return out
+
+
+def load_actuators(path: str | Path, joints: Sequence[str]) -> dict[str, JointActuator]:
+    """Per selected joint name, its :class:`JointActuator` from the file at ``path``."""
+    path = Path(path)
+    try:
+        doc = tomllib.loads(path.read_text())
+    except OSError as exc:
+        raise ActuatorFileError(f"actuators={path}: {exc.strerror or exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ActuatorFileError(f"actuators={path}: not TOML ({exc})") from None
+    for key in doc:
+        if key not in ("default", "joint"):
+            raise ActuatorFileError(
+                f"actuators={path}: unknown table [{key}]; use [default] and [joint.NAME]"
+            )
+    base = path.parent
+    default = _table(f"{path} [default]", doc.get("default", {}), base)
+    per_joint = doc.get("joint", {})
+    if not isinstance(per_joint, dict):
+        raise ActuatorFileError(f"actuators={path}: [joint] must hold [joint.NAME] tables")
+    unknown = sorted(set(per_joint) - set(joints))
+    if unknown:
+        raise ActuatorFileError(
+            f"actuators={path}: [joint.{unknown[0]}] is not a selected joint; selected: "
+            + ", ".join(joints)
+        )
+    out = {}
+    for name in joints:
+        own = _table(f"{path} [joint.{name}]", per_joint.get(name, {}), base)
+        merged = {**default, **own}
+        merged["sensing"] = {**default.get("sensing", {}), **own.get("sensing", {})}
+        out[name] = JointActuator(**merged)
+    return out
+
+
+def sensing_of(actuators: Mapping[str, JointActuator]) -> dict[str, Any]:
+    """The sensing keys the joints' tables set (one layer for the robot: they must agree)."""
+    tables = {name: a.sensing for name, a in actuators.items()}
+    distinct = {json.dumps(t, sort_keys=True) for t in tables.values()}
+    if len(distinct) > 1:
+        raise ActuatorFileError(
+            "the joints' [sensing] tables differ; the robot scenarios run one sensing/actuation "
+            "layer for all joints (give it in [default.sensing])"
+        )
+    return next(iter(tables.values()), {}) if tables else {}
