@@ -143,6 +143,35 @@ _BY_CLASS: dict[tuple[str, str], Term] = {
     ("SMCParams", "g"): T("m/s²", "> 0", "gravitational acceleration"),
     ("SMCParams", "dt"): T("s", "(0, 0.01]", "MuJoCo time step"),
     ("ArmParams", "dt"): T("s", "> 0", "MuJoCo time step"),
+    # robot.posture / robot.track: the default rule of flexbed/scenarios/robot.py
+    ("RobotParams", "model"): T("", "path", "MJCF file of the robot ('' = mjcf/arm3)"),
+    ("RobotParams", "joints"): T(
+        "", "names", "joints made compliant, comma-separated ('' = every hinge with one actuator)"
+    ),
+    ("RobotParams", "actuators"): T(
+        "",
+        "path",
+        "per-joint actuators TOML ('' = the rule: H = M_jj(start) − armature, "
+        "J = max(armature, H/2), B = joint damping)",
+    ),
+    ("RobotParams", "posture"): T(
+        "rad", "list", "target link angles ('' = first keyframe, else range middle / 0)"
+    ),
+    ("RobotParams", "start"): T("rad", "list", "start link angles ('' = the model's qpos0)"),
+    ("RobotParams", "locked_rotor_hz"): T(
+        "Hz", "> 0", "locked-rotor frequency f_lr (assumed): k = H (2π f_lr)²"
+    ),
+    ("RobotParams", "coulomb_torsion"): T(
+        "rad", ">= 0", "Coulomb limit as torsion: c = k · this; k_stick = 1000 k"
+    ),
+    ("RobotParams", "joint_damping_ratio"): T("1", ">= 0", "transmission damping D = 2 ζ_t √(k H)"),
+    ("RobotParams", "kp_ratio"): T("1", "> 0", "Kp = kp_ratio · k"),
+    ("RobotParams", "damping_ratio"): T("1", "> 0", "Kd = 2 ζ √(Kp (J + H))"),
+    ("RobotParams", "observer_ratio"): T("1", "> 0", "L = observer_ratio · √(Kp / (J + H))"),
+    ("RobotParams", "gravity"): T("m/s²", "'model' or g", "gravity along −z (model: the MJCF's)"),
+    ("RobotParams", "feedforward"): T(
+        "", "", "link-side feed-forward: holding torque (posture) or rigid inverse dynamics"
+    ),
 }
 
 PARAMETERS = _P
@@ -153,7 +182,8 @@ UNDESCRIBED = T("?", "?", "(not described yet: see the scenario's docstring)")
 #: Options of ``flexbed run`` that are not scenario parameters.
 RUN_OPTIONS: dict[str, Term] = {
     "backend": T(
-        "", "|".join(BACKENDS),
+        "",
+        "|".join(BACKENDS),
         "--set backend=…: auto = compiled if every part has a kernel, else hybrid (compiled "
         "plant, Python controller), else python; python for a run too short to repay "
         "loading numba (docs/kernels.md)",

@@ -73,12 +73,14 @@ class FlexibleJoint:
     """One transformed joint: names of its elements and what the transform put there.
 
     ``armature`` J (reflected rotor inertia on θ), ``damping`` B and ``frictionloss`` (motor
-    side), ``gear`` of its actuator, ``ctrlrange`` (None if unlimited), ``range`` of the link
-    angle (None if unlimited), and the qpos/dof addresses of θ in the *original* model.
+    side), its actuator (name, and id: the same in both models), ``gear``, ``ctrlrange`` (None
+    if unlimited), ``range`` of the link angle (None if unlimited), and the qpos/dof addresses
+    of θ in the *original* model.
     """
 
     name: str
     actuator: str
+    actuator_id: int
     gear: float
     armature: float
     damping: float
@@ -306,6 +308,7 @@ def transform(
             FlexibleJoint(
                 name=name,
                 actuator=act.name,
+                actuator_id=int(aid),
                 gear=float(rigid.actuator_gear[aid, 0]),
                 armature=J,
                 damping=float(damping.get(name, rigid.dof_damping[dadr])),
