@@ -169,9 +169,6 @@ _BY_CLASS: dict[tuple[str, str], Term] = {
     ("RobotParams", "damping_ratio"): T("1", "> 0", "Kd = 2 ζ √(Kp (J + H))"),
     ("RobotParams", "observer_ratio"): T("1", "> 0", "L = observer_ratio · √(Kp / (J + H))"),
     ("RobotParams", "gravity"): T("m/s²", "'model' or g", "gravity along −z (model: the MJCF's)"),
-    ("RobotParams", "feedforward"): T(
-        "", "", "link-side feed-forward: holding torque (posture) or rigid inverse dynamics"
-    ),
 }
 
 PARAMETERS = _P
