@@ -151,6 +151,25 @@ class Channel:
         return self.own_unit or (q.unit if q is not None else None)
 
 
+#: Per-joint channels of a robot whose joints have MJCF names (``motor_angle_<joint>``).
+_PER_JOINT = (
+    "motor_angle", "motor_velocity", "motor_torque", "link_angle", "link_velocity",
+    "torsion_velocity", "torsion", "x_hat", "motor", "r", "e",
+)  # fmt: skip
+
+
+def _named_joint(group: str, base: str) -> tuple[tuple[str, str] | None, str]:
+    """``(description, "[joint]")`` of a per-joint channel named after its joint, else None."""
+    for key in _PER_JOINT:
+        if key in ("x_hat", "r", "e") and group != "controller/internals":
+            continue
+        if base.startswith(key + "_") and len(base) > len(key) + 1:
+            found = _BY_GROUP.get((group, key)) or _BY_NAME.get(key)
+            if found is not None:
+                return found, f"[{base[len(key) + 1 :]}]"
+    return None, ""
+
+
 def describe(group: str, name: str) -> Channel:
     """The description of channel ``name`` of ``group`` (see the module doc for the rules)."""
     if group in _RAW_GROUPS:
@@ -171,6 +190,8 @@ def describe(group: str, name: str) -> Channel:
             if found is not None:
                 j = m["j"]
     if found is None:
+        found, j = _named_joint(group, base)
+    if found is None:
         return Channel(group, name, name, group)
     template, quantity = found
     c = "xyz"[comp] if comp is not None and comp < 3 else (f"[{comp}]" if comp is not None else "")
@@ -179,7 +200,7 @@ def describe(group: str, name: str) -> Channel:
         label += f"[{comp}]"
     if group not in KNOWN_GROUPS:
         label += f" ({group.rsplit('/', 1)[-1]})"
-    return Channel(group, name, label, quantity, int(j) if j else None)
+    return Channel(group, name, label, quantity, int(j) if j.isdigit() else None)
 
 
 def axis_label(group: str, name: str) -> str:

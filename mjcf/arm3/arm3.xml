@@ -51,9 +51,9 @@
 
   <actuator>
     <!-- ctrl is the motor torque before the gear [N m]; gear × ctrl is the joint torque. -->
-    <motor name="base_yaw" joint="base_yaw" gear="100" ctrlrange="-1.5 1.5" class="arm3"/>
-    <motor name="shoulder" joint="shoulder" gear="100" ctrlrange="-1.5 1.5" class="arm3"/>
-    <motor name="elbow" joint="elbow" gear="100" ctrlrange="-0.8 0.8" class="arm3"/>
+    <motor name="motor_base_yaw" joint="base_yaw" gear="100" ctrlrange="-1.5 1.5" class="arm3"/>
+    <motor name="motor_shoulder" joint="shoulder" gear="100" ctrlrange="-1.5 1.5" class="arm3"/>
+    <motor name="motor_elbow" joint="elbow" gear="100" ctrlrange="-0.8 0.8" class="arm3"/>
   </actuator>
 
   <sensor>
