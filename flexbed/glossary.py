@@ -165,6 +165,9 @@ _BY_CLASS: dict[tuple[str, str], Term] = {
         "rad", ">= 0", "Coulomb limit as torsion: c = k · this; k_stick = 1000 k"
     ),
     ("RobotParams", "joint_damping_ratio"): T("1", ">= 0", "transmission damping D = 2 ζ_t √(k H)"),
+    ("RobotParams", "stiffness_scale"): T(
+        "1", "> 0", "plant's k and p relative to the controller's joint model"
+    ),
     ("RobotParams", "kp_ratio"): T("1", "> 0", "Kp = kp_ratio · k"),
     ("RobotParams", "damping_ratio"): T("1", "> 0", "Kd = 2 ζ √(Kp (J + H))"),
     ("RobotParams", "observer_ratio"): T("1", "> 0", "L = observer_ratio · √(Kp / (J + H))"),

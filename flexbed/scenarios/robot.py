@@ -49,7 +49,7 @@ import numpy as np
 from controllers.robot import RobotJointGains, robot_controller
 from controllers.vts import TorsionInverse
 from flexbed.scenarios.arm import blend9
-from flexbed.scenarios.base import Metrics, Scenario, Setup
+from flexbed.scenarios.base import Metrics, Scenario, Setup, Uncertainty
 from flexbed.scenarios.metrics import time_to_band
 from flexbed.sim.models import INTEGRATORS, Integrator
 from flexbed.sim.plant import CompliantJoint, Plant
@@ -97,7 +97,8 @@ class RobotParams(SensingParams):
     model: MJCF path ('' = mjcf/arm3); joints: comma-separated joint names ('' = every hinge
     with one actuator); actuators: TOML file ('' = the default rule); posture, start:
     comma-separated link angles per selected joint [rad] ('' = first keyframe / qpos0).
-    law: default law; locked_rotor_hz f_lr [Hz]; coulomb_torsion c/k [rad];
+    law: default law; stiffness_scale: the plant's k and p relative to the controller's model
+    (campaigns draw it); locked_rotor_hz f_lr [Hz]; coulomb_torsion c/k [rad];
     joint_damping_ratio ζ_t; kp_ratio Kp/k; damping_ratio ζ; observer_ratio L/ω_c;
     torsion_feedback none|vts|encoder; inverse memoryless|hysteretic; gravity 'model' or g [m/s²]
     along −z; feedforward on/off; dt [s], integrator, control_every (the control period is
@@ -116,6 +117,7 @@ class RobotParams(SensingParams):
     kp_ratio: float = 0.5
     damping_ratio: float = 0.7
     observer_ratio: float = 0.5
+    stiffness_scale: float = 1.0
     torsion_feedback: Feedback = "vts"
     inverse: Literal["memoryless", "hysteretic"] = "memoryless"
     gravity: str = "model"
@@ -130,8 +132,8 @@ class RobotParams(SensingParams):
     def __post_init__(self) -> None:
         self.validate_sensing()
         for name in (
-            "locked_rotor_hz", "kp_ratio", "damping_ratio", "observer_ratio", "dt",
-            "duration", "move_time", "settle_band",
+            "locked_rotor_hz", "kp_ratio", "stiffness_scale", "damping_ratio",
+            "observer_ratio", "dt", "duration", "move_time", "settle_band",
         ):  # fmt: skip
             v = getattr(self, name)
             require(math.isfinite(v) and v > 0, f"need {name} > 0, got {name}={v}")
@@ -308,14 +310,18 @@ def build_robot(params: RobotParams) -> BuiltRobot:
     )  # fmt: skip
 
 
-def make_plant(built: BuiltRobot) -> Plant:
-    """The plant at rest at the start posture in the elastic equilibrium x = h⁻¹(g)."""
+def make_plant(built: BuiltRobot, stiffness_scale: float = 1.0) -> Plant:
+    """The plant at rest at the start posture in the elastic equilibrium x = h⁻¹(g); its k and
+    p are the design's times ``stiffness_scale``."""
+    plant_designs = [
+        replace(d, k=d.k * stiffness_scale, p=d.p * stiffness_scale) for d in built.designs
+    ]
     x0 = np.array(
-        [float(d.elastic.inverse(g)) for d, g in zip(built.designs, built.g_start, strict=True)]
+        [float(d.elastic.inverse(g)) for d, g in zip(plant_designs, built.g_start, strict=True)]
     )
     plant = Plant(
         built.robot.model,
-        [CompliantJoint(f"torsion_{d.name}", d.torque_law) for d in built.designs],
+        [CompliantJoint(f"torsion_{d.name}", d.torque_law) for d in plant_designs],
     )
     plant.reset(qpos=built.robot.flexible_qpos(built.qpos0, x0))
     return plant
@@ -398,7 +404,7 @@ def _loops(names: tuple[str, ...]) -> tuple[Loop2D, ...]:
 
 def build_setup(params: RobotParams, seed: int, kind: str) -> Setup:
     built = build_robot(params)
-    plant = make_plant(built)
+    plant = make_plant(built, params.stiffness_scale)
     ctl = make_controller(built, params, kind)
     sensing = replace(params.sensing_params, **built.sensing)
     sensing.validate_sensing()
@@ -410,6 +416,23 @@ def build_setup(params: RobotParams, seed: int, kind: str) -> Setup:
         loops=_loops(built.names),
     )
 
+
+def _sample_stiffness(seed: int) -> dict[str, str]:
+    """Every joint's stiffness scaled by one factor uniform in STIFFNESS_RANGE."""
+    return {"stiffness_scale": repr(float(np.random.default_rng(seed).uniform(*STIFFNESS_RANGE)))}
+
+
+#: The plant's joint stiffness relative to the controller's model (campaign set, assumed).
+STIFFNESS_RANGE = (0.7, 1.3)
+STIFFNESS_UNCERTAINTY = Uncertainty(
+    _sample_stiffness,
+    {
+        "soft": {"stiffness_scale": repr(STIFFNESS_RANGE[0])},
+        "stiff": {"stiffness_scale": repr(STIFFNESS_RANGE[1])},
+    },
+    f"joint stiffness k, p scaled by one factor uniform in [{STIFFNESS_RANGE[0]}, "
+    f"{STIFFNESS_RANGE[1]}]; the controller keeps the nominal joint model",
+)
 
 _DESCRIPTION = (
     "{what} on any MJCF robot (model=PATH.xml, default mjcf/arm3) whose actuated hinges are made "
@@ -424,6 +447,7 @@ SCENARIOS = (
         RobotParams(),
         lambda p, seed: build_setup(p, seed, "posture"),
         ("robot", "vts"),
+        STIFFNESS_UNCERTAINTY,
     ),
     Scenario(
         "robot.track",
@@ -431,5 +455,6 @@ SCENARIOS = (
         RobotParams(),
         lambda p, seed: build_setup(p, seed, "track"),
         ("robot", "vts"),
+        STIFFNESS_UNCERTAINTY,
     ),
 )
