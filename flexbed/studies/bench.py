@@ -298,11 +298,13 @@ def run_bench(
 ) -> dict:
     """Benchmark ``names`` (default: every paper scenario); write ``out_dir/bench.json``."""
     names = names or paper_scenarios()
-    results = [bench_scenario(n, steps) for n in names]
+    from flexbed.studies.bench_robot import ROBOT_BENCHES  # robot.pusher: its own module
+    results = [bench_scenario(n, steps) for n in names if n not in ROBOT_BENCHES]
     out_dir.mkdir(parents=True, exist_ok=True)
     report: dict[str, Any] = {
         "results": results, "note": "ratios to a bare mj_step loop measured in the same run"
     }
+    report["robot"] = [ROBOT_BENCHES[n](steps) for n in names if n in ROBOT_BENCHES]
     if campaign:
         report["campaign"] = bench_campaign(out_dir, "smc.fig3", campaign)
     if fresh:
