@@ -95,10 +95,14 @@ def _number(where: str, key: str, value: Any) -> float:
 
 def _identified(where: str, path: Path) -> dict[str, Any]:
     """The law of an ``identified.json`` (``flexbed identify``) as actuator keys."""
+    from flexbed.analysis.identify.report import FORMAT
+
     try:
         doc = json.loads(path.read_text())
+        if doc.get("format") != FORMAT:
+            raise ValueError(doc.get("format"))
         overrides = doc["scenario"]["overrides"]
-    except (OSError, ValueError, KeyError, TypeError):
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
         raise ActuatorFileError(
             f"{where}: identified = '{path}' is not an identified.json with a joint law "
             "(written by flexbed identify)"

@@ -1,0 +1,119 @@
+"""The per-joint actuators file, the default rule and the n-joint controller's gear scaling."""
+
+from __future__ import annotations
+
+import json
+
+import mujoco
+import numpy as np
+import pytest
+
+from controllers.arm import ArmController, JointServo, ReferenceTable
+from controllers.robot import RobotJointGains, robot_controller
+from controllers.vts import TorsionInverse, VTSObserver
+from flexbed.analysis.identify.laws import LAWS
+from flexbed.analysis.identify.report import FORMAT
+from flexbed.scenarios.robot import RobotParams, build_robot, build_setup
+from flexbed.sim.robot_actuators import ActuatorFileError, load_actuators
+from flexbed.sim.robot_dynamics import link_inertia
+
+JOINTS = ("base_yaw", "shoulder", "elbow")
+
+
+def _identified(tmp_path, values):
+    doc = {"format": FORMAT, "law": "hysteretic",
+           "scenario": {"kind": "", "overrides": LAWS["hysteretic"].scenario(values)}}  # fmt: skip
+    path = tmp_path / "identified.json"
+    path.write_text(json.dumps(doc))
+    return path
+
+
+def test_file_defaults_joint_tables_and_identified_law(tmp_path):
+    _identified(tmp_path, {"k": 3.0e4, "p": 1e6, "c": 4.0, "D": 3.0, "k_stick": 2e7})
+    path = tmp_path / "act.toml"
+    path.write_text(
+        '[default]\nlaw = "linear"\nk = 1.5e4\nrotor_inertia = 4e-5\ngear_ratio = 100\n'
+        "[default.sensing]\ncounts_motor = 4096\n"
+        '[joint.elbow]\nidentified = "identified.json"\nmotor_friction = 0.3\n'
+        "torque_limit = 60\n"
+    )
+    acts = load_actuators(path, JOINTS)
+    assert acts["shoulder"].law == "linear" and acts["shoulder"].k == 1.5e4
+    assert acts["shoulder"].reflected_inertia == pytest.approx(0.4)
+    assert acts["elbow"].law == "hysteretic" and acts["elbow"].k == 3.0e4  # the file's own wins
+    assert acts["elbow"].c == 4.0 and acts["elbow"].k_stick == 2e7
+    assert acts["elbow"].sensing == {"counts_motor": 4096}
+    built = build_robot(RobotParams(actuators=str(path)))
+    m = built.robot.model
+    elbow = {d.name: d for d in built.designs}["elbow"]
+    assert (elbow.law, elbow.k, elbow.p, elbow.c, elbow.D, elbow.B) == (
+        "hysteretic",
+        3.0e4,
+        1e6,
+        4.0,
+        3.0,
+        0.3,
+    )
+    jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "elbow")
+    assert m.dof_armature[m.jnt_dofadr[jid]] == pytest.approx(0.4)
+    assert m.dof_damping[m.jnt_dofadr[jid]] == 0.3
+    aid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "motor_elbow")
+    np.testing.assert_allclose(m.actuator_ctrlrange[aid], [-0.6, 0.6])  # 60 N m / gear 100
+    setup = build_setup(RobotParams(actuators=str(path)), 0, "posture")
+    assert setup.loop.sensing.params.counts_motor == 4096
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("[default]\nstiffness = 3\n", "unknown key 'stiffness'"),
+        ('[default]\nlaw = "elastic"\n', "law = 'elastic'"),
+        ('[default]\nk = "big"\n', "is not a finite number"),
+        ("[joint.wrist]\nk = 1\n", r"\[joint.wrist\] is not a selected joint"),
+        ("[motors]\n", "unknown table"),
+        ("[default\n", "not TOML"),
+        ('[default]\nidentified = "nope.json"\n', "is not an identified.json"),
+        ("[default.sensing]\ncounts = 3\n", "unknown key 'counts'"),
+        ("[joint.elbow.sensing]\ndelay = 1\n", "sensing\\] tables differ"),
+    ],
+)
+def test_bad_files_are_refused_in_one_line(tmp_path, text, message):
+    path = tmp_path / "act.toml"
+    path.write_text(text)
+    with pytest.raises(ActuatorFileError, match=message):
+        acts = load_actuators(path, JOINTS)
+        from flexbed.sim.robot_actuators import sensing_of
+
+        sensing_of(acts)
+
+
+def test_default_rule_from_the_models_own_mass_matrix():
+    built = build_robot(RobotParams())
+    rigid = built.robot.rigid
+    dofs = np.array([j.rigid_dadr for j in built.robot.joints])
+    H = link_inertia(rigid, rigid.qpos0, dofs)
+    w = 2 * np.pi * 20.0
+    for d, h, arm in zip(built.designs, H, rigid.dof_armature[dofs], strict=True):
+        assert d.H == h and d.J == max(arm, h / 2)
+        assert d.k == pytest.approx(h * w**2) and d.c == pytest.approx(d.k * 2e-4)
+        assert d.kp == pytest.approx(0.5 * d.k)
+        assert d.kd == pytest.approx(2 * 0.7 * np.sqrt(d.kp * (d.J + d.H)))
+    # the start is the elastic equilibrium of the holding torque: the loop starts at rest
+    np.testing.assert_allclose(built.g_start[1:], [17.51085, 3.77685], rtol=1e-5)
+
+
+def test_robot_controller_is_the_arm_servo_divided_by_the_gear():
+    inv = TorsionInverse(2e4)
+    gains = [RobotJointGains(5e3, 90.0, 20.0, 0.5, 0.1, g, inv, "vts", 3.0) for g in (1.0, 50.0)]
+    ctl = robot_controller(("a", "b"), ("ma", "mb"), gains, 1e-3, [[12.0, 12.0]],
+                           [[0.3, 0.3]], [[0.0, 0.0]])  # fmt: skip
+    assert ctl.sensors[:3] == ("motor_angle_a", "motor_velocity_a", "motor_torque_a")
+    assert ctl.actuators == ("ma", "mb")
+    servo = JointServo(5e3, 90.0, VTSObserver(0.5, 20.0, 1e-3, 0.1), inv, "vts", 3.0)
+    ref = ArmController((servo, servo), ReferenceTable.constant(1e-3, [12.0, 12.0], [0.3, 0.3]))
+    y = np.array([0.1, 0.4, 7.0, 0.1, 0.4, 7.0])
+    s0 = ref.initial_state(y)
+    u_ref = ref.step(0.0, y, s0).u
+    u = ctl.step(0.0, y, ctl.initial_state(y)).u
+    np.testing.assert_allclose(u * [1.0, 50.0], u_ref, rtol=1e-14)
+    assert u_ref[0] != 0
