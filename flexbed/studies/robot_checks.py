@@ -221,17 +221,20 @@ def main() -> None:  # pragma: no cover - a report, run by hand
         "thigh_joint": -0.4, "leg_joint": -0.5, "foot_joint": 0.2,
         "thigh_left_joint": -0.3, "leg_left_joint": -0.6, "foot_left_joint": -0.2,
     }  # fmt: skip
-    for name, start, air, scale, duration in (
-        ("pusher.xml", {"r_elbow_flex_joint": -0.8, "r_wrist_flex_joint": -0.5}, None, 0.3, 0.05),
-        ("walker2d_v5.xml", bent, {**bent, "rootz": 2.0}, 0.05, 0.3),
-    ):
+    # walker2d: the energy run stays in the air and ends before a joint reaches its limit
+    # (limit and contact forces act on the links and are not in the balance)
+    for name, start, air, scale, duration, energy_time in (
+        ("pusher.xml", {"r_elbow_flex_joint": -0.8, "r_wrist_flex_joint": -0.5}, None, 0.3, 0.05,
+         0.2),
+        ("walker2d_v5.xml", bent, {**bent, "rootz": 2.0}, 0.05, 0.05, 0.05),
+    ):  # fmt: skip
         path = gymnasium_model(name)
         print(f"{name}: max |q_flex − q_rigid| over {duration} s vs k")
         for k in (1e4, 1e5, 1e6, 1e7, 1e8):
             c = rigid_convergence(path, k, duration, scale, start)
             print(f"  k={k:8.0e}  dt={c.dt:8.2e}  error={c.max_error:.3e} rad ({c.worst_joint})")
         for dt in (2e-5, 1e-5):
-            e = energy_balance(path, 1e4, 1.0, 0.2, dt, scale, air or start)
+            e = energy_balance(path, 1e4, 1.0, energy_time, dt, scale, air or start)
             rel = np.max(np.abs(e.residual)) / np.max(np.abs(e.work_in))
             print(
                 f"  energy dt={dt:.0e}: max |residual| per joint {np.max(np.abs(e.residual)):.3e} J"
