@@ -13,9 +13,12 @@ from controllers.robot import RobotJointGains, robot_controller
 from controllers.vts import TorsionInverse, VTSObserver
 from flexbed.analysis.identify.laws import LAWS
 from flexbed.analysis.identify.report import FORMAT
-from flexbed.scenarios.robot import RobotParams, build_robot, build_setup
+from flexbed.scenarios.robot import RobotParams, build_robot, build_setup, robot_roles
 from flexbed.sim.robot_actuators import ActuatorFileError, load_actuators
 from flexbed.sim.robot_dynamics import link_inertia
+from flexbed.sim.robot_sensing import PerJointSensing
+from flexbed.sim.sensing import SensingLayer
+from flexbed.sim.simulation import ClosedLoop
 
 JOINTS = ("base_yaw", "shoulder", "elbow")
 
@@ -74,17 +77,13 @@ def test_file_defaults_joint_tables_and_identified_law(tmp_path):
         ("[default\n", "not TOML"),
         ('[default]\nidentified = "nope.json"\n', "is not an identified.json"),
         ("[default.sensing]\ncounts = 3\n", "unknown key 'counts'"),
-        ("[joint.elbow.sensing]\ndelay = 1\n", "sensing\\] tables differ"),
     ],
 )
 def test_bad_files_are_refused_in_one_line(tmp_path, text, message):
     path = tmp_path / "act.toml"
     path.write_text(text)
     with pytest.raises(ActuatorFileError, match=message):
-        acts = load_actuators(path, JOINTS)
-        from flexbed.sim.robot_actuators import sensing_of
-
-        sensing_of(acts)
+        load_actuators(path, JOINTS)
 
 
 def test_default_rule_from_the_models_own_mass_matrix():
@@ -117,3 +116,57 @@ def test_robot_controller_is_the_arm_servo_divided_by_the_gear():
     u = ctl.step(0.0, y, ctl.initial_state(y)).u
     np.testing.assert_allclose(u * [1.0, 50.0], u_ref, rtol=1e-14)
     assert u_ref[0] != 0
+
+
+def _traj(loop, steps):
+    rec = loop.new_recorder()
+    with loop.callback_installed():
+        loop.start()
+        loop.run(steps, rec)
+    return rec.trajectory()
+
+
+def test_per_joint_layers_compose_the_existing_layer(tmp_path):
+    """The same settings on every joint, as one layer per joint, give the single layer's run."""
+    params = RobotParams(counts_motor=4096, delay=1, u_lag=2e-3, duration=0.1)
+    single = build_setup(params, 0, "track")
+    assert isinstance(single.loop.sensing, SensingLayer)
+    built = build_robot(params)
+    per = PerJointSensing(
+        tuple(SensingLayer(single.loop.sensing.params, robot_roles((n,)), 0) for n in built.names),
+        tuple(
+            tuple(f"{s}_{n}" for s in ("motor_angle", "motor_velocity", "motor_torque"))
+            for n in built.names
+        ),
+        tuple(j.actuator for j in built.robot.joints),
+    )
+    fresh = build_setup(params, 0, "track").loop
+    loop = ClosedLoop(fresh.plant, fresh.controller, fresh.control_every, per)
+    a, b = _traj(single.loop, 800), _traj(loop, 800)
+    for group in a.groups:
+        np.testing.assert_array_equal(a.values[group], b.values[group], err_msg=group)
+
+
+def test_sensing_per_joint_from_the_file(tmp_path):
+    path = tmp_path / "act.toml"
+    path.write_text("[joint.elbow.sensing]\ndelay = 2\ncounts_motor = 1024\n")
+    setup = build_setup(RobotParams(actuators=str(path), duration=0.05), 0, "track")
+    assert isinstance(setup.loop.sensing, PerJointSensing)
+    traj = _traj(setup.loop, 500)
+    cmd = traj.values["controller/command"]
+    applied = traj.values["actuation/applied"]
+    names = traj.groups["controller/command"]
+    e, s = names.index("motor_elbow"), names.index("motor_shoulder")
+    np.testing.assert_array_equal(applied[:, s], cmd[:, s])  # ideal joint: applied = command
+    every = setup.loop.control_every  # elbow: the command of two control periods earlier
+    np.testing.assert_array_equal(applied[2 * every + 1 : 400, e], cmd[1 : 400 - 2 * every, e])
+    meas = traj.values["controller/measured"]
+    true = traj.values["plant/sensors"]
+    mcol = traj.groups["controller/measured"].index("motor_angle_elbow")
+    tcol = traj.groups["plant/sensors"].index("motor_angle_elbow")
+    quantum = 2 * np.pi / 1024
+    k = np.arange(0, 500, every)
+    np.testing.assert_allclose(meas[k, mcol], quantum * np.round(true[k, tcol] / quantum))
+    mcol = traj.groups["controller/measured"].index("motor_angle_shoulder")
+    tcol = traj.groups["plant/sensors"].index("motor_angle_shoulder")
+    np.testing.assert_array_equal(meas[k, mcol], true[k, tcol])

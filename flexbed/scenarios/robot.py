@@ -55,6 +55,7 @@ from flexbed.sim.models import INTEGRATORS, Integrator
 from flexbed.sim.plant import CompliantJoint, Plant
 from flexbed.sim.robot_actuators import LAWS, JointActuator, load_actuators, make_law, sensing_of
 from flexbed.sim.robot_dynamics import holding_torque, inverse_dynamics, link_inertia
+from flexbed.sim.robot_sensing import PerJointSensing, joint_seed
 from flexbed.sim.robot_transform import (
     RobotModel,
     RobotModelError,
@@ -243,7 +244,7 @@ class BuiltRobot:
     q_start: np.ndarray
     q_target: np.ndarray
     g_start: np.ndarray
-    sensing: dict
+    sensing: dict  # per joint name: the actuators file's sensing keys
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -402,13 +403,36 @@ def _loops(names: tuple[str, ...]) -> tuple[Loop2D, ...]:
     )  # fmt: skip
 
 
+def robot_sensing(params: RobotParams, built: BuiltRobot, seed: int):
+    """One layer for the robot when every joint's sensing is the same, else one per joint
+    (:mod:`flexbed.sim.robot_sensing`); the scenario's sensing parameters, then the file's."""
+    per_joint = []
+    for name in built.names:
+        p = replace(params.sensing_params, **built.sensing.get(name, {}))
+        p.validate_sensing()
+        per_joint.append(p)
+    if all(p == per_joint[0] for p in per_joint):
+        return SensingLayer(per_joint[0], robot_roles(built.names), seed)
+    return PerJointSensing(
+        tuple(
+            SensingLayer(p, robot_roles((n,)), joint_seed(seed, j))
+            for j, (n, p) in enumerate(zip(built.names, per_joint, strict=True))
+        ),
+        tuple(
+            tuple(
+                f"{s}_{n}" for s in ("motor_angle", "motor_velocity", "motor_torque", "link_angle")
+            )
+            for n in built.names
+        ),
+        tuple(j.actuator for j in built.robot.joints),
+    )
+
+
 def build_setup(params: RobotParams, seed: int, kind: str) -> Setup:
     built = build_robot(params)
     plant = make_plant(built, params.stiffness_scale)
     ctl = make_controller(built, params, kind)
-    sensing = replace(params.sensing_params, **built.sensing)
-    sensing.validate_sensing()
-    layer = SensingLayer(sensing, robot_roles(built.names), seed)
+    layer = robot_sensing(params, built, seed)
     return Setup(
         ClosedLoop(plant, ctl, params.control_every, layer),
         params.duration,

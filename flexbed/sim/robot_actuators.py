@@ -182,13 +182,6 @@ def load_actuators(path: str | Path, joints: Sequence[str]) -> dict[str, JointAc
     return out
 
 
-def sensing_of(actuators: Mapping[str, JointActuator]) -> dict[str, Any]:
-    """The sensing keys the joints' tables set (one layer for the robot: they must agree)."""
-    tables = {name: a.sensing for name, a in actuators.items()}
-    distinct = {json.dumps(t, sort_keys=True) for t in tables.values()}
-    if len(distinct) > 1:
-        raise ActuatorFileError(
-            "the joints' [sensing] tables differ; the robot scenarios run one sensing/actuation "
-            "layer for all joints (give it in [default.sensing])"
-        )
-    return next(iter(tables.values()), {}) if tables else {}
+def sensing_of(actuators: Mapping[str, JointActuator]) -> dict[str, dict[str, Any]]:
+    """Per joint, the sensing keys its tables set (``[default.sensing]`` merged with its own)."""
+    return {name: dict(a.sensing) for name, a in actuators.items()}
