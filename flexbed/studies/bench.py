@@ -298,7 +298,7 @@ def run_bench(
 ) -> dict:
     """Benchmark ``names`` (default: every paper scenario); write ``out_dir/bench.json``."""
     names = names or paper_scenarios()
-    from flexbed.studies.bench_robot import ROBOT_BENCHES  # robot.pusher: its own module
+    from flexbed.studies.bench_robot import ROBOT_BENCHES  # robot.posture: on pusher
     results = [bench_scenario(n, steps) for n in names if n not in ROBOT_BENCHES]
     out_dir.mkdir(parents=True, exist_ok=True)
     report: dict[str, Any] = {

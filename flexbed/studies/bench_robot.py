@@ -9,7 +9,7 @@ Measured side by side in one process, best of ``repeats``, interleaved:
 * ``python``, ``hybrid``, ``compiled``: ``robot.posture`` on that model (hysteretic laws, VTS
   on every joint, recording every step), each backend.
 
-``flexbed bench robot.pusher`` runs it (result under ``robot`` in ``bench.json``);
+``flexbed bench robot.posture`` runs it (result under ``robot`` in ``bench.json``);
 ``python -m flexbed.studies.bench_robot`` prints the table.
 """
 
@@ -55,8 +55,8 @@ def bench_pusher(steps: int = 20_000, repeats: int = 3) -> dict[str, Any]:
     return out
 
 
-#: Pseudo-scenario names ``flexbed bench`` hands to this module.
-ROBOT_BENCHES = {"robot.pusher": bench_pusher}
+#: Scenario names ``flexbed bench`` hands to this module (robot.posture: on pusher, not arm3).
+ROBOT_BENCHES = {"robot.posture": bench_pusher}
 
 
 def format_row(r: dict[str, Any]) -> str:

@@ -1,0 +1,29 @@
+"""The robot scenarios through the CLI: run, replay --check, sweep (the default model)."""
+
+from __future__ import annotations
+
+import json
+
+from flexbed.cli import main
+
+
+def test_run_then_replay_check(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "robot.track", "--duration", "0.2", "--set", "backend=python",
+                 "--out", str(out)]) == 0  # fmt: skip
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert set(metrics) >= {"q_error_final_shoulder", "peak_abs_x_elbow", "q_error_final_max"}
+    capsys.readouterr()
+    assert main(["replay", str(out / "trace.rrd"), "--check"]) == 0
+    assert "within tolerance" in capsys.readouterr().out
+
+
+def test_sweep_over_the_torsion_feedback(tmp_path, capsys):
+    out = tmp_path / "sweep"
+    code = main(["sweep", "robot.posture", "--grid", "torsion_feedback=none,vts",
+                 "--duration", "0.5", "--workers", "1", "--metrics", "q_error_final_max",
+                 "--out", str(out)])  # fmt: skip
+    assert code == 0, capsys.readouterr()
+    rows = [json.loads(line) for line in (out / "results.jsonl").read_text().splitlines()]
+    err = {r["overrides"]["torsion_feedback"]: r["metrics"]["q_error_final_max"] for r in rows}
+    assert err["vts"] < 0.2 * err["none"]  # measured 1.4e-4 against 2.0e-3 rad
