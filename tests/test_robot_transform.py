@@ -71,12 +71,21 @@ def test_pusher_default_selection_structure_and_kept_elements():
         np.testing.assert_array_equal(m.jnt_range[a], rigid.jnt_range[b])
 
 
-def test_mass_matrix_is_the_rigid_one_through_q_equals_theta_minus_x():
-    """M_flex = Tᵀ (M_rigid − A_rigid) T + diag(J on θ, the rest's armature), q̇ = T (θ̇, ẋ, …)."""
-    _, robot = transform(load_spec(PUSHER), armature={"r_elbow_flex_joint": 0.3})
+@pytest.mark.parametrize(
+    "path, armature",
+    [(PUSHER, {"r_elbow_flex_joint": 0.3}), (gymnasium_model("humanoid.xml"), {"abdomen_y": 0.3})],
+    ids=["pusher", "humanoid"],
+)
+def test_mass_matrix_is_the_rigid_one_through_q_equals_theta_minus_x(path, armature):
+    """M_flex = Tᵀ (M_rigid − A_rigid) T + diag(J on θ, the rest's armature), q̇ = T (θ̇, ẋ, …).
+
+    humanoid: several selected hinges in one body (abdomen_z, _y, _x), a free root."""
+    _, robot = transform(load_spec(path), armature=armature)
     m, rigid = robot.model, robot.rigid
     rng = np.random.default_rng(3)
-    q = rigid.qpos0 + rng.uniform(-0.4, 0.4, rigid.nq)
+    q = rigid.qpos0.copy()
+    hinges = [j.rigid_qadr for j in robot.joints]
+    q[hinges] += rng.uniform(-0.4, 0.4, len(hinges))
     x = rng.uniform(-0.05, 0.05, len(robot.joints))
     Mf = _full_m(m, robot.flexible_qpos(q, x))
     # rigid pose of that state: q = θ − x
@@ -87,11 +96,11 @@ def test_mass_matrix_is_the_rigid_one_through_q_equals_theta_minus_x():
     T[np.arange(rigid.nv), others] = 1.0
     for i, j in enumerate(robot.joints):
         T[j.rigid_dadr, tx[i]] = -1.0
-    armature = np.zeros(m.nv)
-    armature[others] = rigid.dof_armature
-    armature[th] = [j.armature for j in robot.joints]
-    np.testing.assert_allclose(Mf, T.T @ Mr @ T + np.diag(armature), rtol=0, atol=1e-12)
-    assert robot.joints[3].armature == 0.3
+    armature_f = np.zeros(m.nv)
+    armature_f[others] = rigid.dof_armature
+    armature_f[th] = [j.armature for j in robot.joints]
+    np.testing.assert_allclose(Mf, T.T @ Mr @ T + np.diag(armature_f), rtol=0, atol=1e-12)
+    assert {j.name: j.armature for j in robot.joints}[next(iter(armature))] == 0.3
 
 
 def test_keyframes_keep_their_pose_with_zero_torsion():
@@ -149,9 +158,17 @@ def test_refusals(tmp_path, body, actuators, extra, joints, message):
         transform(load_spec(path), joints)
 
 
-def test_joint_followed_by_another_in_its_body_is_refused():
-    with pytest.raises(RobotModelError, match="followed by joint 'abdomen_y'"):
-        transform(load_spec(gymnasium_model("humanoid.xml")))
+def test_several_hinges_in_one_body_keep_their_order_names_and_settings():
+    """humanoid's lwaist body holds abdomen_z then abdomen_y: with only abdomen_z selected its
+    torsion goes between them and abdomen_y keeps its own limits, spring and damping."""
+    _, robot = transform(load_spec(gymnasium_model("humanoid.xml")), ["abdomen_z"])
+    m, rigid = robot.model, robot.rigid
+    names = [m.joint(i).name for i in range(m.njnt) if m.jnt_bodyid[i] == m.body("lwaist").id]
+    assert names == ["abdomen_z", "torsion_abdomen_z", "abdomen_y"]
+    a, b = m.joint("abdomen_y"), rigid.joint("abdomen_y")
+    assert a.limited[0] and a.limited == b.limited
+    for field in ("range", "stiffness", "damping", "armature", "axis", "pos", "solref"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=field)
 
 
 def test_cli_refusal_is_exit_2_one_line(tmp_path):

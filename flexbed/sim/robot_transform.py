@@ -29,7 +29,8 @@ Editing is done on a :class:`mujoco.MjSpec` (never on XML text). For every selec
 * keyframes get x_j = 0 (and ẋ_j = 0) inserted after θ_j, so that q_j = θ_j keeps the key's pose.
 
 Geometry, contacts, other joints, tendons, equalities and unselected joints are unchanged.
-A selected joint must be the last joint of its body (so its torsion follows it directly).
+Where a selected joint is followed by other joints in its body, the body's joints are rewritten
+in the order motor, torsion, next joint, … (names and settings kept).
 
 Refused with :class:`RobotModelError` (bad input, exit 2, one line): a model MuJoCo cannot
 compile (its message on one line), a selected joint that is missing or not a hinge, a selected
@@ -235,16 +236,68 @@ def select_joints(m: mujoco.MjModel, names: Sequence[str] | None = None) -> list
     return sorted(set(out))
 
 
-def _check_last_in_body(spec: mujoco.MjSpec, name: str) -> mujoco.MjsJoint:
-    joint = spec.joint(name)
-    body = joint.parent
-    joints = list(body.joints)
-    if joints[-1].name != name:
-        raise RobotModelError(
-            f"joints: '{name}' is followed by joint '{joints[-1].name}' in body '{body.name}'; "
-            "a compliant joint must be the last joint of its body"
-        )
-    return joint
+_JOINT_FIELDS = (
+    "type", "name", "pos", "axis", "ref", "align", "limited", "range", "margin",
+    "solref_limit", "solimp_limit", "solref_friction", "solimp_friction", "stiffness",
+    "springref", "springdamper", "springyield", "damping", "armature", "frictionloss",
+    "actfrclimited", "actfrcrange", "actgravcomp", "group",
+)  # fmt: skip
+
+
+def _snapshot(joint: mujoco.MjsJoint) -> dict:
+    out = {}
+    for f in _JOINT_FIELDS:
+        v = getattr(joint, f)
+        out[f] = v.copy() if isinstance(v, np.ndarray) else v
+    out["userdata"] = list(joint.userdata)
+    return out
+
+
+def _apply(joint: mujoco.MjsJoint, values: dict) -> None:
+    for f, v in values.items():
+        setattr(joint, f, v)
+
+
+def _torsion_of(motor: dict, name: str) -> dict:
+    """The torsion hinge of ``motor``: same place, opposite axis, nothing native."""
+    off = mujoco.mjtLimited.mjLIMITED_FALSE
+    return {
+        **motor, "name": name, "axis": -np.asarray(motor["axis"], dtype=float), "ref": 0.0,
+        "limited": off, "range": np.zeros(2), "margin": 0.0, "stiffness": np.zeros(3),
+        "springref": 0.0, "springdamper": np.zeros(2), "springyield": 0.0,
+        "damping": np.zeros(3), "armature": 0.0, "frictionloss": 0.0, "actfrclimited": off,
+        "actfrcrange": np.zeros(2), "actgravcomp": False, "userdata": [],
+    }  # fmt: skip
+
+
+def _insert_torsions(spec: mujoco.MjSpec, names: Sequence[str]) -> None:
+    """Give every joint in ``names`` its torsion hinge right after it in its body.
+
+    ``body.add_joint`` appends, and a body's joints act in their order; where a selected joint
+    is followed by others, the body's joint elements are rewritten in the new order (every
+    joint keeps its name and settings, so what refers to joints by name is unaffected).
+    """
+    selected = set(names)
+    bodies: dict[int, mujoco.MjsBody] = {}
+    for name in names:
+        body = spec.joint(name).parent
+        bodies[id(body)] = body
+    for body in bodies.values():
+        existing = list(body.joints)
+        for j in existing:
+            if j.frame is not None:
+                raise RobotModelError(
+                    f"joints: '{j.name}' is placed through a frame; not supported by the transform"
+                )
+        order = []
+        for j in existing:
+            snap = _snapshot(j)
+            order.append(snap)
+            if j.name in selected:
+                order.append(_torsion_of(snap, f"torsion_{j.name}"))
+        for k, values in enumerate(order):
+            target = existing[k] if k < len(existing) else body.add_joint()
+            _apply(target, values)
 
 
 def transform(
@@ -280,7 +333,7 @@ def transform(
     joints: list[FlexibleJoint] = []
     for jid, aid in selected:
         name = _name(rigid, _J, jid)
-        sj = _check_last_in_body(spec, name)
+        sj = spec.joint(name)
         J = float(armature.get(name, rigid.dof_armature[rigid.jnt_dofadr[jid]]))
         if not J > 0:
             raise RobotModelError(
@@ -323,18 +376,6 @@ def transform(
         if name in damping:
             sj.damping[0] = float(damping[name])
         sj.limited = mujoco.mjtLimited.mjLIMITED_FALSE
-        axis = -np.asarray(sj.axis, dtype=float)
-        tj = sj.parent.add_joint(
-            name=f"torsion_{name}", type=_HINGE, axis=axis.tolist(), pos=list(sj.pos)
-        )
-        tj.limited = mujoco.mjtLimited.mjLIMITED_FALSE
-        tj.armature = 0.0
-        tj.damping = [0.0, 0.0, 0.0]
-        tj.frictionloss = 0.0
-        tj.stiffness = [0.0, 0.0, 0.0]
-        tj.springref = 0.0
-        tj.ref = 0.0
-        tj.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
         tendon = spec.add_tendon(name=f"link_angle_{name}")
         tendon.wrap_joint(name, 1.0)
         tendon.wrap_joint(f"torsion_{name}", -1.0)
@@ -351,6 +392,7 @@ def transform(
         else:
             tendon.limited = mujoco.mjtLimited.mjLIMITED_FALSE
         _add_sensors(spec, name)
+    _insert_torsions(spec, [j.name for j in joints])
     _extend_keyframes(spec, rigid, [j.rigid_qadr for j in joints], [j.rigid_dadr for j in joints])
     spec.nuserdata = max(int(spec.nuserdata), int(nuserdata))
     model = compile_spec(spec, f"{what} (made compliant)")
