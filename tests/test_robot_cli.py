@@ -27,3 +27,12 @@ def test_sweep_over_the_torsion_feedback(tmp_path, capsys):
     rows = [json.loads(line) for line in (out / "results.jsonl").read_text().splitlines()]
     err = {r["overrides"]["torsion_feedback"]: r["metrics"]["q_error_final_max"] for r in rows}
     assert err["vts"] < 0.2 * err["none"]  # measured 1.4e-4 against 2.0e-3 rad
+
+
+def test_a_floating_base_is_refused_by_the_scenarios_in_one_line(tmp_path, capsys):
+    from flexbed.studies.robot_checks import gymnasium_model
+
+    path = gymnasium_model("humanoid.xml")
+    code = main(["run", "robot.posture", "--set", f"model={path}", "--out", str(tmp_path / "r")])
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.splitlines()) == 1 and "free or ball joints (root)" in err

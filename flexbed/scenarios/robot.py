@@ -277,6 +277,18 @@ def build_robot(params: RobotParams) -> BuiltRobot:
         (g,) = _floats("gravity", params.gravity)[:1] or (9.81,)
         spec.option.gravity = [0.0, 0.0, -g]
     rigid = compile_spec(spec, f"model={path}")
+    if rigid.nq != rigid.njnt or rigid.nv != rigid.njnt:
+        free = [
+            rigid.joint(i).name or f"#{i}"
+            for i in range(rigid.njnt)
+            if int(rigid.jnt_type[i])
+            in (int(mujoco.mjtJoint.mjJNT_FREE), int(mujoco.mjtJoint.mjJNT_BALL))
+        ]
+        raise RobotModelError(
+            f"model={path} has free or ball joints ({', '.join(free)}); the closed loop records "
+            "one coordinate per joint, so the robot scenarios take hinge and slide joints only "
+            "(flexbed.sim.robot_transform.transform itself handles the model)"
+        )
     sel = select_joints(rigid, params.joint_names)
     names = tuple(mujoco.mj_id2name(rigid, mujoco.mjtObj.mjOBJ_JOINT, j) for j, _ in sel)
     qadr = np.array([rigid.jnt_qposadr[j] for j, _ in sel])
