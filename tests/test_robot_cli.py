@@ -16,6 +16,13 @@ def test_run_then_replay_check(tmp_path, capsys):
     capsys.readouterr()
     assert main(["replay", str(out / "trace.rrd"), "--check"]) == 0
     assert "within tolerance" in capsys.readouterr().out
+    # the robot in 3D: every moving body's pose and its geoms (arm3's capsules and cylinders)
+    from rerun.chunk import RrdReader
+
+    entities = {c.entity_path for c in RrdReader(out / "trace.rrd").stream().to_chunks()}
+    bodies = {"/world/turret", "/world/upper_arm", "/world/forearm", "/world/hand"}
+    assert bodies <= entities
+    assert {"/world/upper_arm/upper_arm", "/world/forearm/forearm"} <= entities
 
 
 def test_sweep_over_the_torsion_feedback(tmp_path, capsys):
