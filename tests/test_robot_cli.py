@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
+
 from flexbed.cli import main
 
 
@@ -43,3 +45,35 @@ def test_a_floating_base_is_refused_by_the_scenarios_in_one_line(tmp_path, capsy
     code = main(["run", "robot.posture", "--set", f"model={path}", "--out", str(tmp_path / "r")])
     err = capsys.readouterr().err
     assert code == 2 and len(err.splitlines()) == 1 and "free or ball joints (root)" in err
+
+
+def make_joint_pd(params, plant):
+    """A plug-in: a plain motor PD on every joint, reading the per-joint sensors by name."""
+    from controllers.base import Controller, ControlStep
+
+    names = [s.removeprefix("torsion_") for s in plant.sensors if s.startswith("torsion_")]
+    names = [n for n in names if not n.startswith("velocity_")]
+
+    class JointPD(Controller):
+        sensors = tuple(f"{s}_{n}" for n in names for s in ("motor_angle", "motor_velocity"))
+        actuators = tuple(f"motor_{n}" for n in names)
+
+        def initial_state(self, y0):
+            return np.zeros(0)
+
+        def step(self, t, y, state):
+            theta, omega = y[0::2], y[1::2]
+            return ControlStep(0.01 * (0.5 - theta) - 0.002 * omega, state, np.zeros(0))
+
+    return JointPD()
+
+
+def test_a_plug_in_controller_reads_the_per_joint_sensors_by_name(tmp_path):
+    import flexbed
+
+    r = flexbed.run("robot.posture", {"torsion_feedback": "none"}, controller=make_joint_pd,
+                    duration=0.2, out=tmp_path / "plug")  # fmt: skip
+    assert r.ok, r
+    theta, omega = r["plant/sensors/motor_angle_elbow"], r["plant/sensors/motor_velocity_elbow"]
+    u = r["controller/command/motor_elbow"]
+    np.testing.assert_allclose(u[::10], (0.01 * (0.5 - theta) - 0.002 * omega)[::10], rtol=1e-12)
