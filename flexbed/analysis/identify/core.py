@@ -8,7 +8,9 @@ RMS ``√mean(r²)`` and normalised ``RMS / std(y)`` of that part.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,10 +24,24 @@ from flexbed.analysis.identify.data import (
     load_table,
     pick,
 )
-from flexbed.analysis.identify.fit import Fit, Problem, fit
+from flexbed.analysis.identify.eiv import (
+    BIAS_RATIO,
+    InputError,
+    detect_input_error,
+    latent_input,
+    remaining_effect,
+)
+from flexbed.analysis.identify.fit import Fit, NotIdentifiableError, Problem, fit
 from flexbed.analysis.identify.laws import Law, get_law
 
-__all__ = ["MIN_SAMPLES", "Request", "Result", "identify", "residual_stats"]
+__all__ = ["MIN_SAMPLES", "TIME_LIMIT", "Request", "Result", "identify", "residual_stats"]
+
+#: Default time limit of a fit [s] (``--time-limit``): the nonlinear multi-start search stops
+#: there and keeps the best completed start (see :mod:`.fit`).
+TIME_LIMIT = 600.0
+#: Newey–West lags in smoothing windows: the latent input's error is correlated over one window,
+#: and Bartlett weights need about twice that to count it (measured: tests/test_identify_eiv.py).
+LAG_WINDOWS = 2
 
 #: Fewest fitting samples per free parameter (and at least ``MIN_SAMPLES`` in all).
 SAMPLES_PER_PARAM = 5
@@ -47,6 +63,11 @@ class Request:
     delay: int | None = None
     initial_input: float = 0.0
     starts: int | None = None
+    #: Time limit of the fit [s] (None: none).
+    time_limit: float | None = TIME_LIMIT
+    #: ``auto``: detect a quantised or noisy input and fit on its latent estimate
+    #: (:mod:`.eiv`); ``ignore``: take the input as exact.
+    input_errors: str = "auto"
 
 
 @dataclass(frozen=True)
@@ -59,6 +80,7 @@ class Result:
     n_fit: int
     prediction: np.ndarray
     notes: tuple[str, ...]
+    input_error: InputError | None = None
 
     @property
     def values(self) -> dict[str, float]:
@@ -156,6 +178,19 @@ def identify(req: Request) -> Result:
                 )
             udot = np.gradient(u, t)
             notes.append("input rate: numerical derivative of the input (np.gradient along t)")
+    if req.input_errors not in ("auto", "ignore"):
+        raise IdentifyInputError(f"unknown input_errors {req.input_errors!r}; use auto or ignore")
+    if req.time_limit is not None and not (req.time_limit > 0):
+        raise IdentifyInputError(f"need --time-limit > 0 seconds, got {req.time_limit}")
+    err, window, rate_latent = None, 0, False
+    if req.input_errors == "auto":
+        err = detect_input_error(u)
+        if err.present:
+            u, udot, window, rate_latent = _latent(
+                law, t, t_or_none, u, udot, err, req, velocity, notes
+            )
+        else:
+            err = None
     delay = default_delay(req.input, req.output) if req.delay is None else req.delay
     s = align(t, u, y, udot, (req.input, req.output, velocity), delay, req.initial_input)
     if delay:
@@ -165,6 +200,7 @@ def identify(req: Request) -> Result:
         )
     n_fit = len(s) - round(req.validate * len(s))
     pb = build_problem(law, s.part(slice(0, n_fit)), req.fix, req.init)
+    pb = dataclasses.replace(pb, input_error=err)
     need = max(MIN_SAMPLES, SAMPLES_PER_PARAM * len(pb.free))
     if n_fit < need:
         raise IdentifyInputError(
@@ -174,6 +210,74 @@ def identify(req: Request) -> Result:
     if np.ptp(s.u[:n_fit]) == 0:
         raise IdentifyInputError(f"the input '{req.input}' is constant: nothing to identify")
     kwargs = {} if req.starts is None else {"starts": req.starts}
-    result = fit(pb, s.part(slice(0, n_fit)), **kwargs)
+    deadline = None if req.time_limit is None else time.monotonic() + req.time_limit
+    lags = LAG_WINDOWS * window
+    result = fit(pb, s.part(slice(0, n_fit)), lags=lags, deadline=deadline, **kwargs)
+    if err is not None and pb.free:
+        _check_bias(pb, result, s.part(slice(0, n_fit)), err, window, rate_latent, req)
+    if result.time_limited:
+        notes.append(
+            f"TIME-LIMITED: the fit stopped at the time limit of {req.time_limit:g} s; the best "
+            "completed start is reported (raise --time-limit for the full search)"
+        )
     prediction = pb.predict(result.theta, s)
-    return Result(req, law, pb, result, s, n_fit, prediction, tuple(notes))
+    return Result(req, law, pb, result, s, n_fit, prediction, tuple(notes), err)
+
+
+def _latent(
+    law: Law,
+    t: np.ndarray,
+    t_or_none: np.ndarray | None,
+    u: np.ndarray,
+    udot: np.ndarray | None,
+    err: InputError,
+    req: Request,
+    velocity: str | None,
+    notes: list[str],
+) -> tuple[np.ndarray, np.ndarray | None, int, bool]:
+    """The latent input (and rate) replacing a quantised or noisy measured input (:mod:`.eiv`),
+    the window, and whether the rate is the latent input's derivative."""
+    xs, rate, window = latent_input(t, u, err)
+    removed = float(np.sqrt(np.mean((u - xs) ** 2)))
+    notes.append(
+        f"errors in the input: '{req.input}' is {err.describe()}; fitted on its latent estimate "
+        f"(Savitzky–Golay, quadratic, {window} samples, removing {removed:.3g} RMS), "
+        f"standard errors for residuals correlated over {window} samples"
+    )
+    if law.needs_rate:
+        if velocity is None or udot is None or detect_input_error(udot).present:
+            notes[:] = [n for n in notes if not n.startswith("input rate:")]
+            if t_or_none is None:  # rate per sample would be wrong: smooth the channel instead
+                rate = latent_input(t, udot, detect_input_error(udot))[0]
+            notes.append("input rate: the derivative of the latent input")
+            return xs, rate, max(window, 1), True
+    return xs, udot, max(window, 1), False
+
+
+def _check_bias(
+    pb: Problem,
+    result: Fit,
+    s: Series,
+    err: InputError,
+    window: int,
+    rate_latent: bool,
+    req: Request,
+) -> None:
+    """Raise :class:`NotIdentifiableError` when the input error left after the latent estimate
+    still dominates the residual (:data:`.eiv.BIAS_RATIO`): the estimates are then biased."""
+    values = pb.values(result.theta)
+
+    def predict(x: np.ndarray, rate: np.ndarray) -> np.ndarray:
+        ud = rate if rate_latent else s.udot
+        return pb.law.predict(values, dataclasses.replace(s, u=x, udot=ud), pb.structure)
+
+    rate = s.udot if s.udot is not None else np.gradient(s.u, s.t)
+    effect = remaining_effect(predict, s.t, s.u, rate, err, window)
+    if effect > BIAS_RATIO * result.rms:
+        raise NotIdentifiableError(
+            f"biased by the input error: '{req.input}' is {err.describe()}; what is left of it "
+            f"after the latent-input estimate still moves the fitted {pb.law.name} output by "
+            f"{effect:.3g} RMS, {effect / result.rms:.2g} × the residual {result.rms:.3g} "
+            f"(limit {BIAS_RATIO:g}), so least squares on the output is biased; measure the "
+            f"input about {effect / (BIAS_RATIO * result.rms):.2g}× finer"
+        )

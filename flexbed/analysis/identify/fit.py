@@ -13,7 +13,16 @@ optimum is kept. Rate-independent laws are fitted on a subsequence that keeps ev
 reversal (exact: the operators are exact for any monotone step, see :mod:`hysteresis.base`).
 
 Statistics (both): ``J = ∂ŷ/∂θ`` by central differences on every fitting sample,
-``s² = ‖r‖²/(n − p)``, ``cov = s² (JᵀJ)⁻¹``, standard errors ``√diag cov`` and correlations.
+``s² = ‖r‖²/(n − p)`` (n fitting samples — all of them, not the subsequence —, p free
+parameters; held and ``--fix`` ones do not count), ``cov = s² (JᵀJ)⁻¹``, standard errors
+``√diag cov`` and correlations. With a measured input error (:mod:`.eiv`) the residuals are
+correlated and ``cov`` is the Newey–West sandwich of :func:`.eiv.hac_covariance` instead.
+
+**Time limit.** The multi-start search stops at ``deadline`` (``time.monotonic()``): the best
+optimum of the starts completed so far is kept and the fit is marked ``time_limited`` (its
+method says how many starts ran, and whether the polish on every sample was skipped); if not
+even the first start completed, :class:`TimeLimitError` says so in one line with the best point
+seen, ready as ``--init`` values.
 A parameter that changes no output sample however it is stepped, or a set whose columns are
 nearly dependent
 (smallest singular value of the unit-column ``J`` below ``RANK_TOL``), is not identifiable from
@@ -23,15 +32,17 @@ the excitation: :class:`NotIdentifiableError` says which and why.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from flexbed.analysis.identify.data import IdentifyInputError, Series, turning_points
+from flexbed.analysis.identify.eiv import InputError, hac_covariance
 from flexbed.analysis.identify.laws import Law, Param
 from hysteresis import InvalidParameterError
 
-__all__ = ["Fit", "NotIdentifiableError", "Problem", "fit"]
+__all__ = ["Fit", "NotIdentifiableError", "Problem", "TimeLimitError", "fit"]
 
 #: Unit-column Jacobian: singular values below this mark dependent parameters.
 RANK_TOL = 1e-7
@@ -45,6 +56,14 @@ class NotIdentifiableError(IdentifyInputError):
     """The excitation does not determine some parameters; the message names them."""
 
 
+class TimeLimitError(IdentifyInputError):
+    """The time limit was reached before the first start of a nonlinear fit completed."""
+
+
+class _Deadline(Exception):
+    """Raised inside the residual when the time limit is reached."""
+
+
 @dataclass(frozen=True)
 class Problem:
     """A law with its structure, the parameters held fixed and the free ones with initial
@@ -55,6 +74,8 @@ class Problem:
     fixed: dict[str, float]
     free: tuple[Param, ...]
     init: dict[str, float]
+    #: The measured input's error (:mod:`.eiv`), if one was detected.
+    input_error: InputError | None = None
 
     def values(self, theta: np.ndarray) -> dict[str, float]:
         return {**self.fixed, **{p.name: float(x) for p, x in zip(self.free, theta, strict=True)}}
@@ -85,6 +106,7 @@ class Fit:
     method: str
     starts: int
     cost: float
+    time_limited: bool = False
 
 
 def _scale(theta: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -150,18 +172,27 @@ def _perturbed(
     return out
 
 
-def _nonlinear_fit(pb: Problem, s: Series, starts: int) -> tuple[np.ndarray, str, int, float]:
+def _nonlinear_fit(
+    pb: Problem, s: Series, starts: int, deadline: float | None = None
+) -> tuple[np.ndarray, str, int, float, bool]:
     from scipy.optimize import least_squares
 
     lo, hi = pb.bounds
     penalty = 1e3 * (float(np.ptp(s.y)) + float(np.max(np.abs(s.y))) + 1.0)
+    seen: list = [math.inf, None]  # best cost and point evaluated so far
 
     def residual(theta: np.ndarray) -> np.ndarray:
+        if deadline is not None and time.monotonic() > deadline:
+            raise _Deadline
         try:
             r = pb.predict(theta, s) - s.y
         except InvalidParameterError:  # outside the law's validity: a wall, not an answer
             return np.full(len(s), penalty)
-        return np.where(np.isfinite(r), r, penalty)
+        r = np.where(np.isfinite(r), r, penalty)
+        cost = 0.5 * float(r @ r)
+        if cost < seen[0]:
+            seen[0], seen[1] = cost, np.array(theta, dtype=float)
+        return r
 
     theta0 = np.clip(pb.theta0, lo, hi)
     firsts = [theta0]
@@ -172,19 +203,32 @@ def _nonlinear_fit(pb: Problem, s: Series, starts: int) -> tuple[np.ndarray, str
     pools = [_perturbed(base, lo, hi, rest, seed=i) for i, base in enumerate(firsts)]
     # the guesses first, then their neighbourhoods in turn
     candidates = firsts + [pools[j % len(pools)][j // len(pools)] for j in range(rest)]
-    best, tried = None, 0
+    best, tried, limited = None, 0, False
     for start in candidates:
-        if np.any(residual(start) == penalty):  # outside the law's validity
-            continue
-        tried += 1
-        res = least_squares(
-            residual, start, bounds=(lo, hi), x_scale=_scale(start, lo, hi), method="trf",
-            ftol=1e-13, xtol=1e-13, gtol=1e-13, max_nfev=100 * (len(start) + 1),
-        )  # fmt: skip
+        try:
+            if np.any(residual(start) == penalty):  # outside the law's validity
+                continue
+            tried += 1
+            res = least_squares(
+                residual, start, bounds=(lo, hi), x_scale=_scale(start, lo, hi), method="trf",
+                ftol=1e-13, xtol=1e-13, gtol=1e-13, max_nfev=100 * (len(start) + 1),
+            )  # fmt: skip
+        except _Deadline:
+            limited = True
+            tried -= 1 if tried else 0
+            break
         if best is None or res.cost < best.cost:
             best = res
         if 2.0 * best.cost <= (EXACT * np.linalg.norm(s.y)) ** 2:
             break  # the data are reproduced to rounding: other starts cannot do better
+    if best is None and limited:
+        point = pb.init if seen[1] is None else pb.values(seen[1])
+        free = {p.name for p in pb.free}
+        init = " ".join(f"--init {k}={v:.8g}" for k, v in point.items() if k in free)
+        raise TimeLimitError(
+            f"time limit reached before the first start of the {pb.law.name} fit completed "
+            f"(best point so far: {init}); raise --time-limit or start from these values"
+        )
     if best is None:
         raise IdentifyInputError(
             f"no valid starting point for law {pb.law.name}: the initial guess "
@@ -196,7 +240,9 @@ def _nonlinear_fit(pb: Problem, s: Series, starts: int) -> tuple[np.ndarray, str
         f"bounded nonlinear least squares (scipy.optimize.least_squares, trust-region "
         f"reflective), {tried} of {len(candidates)} starts run ({', '.join(kinds)}), best kept"
     )
-    return best.x, how, tried, float(best.cost)
+    if limited:
+        how += f"; TIME-LIMITED: stopped at the time limit after {tried} completed starts"
+    return best.x, how, tried, float(best.cost), limited
 
 
 def _column(pb: Problem, theta: np.ndarray, s: Series, i: int, y0: np.ndarray) -> np.ndarray:
@@ -242,8 +288,34 @@ def jacobian(pb: Problem, theta: np.ndarray, s: Series) -> np.ndarray:
     return np.column_stack(cols) if cols else np.zeros((len(s), 0))
 
 
+def input_resolution(pb: Problem, theta: np.ndarray) -> str | None:
+    """The one-line reason why the input's quantisation or noise leaves free parameters
+    unidentifiable at ``theta`` (the law's ``resolution`` rule), or None."""
+    err = pb.input_error
+    if err is None or not err.present or pb.law.resolution is None:
+        return None
+    quantised = err.quantum is not None
+    level = err.quantum if quantised else 2.0 * err.noise
+    found = pb.law.resolution(pb.values(theta), float(level), quantised)
+    if found is None:
+        return None
+    why, concerned = found
+    free = [p.name for p in pb.free if p.name in concerned]
+    if not free:
+        return None
+    return (
+        f"not identifiable from this input: {', '.join(free)} — the input is "
+        f"{err.describe()} and {why}; measure the input finer than that band, or hold "
+        f"{free[0]} with --fix {free[0]}=VALUE"
+    )
+
+
 def check_identifiable(pb: Problem, theta: np.ndarray, J: np.ndarray, s: Series) -> None:
-    """Raise :class:`NotIdentifiableError` for parameters the data do not determine."""
+    """Raise :class:`NotIdentifiableError` for parameters the data do not determine (the input's
+    resolution first: it is the cause whatever the excitation)."""
+    cause = input_resolution(pb, theta)
+    if cause is not None:
+        raise NotIdentifiableError(cause)
     r = s.y - pb.predict(theta, s)
     sd = float(np.std(s.y)) or 1.0
     quality = float(np.sqrt(np.mean(r**2))) / sd
@@ -284,28 +356,38 @@ def _why(p: Param, value: float, what: str) -> str:
     return text + (f": it needs {p.needs}" if p.needs else "")
 
 
+def dof(n: int, p: int) -> int:
+    """Degrees of freedom of the residual variance: ``n − p`` (at least 1)."""
+    return max(n - p, 1)
+
+
 def statistics(
-    pb: Problem, theta: np.ndarray, s: Series
+    pb: Problem, theta: np.ndarray, s: Series, lags: int = 0
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """Jacobian on ``s``, standard errors, correlation matrix and the RMS residual."""
+    """Jacobian on ``s``, standard errors, correlation matrix and the RMS residual
+    (``lags`` > 0: the Newey–West covariance over that many lags, :mod:`.eiv`)."""
     r = s.y - pb.predict(theta, s)
     n, p = len(s), len(theta)
     J = jacobian(pb, theta, s)
     check_identifiable(pb, theta, J, s)
-    dof = max(n - p, 1)
-    s2 = float(r @ r) / dof
+    s2 = float(r @ r) / dof(n, p)
     norm = np.linalg.norm(J, axis=0)
     Jn = J / np.where(norm > 0, norm, 1.0)
     cov_n = np.linalg.pinv(Jn.T @ Jn)
-    cov = s2 * cov_n / np.outer(norm, norm)
+    cov = s2 * cov_n / np.outer(norm, norm) if lags <= 0 else hac_covariance(J, r, lags)
     stderr = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    d = np.sqrt(np.maximum(np.diag(cov_n), 1e-300))
-    corr = cov_n / np.outer(d, d)
+    shape = cov_n if lags <= 0 else cov * np.outer(norm, norm)
+    d = np.sqrt(np.maximum(np.diag(shape), 1e-300))
+    corr = shape / np.outer(d, d)
     return stderr, corr, J, float(np.sqrt(np.mean(r**2)))
 
 
-def fit(pb: Problem, s: Series, starts: int = STARTS) -> Fit:
-    """Fit ``pb`` to ``s`` (see the module doc)."""
+def fit(
+    pb: Problem, s: Series, starts: int = STARTS, lags: int = 0, deadline: float | None = None
+) -> Fit:
+    """Fit ``pb`` to ``s`` (see the module doc); ``lags``: Newey–West covariance (:mod:`.eiv`),
+    ``deadline``: the time limit as a ``time.monotonic()`` instant."""
+    limited = False
     if not pb.free:
         theta, how, tried, cost = np.zeros(0), "no free parameters: simulation only", 0, math.nan
     elif pb.law.method == "linear":
@@ -313,15 +395,22 @@ def fit(pb: Problem, s: Series, starts: int = STARTS) -> Fit:
         tried, cost = 1, math.nan
     else:
         short = reduced(s)
-        theta, how, tried, cost = _nonlinear_fit(pb, short, starts)
-        if len(short) < len(s):  # polish on every sample: the estimate the statistics describe
-            theta, _, _, cost = _nonlinear_fit(replace(pb, init=pb.values(theta)), s, 1)
-            how += (
-                f"; starts on {len(short)} samples keeping every reversal, polished on all {len(s)}"
-            )
+        theta, how, tried, cost, limited = _nonlinear_fit(pb, short, starts, deadline)
+        if len(short) < len(s) and limited:
+            how += f"; fitted on {len(short)} samples keeping every reversal, NOT polished"
+        elif len(short) < len(s):  # polish on every sample: the estimate the statistics describe
+            try:
+                polish = _nonlinear_fit(replace(pb, init=pb.values(theta)), s, 1, deadline)
+                theta, cost, limited = polish[0], polish[3], polish[4]
+                done = f"polished on all {len(s)}"
+            except TimeLimitError:
+                limited, done = True, "TIME-LIMITED: NOT polished on every sample"
+            how += f"; starts on {len(short)} samples keeping every reversal, {done}"
     if pb.free:
-        stderr, corr, _, rms = statistics(pb, theta, s)
+        stderr, corr, _, rms = statistics(pb, theta, s, lags)
     else:
         r = s.y - pb.predict(theta, s)
         stderr, corr, rms = np.zeros(0), np.zeros((0, 0)), float(np.sqrt(np.mean(r**2)))
-    return Fit(theta, stderr, corr, rms, how, tried, cost)
+    if lags > 0 and pb.free:
+        how += f"; Newey–West standard errors over {lags} lags (errors in the input)"
+    return Fit(theta, stderr, corr, rms, how, tried, cost, limited)

@@ -32,6 +32,7 @@ from hysteresis import (
 __all__ = ["LAWS", "Law", "Param", "get_law"]
 
 Method = Literal["linear", "nonlinear"]
+ResolutionRule = Callable[[dict[str, float], float, bool], "tuple[str, tuple[str, ...]] | None"]
 INF = math.inf
 
 
@@ -74,6 +75,10 @@ class Law:
     scenario_kind: str = ""
     #: The library's default parameters (a second starting point), if it has them.
     reference: dict[str, float] | None = None
+    #: ``resolution(values, level, quantised)``: why an input error of ``level`` (a quantum Δ,
+    #: or 2σ of noise) makes free parameters unidentifiable at ``values`` (None: it does not),
+    #: and which parameters that concerns.
+    resolution: ResolutionRule | None = None
 
 
 def _fmt(value: float) -> str:
@@ -148,6 +153,25 @@ def _hyst_guess(s: Series, st: dict[str, object]) -> dict[str, float]:
     return best[1]
 
 
+def _stop_resolution(
+    v: dict[str, float], level: float, quantised: bool
+) -> tuple[str, tuple[str, ...]] | None:
+    """The stop element goes through its whole pre-sliding band ``2c/k_stick`` within one input
+    error ``level``: ``k_stick · level ≥ 2c``; the stick phases are then not resolved."""
+    ks, c = v["k_stick"], v["c"]
+    if ks * level < 2.0 * c:
+        return None
+    sym = "Δ" if quantised else "2σ"
+    what = "one quantum" if quantised else "the noise band ±σ"
+    band = 2.0 * c / ks if ks > 0 else math.inf
+    return (
+        f"k_stick·{sym} = {ks * level:.4g} N m ≥ 2c = {2.0 * c:.4g} N m ({what} of the input, "
+        f"{level:.3g} rad, spans the stop element's whole pre-sliding band 2c/k_stick = "
+        f"{band:.3g} rad, so the input does not resolve the stick phases)",
+        ("k_stick", "c"),
+    )
+
+
 def _vts_overrides(law: str) -> Callable[[dict[str, float]], dict[str, str]]:
     def overrides(v: dict[str, float]) -> dict[str, str]:
         return {"law": law, **{k: _fmt(x) for k, x in v.items()}}
@@ -181,6 +205,7 @@ HYSTERETIC = Law(
     ),
     _hyst_guess,
     _JOINT_UNITS, True, scenario=_vts_overrides("hysteretic"), scenario_kind=_JOINT,
+    resolution=_stop_resolution,
 )  # fmt: skip
 
 
