@@ -58,8 +58,12 @@ def _h0_inverse(r: float, k: float, p: float) -> float:
     return x
 
 
-def simulate_continuous(P, duration: float, sample_times=None, feedback: str | None = None):
-    """The continuous closed loop of VTS parameters ``P`` (a ``VTSParams``) over ``duration``."""
+def simulate_continuous(
+    P, duration: float, sample_times=None, feedback: str | None = None, rtol: float = RTOL,
+    atol: float = ATOL,
+) -> ContinuousResult:
+    """The continuous closed loop of VTS parameters ``P`` (a ``VTSParams``) over ``duration``,
+    sampled at ``sample_times`` (default: every 0.1 of the duration)."""
     J, H, k, p, D, g, L = P.J, P.H, P.k, P.p, P.D, P.g, P.L
     if P.B != 0.0:
         raise ValueError("the reference assumes B = 0")
@@ -117,7 +121,7 @@ def simulate_continuous(P, duration: float, sample_times=None, feedback: str | N
             hi.terminal = lo.terminal = True
             hi.direction, lo.direction = 1.0, -1.0
             sol = solve_ivp(
-                stick_rhs, (t0, duration), y0, method="DOP853", rtol=RTOL, atol=ATOL,
+                stick_rhs, (t0, duration), y0, method="DOP853", rtol=rtol, atol=atol,
                 events=(hi, lo), dense_output=True, args=(x_stuck,),
             )  # fmt: skip
             seg = (times >= t0) & (times <= sol.t[-1])
@@ -140,7 +144,7 @@ def simulate_continuous(P, duration: float, sample_times=None, feedback: str | N
         reverse.terminal, reverse.direction = True, -1.0
         events = (reverse, extremum) if c > 0 else (extremum,)
         sol = solve_ivp(
-            slip_rhs, (t0, duration), state, method="DOP853", rtol=RTOL, atol=ATOL,
+            slip_rhs, (t0, duration), state, method="DOP853", rtol=rtol, atol=atol,
             events=events, dense_output=True, args=(mode,),
         )  # fmt: skip
         for ev in sol.y_events:

@@ -51,6 +51,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )  # fmt: skip
     p.add_argument("--units", metavar="IN,OUT", help="units of input and output for the report")
     p.add_argument("--starts", type=int, metavar="N", help="starts of the nonlinear fit (4)")
+    from flexbed.analysis.identify.core import TIME_LIMIT
+
+    p.add_argument(
+        "--time-limit", type=float, default=TIME_LIMIT, metavar="SECONDS",
+        help="stop the nonlinear multi-start search here and report the best completed start, "
+        f"marked TIME-LIMITED (default {TIME_LIMIT:g})",
+    )  # fmt: skip
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
 
 
@@ -72,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     req = Request(
         Path(args.data), args.law, args.input, args.output, args.velocity,
         parse_assignments(args.fix), parse_assignments(args.init), args.validate, args.delay,
-        args.initial_input, args.starts,
+        args.initial_input, args.starts, args.time_limit,
     )  # fmt: skip
     result = identify(req)
     out = Path(args.out)

@@ -24,14 +24,8 @@ from flexbed.analysis.identify.data import (
     load_table,
     pick,
 )
-from flexbed.analysis.identify.eiv import (
-    BIAS_RATIO,
-    InputError,
-    detect_input_error,
-    latent_input,
-    remaining_effect,
-)
-from flexbed.analysis.identify.fit import Fit, NotIdentifiableError, Problem, fit
+from flexbed.analysis.identify.eiv import InputError, detect_input_error, latent_input
+from flexbed.analysis.identify.fit import Fit, Problem, fit
 from flexbed.analysis.identify.laws import Law, get_law
 
 __all__ = ["MIN_SAMPLES", "TIME_LIMIT", "Request", "Result", "identify", "residual_stats"]
@@ -39,9 +33,6 @@ __all__ = ["MIN_SAMPLES", "TIME_LIMIT", "Request", "Result", "identify", "residu
 #: Default time limit of a fit [s] (``--time-limit``): the nonlinear multi-start search stops
 #: there and keeps the best completed start (see :mod:`.fit`).
 TIME_LIMIT = 600.0
-#: Newey–West lags in smoothing windows: the latent input's error is correlated over one window,
-#: and Bartlett weights need about twice that to count it (measured: tests/test_identify_eiv.py).
-LAG_WINDOWS = 2
 
 #: Fewest fitting samples per free parameter (and at least ``MIN_SAMPLES`` in all).
 SAMPLES_PER_PARAM = 5
@@ -200,7 +191,7 @@ def identify(req: Request) -> Result:
         )
     n_fit = len(s) - round(req.validate * len(s))
     pb = build_problem(law, s.part(slice(0, n_fit)), req.fix, req.init)
-    pb = dataclasses.replace(pb, input_error=err)
+    pb = dataclasses.replace(pb, input_error=err, window=window, rate_latent=rate_latent)
     need = max(MIN_SAMPLES, SAMPLES_PER_PARAM * len(pb.free))
     if n_fit < need:
         raise IdentifyInputError(
@@ -211,10 +202,7 @@ def identify(req: Request) -> Result:
         raise IdentifyInputError(f"the input '{req.input}' is constant: nothing to identify")
     kwargs = {} if req.starts is None else {"starts": req.starts}
     deadline = None if req.time_limit is None else time.monotonic() + req.time_limit
-    lags = LAG_WINDOWS * window
-    result = fit(pb, s.part(slice(0, n_fit)), lags=lags, deadline=deadline, **kwargs)
-    if err is not None and pb.free:
-        _check_bias(pb, result, s.part(slice(0, n_fit)), err, window, rate_latent, req)
+    result = fit(pb, s.part(slice(0, n_fit)), deadline=deadline, **kwargs)
     if result.time_limited:
         notes.append(
             f"TIME-LIMITED: the fit stopped at the time limit of {req.time_limit:g} s; the best "
@@ -242,7 +230,7 @@ def _latent(
     notes.append(
         f"errors in the input: '{req.input}' is {err.describe()}; fitted on its latent estimate "
         f"(Savitzky–Golay, quadratic, {window} samples, removing {removed:.3g} RMS), "
-        f"standard errors for residuals correlated over {window} samples"
+        "standard errors with the input error propagated"
     )
     if law.needs_rate:
         if velocity is None or udot is None or detect_input_error(udot).present:
@@ -252,32 +240,3 @@ def _latent(
             notes.append("input rate: the derivative of the latent input")
             return xs, rate, max(window, 1), True
     return xs, udot, max(window, 1), False
-
-
-def _check_bias(
-    pb: Problem,
-    result: Fit,
-    s: Series,
-    err: InputError,
-    window: int,
-    rate_latent: bool,
-    req: Request,
-) -> None:
-    """Raise :class:`NotIdentifiableError` when the input error left after the latent estimate
-    still dominates the residual (:data:`.eiv.BIAS_RATIO`): the estimates are then biased."""
-    values = pb.values(result.theta)
-
-    def predict(x: np.ndarray, rate: np.ndarray) -> np.ndarray:
-        ud = rate if rate_latent else s.udot
-        return pb.law.predict(values, dataclasses.replace(s, u=x, udot=ud), pb.structure)
-
-    rate = s.udot if s.udot is not None else np.gradient(s.u, s.t)
-    effect = remaining_effect(predict, s.t, s.u, rate, err, window)
-    if effect > BIAS_RATIO * result.rms:
-        raise NotIdentifiableError(
-            f"biased by the input error: '{req.input}' is {err.describe()}; what is left of it "
-            f"after the latent-input estimate still moves the fitted {pb.law.name} output by "
-            f"{effect:.3g} RMS, {effect / result.rms:.2g} × the residual {result.rms:.3g} "
-            f"(limit {BIAS_RATIO:g}), so least squares on the output is biased; measure the "
-            f"input about {effect / (BIAS_RATIO * result.rms):.2g}× finer"
-        )

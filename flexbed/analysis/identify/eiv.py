@@ -15,31 +15,32 @@ force. This module
 * **estimates the latent input** ``x̂`` by Savitzky–Golay smoothing (local quadratic) of u, its
   rate by the filter's derivative; the window is the largest of ``WINDOWS`` whose residual
   ``RMS(u − x̂)`` stays within σ_u (the discrepancy principle: remove the noise, not the signal);
-* gives the **covariance for correlated residuals**: what is left of e after smoothing is
-  correlated over about one window, so the fit's standard errors are the Newey–West sandwich
-  ``(JᵀJ)⁻¹ Ω (JᵀJ)⁻¹ · n/(n − p)``, ``Ω = Σ_{|l|≤L} (1 − |l|/(L+1)) Σ_t g_t g_{t−l}ᵀ``,
-  ``g_t = J_t r_t``, with ``L`` = the window.
+* **propagates** the input error to the estimate: smoothing leaves the error's low
+  frequencies (those the signal has), which act on θ̂ as if unsmoothed, so the covariance is
+  ``cov = s_y² (JᵀJ)⁻¹ + cov_u``: ``cov_u`` from seeded draws of a white input error of level
+  σ_u passed through the same latent-input estimate and the law, ``δθ_m = J⁺ Δŷ_m``
+  (:func:`propagate`), and ``s_y² = max(‖r‖²/(n − p) − mean ‖Δŷ_m‖²/n, 0)`` the output noise
+  left once the input's share is taken out of the residual. The same draws' mean shift
+  estimates the bias a law nonlinear in its input (a stop element's clip) suffers from the
+  input error.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = [
-    "BIAS_RATIO",
-    "InputError",
-    "detect_input_error",
-    "hac_covariance",
-    "latent_input",
-    "remaining_effect",
-]
+__all__ = ["BIAS_SIGMAS", "DRAWS", "InputError", "Propagation", "detect_input_error",
+           "latent_input", "propagate"]  # fmt: skip
 
-#: The input error biases the fit when what is left of it after the latent-input estimate
-#: still moves the output by more than this fraction of the fit's residual RMS.
-BIAS_RATIO = 1.0
+#: Draws of the Monte-Carlo propagation of the input error.
+DRAWS = 32
+#: A parameter is biased by the input error when its propagated mean shift exceeds this many
+#: standard errors (and three of its own Monte-Carlo standard errors).
+BIAS_SIGMAS = 1.0
 
 LATTICE_TOL = 1e-6
 #: Steps below this fraction of the input range are rounding, not quanta.
@@ -122,37 +123,44 @@ def latent_input(
     return xs, rate, w
 
 
-def remaining_effect(
-    predict,
+@dataclass(frozen=True)
+class Propagation:
+    """The input error pushed through the linearised estimator (see :func:`propagate`)."""
+
+    cov: np.ndarray  # covariance of θ̂ due to the input error
+    bias: np.ndarray  # mean shift of θ̂ (the law's nonlinearity in its input)
+    bias_se: np.ndarray  # its Monte-Carlo standard error
+    effect: float  # RMS change of the output
+
+
+def propagate(
+    predict: Callable[[np.ndarray, np.ndarray | None], np.ndarray],
+    J: np.ndarray,
     t: np.ndarray,
     xs: np.ndarray,
-    rate: np.ndarray,
+    rate: np.ndarray | None,
     err: InputError,
     window: int,
+    rate_latent: bool,
+    draws: int = DRAWS,
     seed: int = 0,
-) -> float:
-    """RMS change of the prediction when the latent input is re-estimated from ``xs`` plus a
-    fresh input error of the detected level (white, σ_u; seeded): what the input error still
-    does to the output after :func:`latent_input`."""
-    rng = np.random.default_rng(seed)
-    again, rate2, _ = latent_input(t, xs + err.noise * rng.standard_normal(len(xs)), err, window)
-    base, moved = predict(xs, rate), predict(again, rate2)
-    return float(np.sqrt(np.mean((moved - base) ** 2)))
-
-
-def hac_covariance(J: np.ndarray, r: np.ndarray, lags: int) -> np.ndarray:
-    """Newey–West covariance of the least-squares estimate (module doc), scaled columns for
-    conditioning."""
-    n, p = J.shape
-    norm = np.linalg.norm(J, axis=0)
-    norm = np.where(norm > 0, norm, 1.0)
-    Jn = J / norm
-    bread = np.linalg.pinv(Jn.T @ Jn)
-    g = Jn * r[:, None]
-    omega = g.T @ g
-    for lag in range(1, min(lags, n - 1) + 1):
-        w = 1.0 - lag / (lags + 1.0)
-        cross = g[lag:].T @ g[:-lag]
-        omega += w * (cross + cross.T)
-    cov_n = bread @ omega @ bread * n / max(n - p, 1)
-    return cov_n / np.outer(norm, norm)
+) -> Propagation:
+    """Monte-Carlo propagation of the latent input's error (module doc): for ``draws`` seeded
+    white input errors ``σ_u n_m`` the latent input is re-estimated (same window), the output
+    re-simulated, ``Δŷ_m = ŷ(x̂_m) − ŷ(x̂)``, and ``δθ_m = J⁺ Δŷ_m``; ``cov = mean δθ δθᵀ``,
+    ``bias = mean δθ``."""
+    rng = np.random.default_rng(20261221 + seed)
+    base = predict(xs, rate)
+    pinv = np.linalg.pinv(J)
+    shifts, sq = [], 0.0
+    for _ in range(draws):
+        noisy = xs + err.noise * rng.standard_normal(len(xs))
+        again, rate2, _ = latent_input(t, noisy, err, window)
+        dy = predict(again, rate2 if rate_latent else rate) - base
+        sq += float(np.mean(dy**2))
+        shifts.append(pinv @ dy)
+    d = np.array(shifts)
+    return Propagation(
+        d.T @ d / draws, d.mean(axis=0), d.std(axis=0, ddof=1) / math.sqrt(draws),
+        math.sqrt(sq / draws),
+    )  # fmt: skip

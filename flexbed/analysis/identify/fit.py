@@ -16,7 +16,8 @@ Statistics (both): ``J = ∂ŷ/∂θ`` by central differences on every fitting s
 ``s² = ‖r‖²/(n − p)`` (n fitting samples — all of them, not the subsequence —, p free
 parameters; held and ``--fix`` ones do not count), ``cov = s² (JᵀJ)⁻¹``, standard errors
 ``√diag cov`` and correlations. With a measured input error (:mod:`.eiv`) the residuals are
-correlated and ``cov`` is the Newey–West sandwich of :func:`.eiv.hac_covariance` instead.
+``cov`` adds the input error propagated through the estimate (:func:`.eiv.propagate`) and
+``s²`` loses the input's share.
 
 **Time limit.** The multi-start search stops at ``deadline`` (``time.monotonic()``): the best
 optimum of the starts completed so far is kept and the fit is marked ``time_limited`` (its
@@ -38,7 +39,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from flexbed.analysis.identify.data import IdentifyInputError, Series, turning_points
-from flexbed.analysis.identify.eiv import InputError, hac_covariance
+from flexbed.analysis.identify.eiv import InputError, propagate
 from flexbed.analysis.identify.laws import Law, Param
 from hysteresis import InvalidParameterError
 
@@ -74,8 +75,11 @@ class Problem:
     fixed: dict[str, float]
     free: tuple[Param, ...]
     init: dict[str, float]
-    #: The measured input's error (:mod:`.eiv`), if one was detected.
+    #: The measured input's error (:mod:`.eiv`), if one was detected, the latent-input
+    #: window and whether the rate is the latent input's derivative.
     input_error: InputError | None = None
+    window: int = 0
+    rate_latent: bool = False
 
     def values(self, theta: np.ndarray) -> dict[str, float]:
         return {**self.fixed, **{p.name: float(x) for p, x in zip(self.free, theta, strict=True)}}
@@ -362,10 +366,10 @@ def dof(n: int, p: int) -> int:
 
 
 def statistics(
-    pb: Problem, theta: np.ndarray, s: Series, lags: int = 0
+    pb: Problem, theta: np.ndarray, s: Series
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """Jacobian on ``s``, standard errors, correlation matrix and the RMS residual
-    (``lags`` > 0: the Newey–West covariance over that many lags, :mod:`.eiv`)."""
+    """Jacobian on ``s``, standard errors, correlation matrix and the RMS residual (with an
+    input error, the propagated covariance of :mod:`.eiv`, and the bias check)."""
     r = s.y - pb.predict(theta, s)
     n, p = len(s), len(theta)
     J = jacobian(pb, theta, s)
@@ -374,19 +378,57 @@ def statistics(
     norm = np.linalg.norm(J, axis=0)
     Jn = J / np.where(norm > 0, norm, 1.0)
     cov_n = np.linalg.pinv(Jn.T @ Jn)
-    cov = s2 * cov_n / np.outer(norm, norm) if lags <= 0 else hac_covariance(J, r, lags)
+    shape = cov_n
+    if pb.input_error is not None and pb.input_error.present:
+        prop = _propagated(pb, theta, s, J)
+        s2 = max(s2 - prop.effect**2, 0.0)
+        cov = s2 * cov_n / np.outer(norm, norm) + prop.cov
+        _check_bias(pb, theta, cov, prop)
+        shape = cov * np.outer(norm, norm)
+    else:
+        cov = s2 * cov_n / np.outer(norm, norm)
     stderr = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    shape = cov_n if lags <= 0 else cov * np.outer(norm, norm)
     d = np.sqrt(np.maximum(np.diag(shape), 1e-300))
     corr = shape / np.outer(d, d)
     return stderr, corr, J, float(np.sqrt(np.mean(r**2)))
 
 
-def fit(
-    pb: Problem, s: Series, starts: int = STARTS, lags: int = 0, deadline: float | None = None
-) -> Fit:
-    """Fit ``pb`` to ``s`` (see the module doc); ``lags``: Newey–West covariance (:mod:`.eiv`),
-    ``deadline``: the time limit as a ``time.monotonic()`` instant."""
+def _propagated(pb: Problem, theta: np.ndarray, s: Series, J: np.ndarray):
+    values = pb.values(theta)
+
+    def predict(x: np.ndarray, rate: np.ndarray | None) -> np.ndarray:
+        return pb.law.predict(values, replace(s, u=x, udot=rate), pb.structure)
+
+    err = pb.input_error
+    assert err is not None
+    return propagate(predict, J, s.t, s.u, s.udot, err, pb.window, pb.rate_latent)
+
+
+def _check_bias(pb: Problem, theta: np.ndarray, cov: np.ndarray, prop) -> None:
+    """Raise :class:`NotIdentifiableError` for parameters the input error biases by more than
+    :data:`.eiv.BIAS_SIGMAS` standard errors (significant over the draws)."""
+    from flexbed.analysis.identify.eiv import BIAS_SIGMAS, DRAWS
+
+    se = np.sqrt(np.maximum(np.diag(cov), 1e-300))
+    z = prop.bias / se
+    bad = [i for i in range(len(theta))
+           if abs(z[i]) > BIAS_SIGMAS and abs(prop.bias[i]) > 3.0 * prop.bias_se[i]]  # fmt: skip
+    if not bad:
+        return
+    err = pb.input_error
+    assert err is not None
+    shifts = ", ".join(f"{pb.free[i].name} by {z[i]:+.1f}σ" for i in bad)
+    raise NotIdentifiableError(
+        f"biased by the input error: the input is {err.describe()}; {DRAWS} fresh input errors "
+        f"of that level shift {shifts} on average (the output moves {prop.effect:.3g} RMS), so "
+        "least squares on the output is biased; measure the input finer"
+        + (f" or hold {pb.free[bad[0]].name} with --fix" if len(pb.free) > 1 else "")
+    )
+
+
+def fit(pb: Problem, s: Series, starts: int = STARTS, deadline: float | None = None) -> Fit:
+    """Fit ``pb`` to ``s`` (see the module doc); ``deadline``: the time limit as a
+    ``time.monotonic()`` instant."""
     limited = False
     if not pb.free:
         theta, how, tried, cost = np.zeros(0), "no free parameters: simulation only", 0, math.nan
@@ -407,10 +449,10 @@ def fit(
                 limited, done = True, "TIME-LIMITED: NOT polished on every sample"
             how += f"; starts on {len(short)} samples keeping every reversal, {done}"
     if pb.free:
-        stderr, corr, _, rms = statistics(pb, theta, s, lags)
+        stderr, corr, _, rms = statistics(pb, theta, s)
     else:
         r = s.y - pb.predict(theta, s)
         stderr, corr, rms = np.zeros(0), np.zeros((0, 0)), float(np.sqrt(np.mean(r**2)))
-    if lags > 0 and pb.free:
-        how += f"; Newey–West standard errors over {lags} lags (errors in the input)"
+    if pb.input_error is not None and pb.free:
+        how += "; standard errors with the input error propagated (errors in variables)"
     return Fit(theta, stderr, corr, rms, how, tried, cost, limited)
