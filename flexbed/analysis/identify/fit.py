@@ -304,12 +304,13 @@ def input_resolution(pb: Problem, theta: np.ndarray) -> str | None:
     if found is None:
         return None
     why, concerned = found
-    free = [p.name for p in pb.free if p.name in concerned]
+    names = {p.name for p in pb.free}
+    free = [name for name in concerned if name in names]
     if not free:
         return None
     return (
         f"not identifiable from this input: {', '.join(free)} — the input is "
-        f"{err.describe()} and {why}; measure the input finer than that band, or hold "
+        f"{err.describe(pb.law.units[0])}, and {why}; measure it finer than that band, or hold "
         f"{free[0]} with --fix {free[0]}=VALUE"
     )
 
@@ -419,7 +420,7 @@ def _check_bias(pb: Problem, theta: np.ndarray, cov: np.ndarray, prop) -> None:
     assert err is not None
     shifts = ", ".join(f"{pb.free[i].name} by {z[i]:+.1f}σ" for i in bad)
     raise NotIdentifiableError(
-        f"biased by the input error: the input is {err.describe()}; {DRAWS} fresh input errors "
+        f"biased by the input error: the input is {err.describe(pb.law.units[0])}; {DRAWS} fresh input errors "
         f"of that level shift {shifts} on average (the output moves {prop.effect:.3g} RMS), so "
         "least squares on the output is biased; measure the input finer"
         + (f" or hold {pb.free[bad[0]].name} with --fix" if len(pb.free) > 1 else "")

@@ -165,9 +165,9 @@ def _stop_resolution(
     what = "one quantum" if quantised else "the noise band ±σ"
     band = 2.0 * c / ks if ks > 0 else math.inf
     return (
-        f"k_stick·{sym} = {ks * level:.4g} N m ≥ 2c = {2.0 * c:.4g} N m ({what} of the input, "
-        f"{level:.3g} rad, spans the stop element's whole pre-sliding band 2c/k_stick = "
-        f"{band:.3g} rad, so the input does not resolve the stick phases)",
+        f"k_stick·{sym} = {ks * level:.4g} N m ≥ 2c = {2.0 * c:.4g} N m at the fit: {what} "
+        f"spans the stop element's whole pre-sliding band 2c/k_stick = {band:.3g} rad, so the "
+        "input does not resolve the stick phases",
         ("k_stick", "c"),
     )
 
