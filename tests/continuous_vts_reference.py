@@ -59,7 +59,11 @@ def _h0_inverse(r: float, k: float, p: float) -> float:
 
 
 def simulate_continuous(
-    P, duration: float, sample_times=None, feedback: str | None = None, rtol: float = RTOL,
+    P,
+    duration: float,
+    sample_times=None,
+    feedback: str | None = None,
+    rtol: float = RTOL,
     atol: float = ATOL,
 ) -> ContinuousResult:
     """The continuous closed loop of VTS parameters ``P`` (a ``VTSParams``) over ``duration``,

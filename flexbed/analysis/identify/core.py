@@ -228,8 +228,8 @@ def _latent(
     xs, rate, window = latent_input(t, u, err)
     removed = float(np.sqrt(np.mean((u - xs) ** 2)))
     notes.append(
-        f"errors in the input: '{req.input}' is {err.describe(law.units[0])}; fitted on its latent estimate "
-        f"(Savitzky–Golay, quadratic, {window} samples, removing {removed:.3g} RMS), "
+        f"errors in the input: '{req.input}' is {err.describe(law.units[0])}; fitted on its "
+        f"latent estimate (Savitzky–Golay, quadratic, {window} samples, removing {removed:.3g} RMS), "
         "standard errors with the input error propagated"
     )
     if law.needs_rate:
