@@ -229,8 +229,8 @@ def _latent(
     removed = float(np.sqrt(np.mean((u - xs) ** 2)))
     notes.append(
         f"errors in the input: '{req.input}' is {err.describe(law.units[0])}; fitted on its "
-        f"latent estimate (Savitzky–Golay, quadratic, {window} samples, removing {removed:.3g} RMS), "
-        "standard errors with the input error propagated"
+        f"latent estimate (Savitzky–Golay, quadratic, {window} samples, removing "
+        f"{removed:.3g} RMS), standard errors with the input error propagated"
     )
     if law.needs_rate:
         if velocity is None or udot is None or detect_input_error(udot).present:

@@ -421,8 +421,8 @@ def _check_bias(pb: Problem, theta: np.ndarray, cov: np.ndarray, prop) -> None:
     shifts = ", ".join(f"{pb.free[i].name} by {z[i]:+.1f}σ" for i in bad)
     raise NotIdentifiableError(
         f"biased by the input error: the input is {err.describe(pb.law.units[0])}; {DRAWS} fresh "
-        f"input errors of that level shift {shifts} on average (the output moves {prop.effect:.3g} RMS), so "
-        "least squares on the output is biased; measure the input finer"
+        f"input errors of that level shift {shifts} on average (the output moves "
+        f"{prop.effect:.3g} RMS), so least squares on the output is biased; measure the input finer"
         + (f" or hold {pb.free[bad[0]].name} with --fix" if len(pb.free) > 1 else "")
     )
 
