@@ -29,6 +29,9 @@ def test_detects_a_quantum_a_noise_level_and_an_exact_input() -> None:
     e2 = detect_input_error(noisy)
     assert e2.quantum is None and e2.noise == pytest.approx(1e-4, rel=0.05)
     assert not detect_input_error(x).present  # a smooth signal is not noise
+    # nor are the jumps of a switching command or a staircase of a few levels
+    assert not detect_input_error(np.sign(np.sin(2 * np.pi * t))).present
+    assert not detect_input_error(0.1 * np.round(10 * np.sin(2 * np.pi * t))).present
 
 
 REPLICATES = 10

@@ -11,7 +11,9 @@ force. This module
   differences ``σ̂_m = std(Δᵐu)/√C(2m, m)`` (white e; a smooth, oversampled signal contributes
   nothing to them): the input counts as noisy when σ̂_2, σ̂_3, σ̂_4 agree within
   ``WHITE_TOL`` (a smooth signal's differences shrink with m, white noise's do not) or when it
-  is quantised;
+  is quantised (a lattice of at least ``MIN_LEVELS`` levels). Either needs the differences
+  spread over the record (``DENSE``): the jumps of a switching or stepped command are not
+  noise;
 * **estimates the latent input** ``x̂`` by Savitzky–Golay smoothing (local quadratic) of u, its
   rate by the filter's derivative; the window is the largest of ``WINDOWS`` whose residual
   ``RMS(u − x̂)`` stays within σ_u (the discrepancy principle: remove the noise, not the signal);
@@ -43,6 +45,10 @@ DRAWS = 32
 BIAS_SIGMAS = 1.0
 
 LATTICE_TOL = 1e-6
+#: A lattice of fewer levels over the input range is a stepped signal, not a quantisation.
+MIN_LEVELS = 100
+#: Noise spreads its differences over the record: robust/standard scale of Δ³u at least this.
+DENSE = 0.5
 #: Steps below this fraction of the input range are rounding, not quanta.
 ROUNDING = 1e-9
 WHITE_TOL = 0.2
@@ -74,6 +80,15 @@ def _difference_noise(u: np.ndarray, m: int) -> float:
     return float(np.std(d)) / math.sqrt(math.comb(2 * m, m)) if d.size > 2 else 0.0
 
 
+def _dense(u: np.ndarray) -> bool:
+    """The third differences are spread over the record like noise's (robust scale ≥
+    ``DENSE`` × standard deviation), not a few jumps of a switching or stepped signal."""
+    d = np.diff(u, 3)
+    sd = float(np.std(d))
+    mad = 1.4826 * float(np.median(np.abs(d - np.median(d))))
+    return sd > 0 and mad >= DENSE * sd
+
+
 def _quantum(u: np.ndarray) -> float | None:
     steps = np.abs(np.diff(u))
     scale = float(np.ptp(u)) or 1.0
@@ -90,7 +105,11 @@ def _quantum(u: np.ndarray) -> float | None:
 
 def detect_input_error(u: np.ndarray) -> InputError:
     """Quantum and noise level of the measured input ``u`` (see the module doc)."""
+    if len(u) < 20 or not _dense(u):
+        return InputError(None, 0.0)
     q = _quantum(u)
+    if q is not None and np.ptp(u) / q < MIN_LEVELS:
+        q = None  # a stepped signal with few levels, not a quantised measurement
     sig = [_difference_noise(u, m) for m in (2, 3, 4)]
     white = min(sig) > 0 and max(sig) / min(sig) <= 1.0 + WHITE_TOL
     noise = sig[1] if (white or q is not None) else 0.0
