@@ -235,8 +235,9 @@ def _latent(
     if law.needs_rate:
         if velocity is None or udot is None or detect_input_error(udot).present:
             notes[:] = [n for n in notes if not n.startswith("input rate:")]
-            if t_or_none is None:  # rate per sample would be wrong: smooth the channel instead
-                rate = latent_input(t, udot, detect_input_error(udot))[0]
+            if t_or_none is None:  # a rate per sample would be wrong: smooth the channel
+                notes.append("input rate: the velocity channel, smoothed (no time column)")
+                return xs, latent_input(t, udot, detect_input_error(udot))[0], window, False
             notes.append("input rate: the derivative of the latent input")
             return xs, rate, max(window, 1), True
     return xs, udot, max(window, 1), False

@@ -15,9 +15,9 @@ reversal (exact: the operators are exact for any monotone step, see :mod:`hyster
 Statistics (both): ``J = ∂ŷ/∂θ`` by central differences on every fitting sample,
 ``s² = ‖r‖²/(n − p)`` (n fitting samples — all of them, not the subsequence —, p free
 parameters; held and ``--fix`` ones do not count), ``cov = s² (JᵀJ)⁻¹``, standard errors
-``√diag cov`` and correlations. With a measured input error (:mod:`.eiv`) the residuals are
-``cov`` adds the input error propagated through the estimate (:func:`.eiv.propagate`) and
-``s²`` loses the input's share.
+``√diag cov`` and correlations. With a measured input error (:mod:`.eiv`) ``cov`` adds the
+input error propagated through the estimate (:func:`.eiv.propagate`) and ``s²`` loses the
+input's share.
 
 **Time limit.** The multi-start search stops at ``deadline`` (``time.monotonic()``): the best
 optimum of the starts completed so far is kept and the fit is marked ``time_limited`` (its
@@ -212,15 +212,14 @@ def _nonlinear_fit(
         try:
             if np.any(residual(start) == penalty):  # outside the law's validity
                 continue
-            tried += 1
             res = least_squares(
                 residual, start, bounds=(lo, hi), x_scale=_scale(start, lo, hi), method="trf",
                 ftol=1e-13, xtol=1e-13, gtol=1e-13, max_nfev=100 * (len(start) + 1),
             )  # fmt: skip
         except _Deadline:
             limited = True
-            tried -= 1 if tried else 0
             break
+        tried += 1
         if best is None or res.cost < best.cost:
             best = res
         if 2.0 * best.cost <= (EXACT * np.linalg.norm(s.y)) ** 2:
