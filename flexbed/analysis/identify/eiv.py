@@ -11,9 +11,9 @@ force. This module
   differences ``σ̂_m = std(Δᵐu)/√C(2m, m)`` (white e; a smooth, oversampled signal contributes
   nothing to them): the input counts as noisy when σ̂_2, σ̂_3, σ̂_4 agree within
   ``WHITE_TOL`` (a smooth signal's differences shrink with m, white noise's do not) or when it
-  is quantised (a lattice of at least ``MIN_LEVELS`` levels). Either needs the differences
-  spread over the record (``DENSE``): the jumps of a switching or stepped command are not
-  noise;
+  is quantised (a lattice of at least ``MIN_LEVELS`` levels). Off a lattice, noise needs the
+  differences spread over the record (``DENSE``): the jumps of a switching or stepped command
+  are not noise;
 * **estimates the latent input** ``x̂`` by Savitzky–Golay smoothing (local quadratic) of u, its
   rate by the filter's derivative; the window is the largest of ``WINDOWS`` whose residual
   ``RMS(u − x̂)`` stays within σ_u (the discrepancy principle: remove the noise, not the signal);
@@ -105,11 +105,13 @@ def _quantum(u: np.ndarray) -> float | None:
 
 def detect_input_error(u: np.ndarray) -> InputError:
     """Quantum and noise level of the measured input ``u`` (see the module doc)."""
-    if len(u) < 20 or not _dense(u):
+    if len(u) < 20:
         return InputError(None, 0.0)
     q = _quantum(u)
     if q is not None and np.ptp(u) / q < MIN_LEVELS:
         q = None  # a stepped signal with few levels, not a quantised measurement
+    if q is None and not _dense(u):
+        return InputError(None, 0.0)  # jumps of a switching or stepped signal, not noise
     sig = [_difference_noise(u, m) for m in (2, 3, 4)]
     white = min(sig) > 0 and max(sig) / min(sig) <= 1.0 + WHITE_TOL
     noise = sig[1] if (white or q is not None) else 0.0
