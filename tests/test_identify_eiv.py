@@ -73,18 +73,19 @@ def test_latent_input_removes_the_bias_and_sigma_matches_the_monte_carlo_spread(
 
 
 def test_quantised_torsion_names_the_stop_band_not_the_excitation(tmp_path) -> None:
-    """A torsion quantum Δ with k_stick·Δ ≥ 2c (here 2e5 × 2e-3 = 400 ≥ 200 N m): one quantum
-    spans the pre-sliding band, so k_stick is not identifiable whatever the excitation."""
+    """A torsion quantum Δ with k_stick·Δ ≥ 2c (here 2e5 × 1.5e-3 = 300 ≥ 200 N m; 115 levels
+    over the record): one quantum spans the pre-sliding band, so k_stick is not identifiable
+    whatever the excitation."""
     case = CASES["hysteretic"]
     d = case.data(2000)
-    step = 2e-3
+    step = 1.5e-3
     d["x"] = step * np.round(d["x"] / step)
     np.savez(tmp_path / "q.npz", **d)
     with pytest.raises(NotIdentifiableError) as exc:
         identify(Request(tmp_path / "q.npz", "hysteretic", "x", "y", time_limit=120))
     text = str(exc.value)
     assert "\n" not in text and "k_stick·Δ" in text and "excite more" not in text
-    assert "pre-sliding band" in text and "quantised to Δ = 0.002" in text
+    assert "pre-sliding band" in text and "quantised to Δ = 0.0015" in text
 
 
 def test_time_limit_fails_in_one_line_with_the_best_point(tmp_path) -> None:
