@@ -77,7 +77,7 @@ def test_quantised_torsion_names_the_stop_band_not_the_excitation(tmp_path) -> N
     over the record): one quantum spans the pre-sliding band, so k_stick is not identifiable
     whatever the excitation."""
     case = CASES["hysteretic"]
-    d = case.data(2000)
+    d = case.data(800)
     step = 1.5e-3
     d["x"] = step * np.round(d["x"] / step)
     np.savez(tmp_path / "q.npz", **d)
