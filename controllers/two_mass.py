@@ -138,7 +138,10 @@ def riccati_doubling(
         H_new = Hk + Ak.T @ Hk @ WA
         G = G + Ak @ WG @ Ak.T
         Ak = Ak @ WA
-        done = np.max(np.abs(H_new - Hk)) <= tol * max(1.0, np.max(np.abs(H_new)))
+        # H_{k+1} − H_k is quadratic in A_k: once A_k has vanished, H has converged
+        done = np.max(np.abs(Ak)) < 1e-30 or np.max(np.abs(H_new - Hk)) <= tol * max(
+            1.0, np.max(np.abs(H_new))
+        )
         Hk = H_new
         if done:
             break

@@ -19,7 +19,7 @@ from flexbed import scenarios, signals
 from flexbed.errors import CheckFailed, FlexbedError, OverrideError, report
 from flexbed.limits import MAX_STEPS, MAX_TRACE_BYTES
 from flexbed.overrides import parse_assignments
-from flexbed.studies import sweep
+from flexbed.studies import benchmark_cli, sweep
 
 __all__ = ["main"]
 
@@ -211,6 +211,7 @@ def _parser() -> argparse.ArgumentParser:
 
     add_identify_parser(sub)
     sweep.add_parser(sub)
+    benchmark_cli.add_parser(sub)
     return parser
 
 
@@ -525,6 +526,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         return run_identify(args)
     if args.command == "sweep":
         return sweep.command(args)
+    if args.command == "benchmark":
+        return benchmark_cli.command(args)
     return _cmd_run(args)
 
 

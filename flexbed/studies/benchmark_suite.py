@@ -1,0 +1,144 @@
+"""The benchmark's fixed suite: cases, sensing grades, payloads, seeds and entries.
+
+Changing anything here changes the scores: bump ``SUITE_VERSION`` with it (results.json records
+it, so two leaderboards are comparable only under the same version).
+
+* **Joint cases**: the VTS paper's joint (Table I) with and without hysteresis (39) and gravity
+  g = 2000 N m fed forward (``vts.{nohyst,hyst}_{nograv,grav}``), from θ = q = −1 rad at rest to
+  θ_r = 0, link inertia H ∈ {0.5, 1, 2} kg m² (the specified range; every design assumes
+  H = 1). The scenarios' own VTS settings follow the zoo's tuning rule (L = ω_o), so a plug-in
+  wrapping the scenario's controller sees the same observer as the built-in entries.
+* **Sensing grades** (docs/sensing.md): ``ideal`` (exact sensors); ``2^17+noise`` (motor and
+  link encoders of 2¹⁷ counts/rev, velocity the filtered difference of the quantised angle at
+  500 rad/s, motor-current torque noise σ_τ = 10 N m); ``2^14+noise+delay`` (2¹⁴ counts, the
+  same noise, one control period of delay). The link *velocity* sensor, which the encoder-state
+  entries read, has no model in the sensing layer and stays exact in every grade.
+* **Arm case**: ``arm.regulate`` (ideal sensing, the arm has no sensing layer), payload
+  {0, 2} kg, with the arm's own decentralised PD + torsion feedback (none / VTS / encoder): the
+  zoo's laws are single-joint.
+* Every run uses ``backend=python`` (one loop for every entry: a plug-in and a built-in with
+  the same law then give the same bits).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from controllers.zoo import ENTRIES, OBSERVERS
+from flexbed.studies.benchmark_entries import design_of, spec_of_entry
+
+__all__ = [
+    "ARM_ENTRIES",
+    "GRADES",
+    "SUITE_VERSION",
+    "Case",
+    "Entry",
+    "Grade",
+    "suite",
+]
+
+SUITE_VERSION = "1"
+PLUGIN_KEY = "controller_plugin"
+
+
+@dataclass(frozen=True)
+class Grade:
+    name: str
+    overrides: tuple[tuple[str, str], ...]
+    description: str
+
+
+_NOISE = (("velocity", "filtered"), ("velocity_cutoff", "500"), ("torque_noise", "10"))
+GRADES = (
+    Grade("ideal", (), "exact sensors, no delay"),
+    Grade(
+        "2^17+noise",
+        (("counts_motor", "131072"), ("counts_link", "131072"), *_NOISE),
+        "2^17 counts/rev encoders, filtered-difference velocity (500 rad/s), σ_τ = 10 N m",
+    ),
+    Grade(
+        "2^14+noise+delay",
+        (("counts_motor", "16384"), ("counts_link", "16384"), *_NOISE, ("delay", "1")),
+        "2^14 counts/rev, the same noise, one control period of delay",
+    ),
+)
+
+
+@dataclass(frozen=True)
+class Entry:
+    """A competitor: ``name`` (a zoo name or a plug-in's import path), the overrides that
+    select it, its observer (None: no motor-side torsion estimate) and ``plugin``."""
+
+    name: str
+    overrides: tuple[tuple[str, str], ...]
+    observer: str | None
+    plugin: bool = False
+
+
+@dataclass(frozen=True)
+class Case:
+    """One scenario under one sensing grade: its base overrides, payloads and seeds."""
+
+    scenario: str
+    grade: str
+    base: tuple[tuple[str, str], ...]
+    payload_key: str
+    payloads: tuple[str, ...]
+    seeds: int
+    entries: tuple[Entry, ...]
+
+    @property
+    def id(self) -> str:
+        return f"{self.scenario}@{self.grade}"
+
+
+ARM_ENTRIES = tuple(
+    Entry(f"arm:{name}", (("torsion_feedback", fb),), "vts" if fb == "vts" else None)
+    for name, fb in (("pd", "none"), ("pd+vts", "vts"), ("pd+encoder", "encoder"))
+)
+
+
+def joint_entries(plugins: tuple[str, ...] = ()) -> tuple[Entry, ...]:
+    zoo = tuple(
+        Entry(name, ((PLUGIN_KEY, spec_of_entry(name)),), OBSERVERS.get(name)) for name in ENTRIES
+    )
+    extra = tuple(Entry(spec, ((PLUGIN_KEY, spec),), "plug-in", True) for spec in plugins)
+    return zoo + extra
+
+
+def rule_overrides(scenario: str) -> tuple[tuple[str, str], ...]:
+    """The scenario's own VTS observer gain set by the tuning rule (L = ω_o)."""
+    from flexbed.scenarios import get
+
+    params = get(scenario).defaults
+    design = design_of(params, params.dt * params.control_every)
+    return (("L", repr(design.model.omega_o)),)
+
+
+JOINT_SCENARIOS = ("vts.nohyst_nograv", "vts.hyst_nograv", "vts.nohyst_grav", "vts.hyst_grav")
+
+
+def suite(quick: bool = False, plugins: tuple[str, ...] = ()) -> tuple[tuple[Case, ...], float]:
+    """``(cases, duration)``. ``quick``: one joint case (hysteresis and gravity) under the ideal
+    and the worst grade, H = 2, one seed, and the arm at one payload, 0.3 s each."""
+    entries = joint_entries(plugins)
+    python = (("backend", "python"),)
+    cases: list[Case] = []
+    scenarios = ("vts.hyst_grav",) if quick else JOINT_SCENARIOS
+    grades = (GRADES[0], GRADES[2]) if quick else GRADES
+    for scenario in scenarios:
+        for grade in grades:
+            noisy = bool(grade.overrides)
+            if quick:
+                payloads, seeds = ("2.0",), 1
+            elif scenario == "vts.hyst_grav":
+                payloads, seeds = ("0.5", "1.0", "2.0"), 2 if noisy else 1
+            else:
+                payloads, seeds = ("0.5", "2.0"), 1
+            base = (*python, *rule_overrides(scenario), *grade.overrides)
+            cases.append(Case(scenario, grade.name, base, "H", payloads, seeds, entries))
+    arm_payloads = ("2.0",) if quick else ("0.0", "2.0")
+    cases.append(
+        Case("arm.regulate", "ideal", python, "payload_mass", arm_payloads, 1, ARM_ENTRIES)
+    )
+    return tuple(cases), (0.3 if quick else 2.0)
