@@ -4,9 +4,9 @@ Model: :meth:`controllers.two_mass.TwoMassModel.discrete` with the link load d a
 constant state, x = [θ, θ̇, q, q̇, d]; measured y = [θ, θ̇] (motor side only), the
 motor-torque sensor as the input; τ̂ = k (θ̂ − q̂) + D (θ̂̇ − q̂̇). (With θ alone, the
 anti-resonance pair stays near the unit circle for every noise intensity: two outputs are
-needed for the one-scalar rule below to reach ω_o.) Both are current-form observers (:mod:`controllers.linear_observer`),
-started at x̂_0 = [θ_0, θ̇_0, θ_0, θ̇_0, d_0] (zero torsion, the load the controller feeds
-forward).
+needed for the one-scalar rule below to reach ω_o.) Both are current-form observers
+(:mod:`controllers.linear_observer`), started at x̂_0 = [θ_0, θ̇_0, θ_0, θ̇_0, d_0] (zero
+torsion, the load the controller feeds forward).
 
 * **Luenberger** (D. G. Luenberger, "Observing the state of a linear system", IEEE Trans.
   Military Electronics 8(2):74–80, 1964): the error poles of (I − L C) Φ placed at
@@ -17,9 +17,10 @@ forward).
   solution of ``P = Φ P Φᵀ − Φ P Cᵀ (C P Cᵀ + R)⁻¹ C P Φᵀ + Q`` (by doubling,
   :func:`controllers.two_mass.riccati_doubling`), ``L = P Cᵀ (C P Cᵀ + R)⁻¹``. Noise model
   (assumed, documented): R = diag(σ_θ², 2 σ_θ²/T²), σ_θ = Δ/√12 of a 2¹⁷-count encoder and
-  the variance of the backward difference of that quantised angle; Q = q G Gᵀ, G = [[0, T/J, 0, 0, 0],
-  [0, 0, 0, 0, T]]ᵀ (white torque on the motor, random walk of the load). Tuning rule: the one
-  scalar q is set (bisection on log q) so that the slowest error pole sits at e^{−ω_o T}.
+  the variance of the backward difference of that quantised angle; Q = q G Gᵀ,
+  G = [[0, T/J, 0, 0, 0], [0, 0, 0, 0, T]]ᵀ (white torque on the motor, random walk of the
+  load). Tuning rule: the one scalar q is set (bisection on log q) so that the slowest error
+  pole sits at e^{−ω_o T}.
 """
 
 from __future__ import annotations

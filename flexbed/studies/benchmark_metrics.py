@@ -7,7 +7,8 @@ targets), ‖·‖ the Euclidean norm over joints, x the true torsion, x̂ the c
 ================  =====  ===========================================================
 metric            unit   definition
 ================  =====  ===========================================================
-rms_error         rad    RMS over the run of ‖e‖
+rms_error         rad    RMS over the run of ‖e‖ (dominated by the initial step)
+tail_rms_error    rad    RMS of ‖e‖ over the second half of the run (regulation quality)
 final_error       rad    max_j |e_j| at the last step
 settling_time     s      first time after which ‖e‖ < 1e-3 rad for good (null: never)
 peak_torsion      rad    max over the run and joints of |x_j|
@@ -37,6 +38,7 @@ SETTLE_BAND = 1e-3
 U_RATED = 5e4
 METRICS = {
     "rms_error": "rad",
+    "tail_rms_error": "rad",
     "final_error": "rad",
     "settling_time": "s",
     "peak_torsion": "rad",
@@ -79,6 +81,7 @@ def score(traj, params: Mapping[str, Any]) -> dict[str, float | None]:
     du = np.diff(half, axis=1)
     out: dict[str, float | None] = {
         "rms_error": float(np.sqrt(np.mean(norm_e**2))),
+        "tail_rms_error": float(np.sqrt(np.mean(norm_e[len(t) // 2 :] ** 2))),
         "final_error": float(np.max(np.abs(e[:, -1]))),
         "settling_time": time_to_band(t, norm_e, SETTLE_BAND),
         "peak_torsion": float(np.max(np.abs(x))),

@@ -5,9 +5,10 @@ One table per question, best first:
 1. **Which observer?** motor-side torsion observers by their RMS estimation error ‖x̂ − x‖,
    per sensing grade, without and with hysteresis (mean over the joint cases, payloads, seeds);
 2. **Which controller?** every joint entry over all joint cases and grades: link error (RMS,
-   worst-case RMS over payload and seeds, final), settling, peak torsion, effort, chattering,
-   failures; ranked by the worst-case RMS link error;
-3. **Under which sensing grade?** every joint entry's mean RMS link error and its rank, per grade;
+   RMS over the second half and its worst case over payload and seeds, final), settling, peak
+   torsion, effort, chattering, failures; ranked by the worst-case second-half RMS;
+3. **Under which sensing grade?** every joint entry's mean second-half RMS link error and its
+   rank, per grade;
 
 then the arm, and one detail table per scenario × grade.
 """
@@ -118,21 +119,24 @@ def leaderboard(results: dict[str, Any]) -> str:
         "",
         "## 2. Which controller? All joint cases and grades",
         "",
-        "Ranked by the worst-case RMS link error over every case, payload and seed.",
+        "Ranked by the worst case, over every case, payload and seed, of the RMS link error over "
+        "the second half of the run (the regulation left after the initial 1 rad step).",
         "",
     ]
     head = [
-        "entry", "RMS error [mrad]", "worst RMS [mrad]", "final error [mrad]",
+        "entry", "RMS error [mrad]", "2nd-half RMS [mrad]", "worst 2nd-half RMS [mrad]",
+        "final error [mrad]",
         "settling [s]", "peak torsion [mrad]", "effort [N m]", "chattering [N m]",
         "failed / saturated / runs",
     ]  # fmt: skip
     rows2 = []
     for e in joint_entries:
         runs, failed, sat = _failures(results, e)
-        worst = _pool(results, e, None, None, "rms_error", "worst")
+        worst = _pool(results, e, None, None, "tail_rms_error", "worst")
         rows2.append((failed > 0, _key(worst), e, [
             f"`{e}`",
             _fmt(_pool(results, e, None, None, "rms_error"), MRAD),
+            _fmt(_pool(results, e, None, None, "tail_rms_error"), MRAD),
             _fmt(worst, MRAD),
             _fmt(_pool(results, e, None, None, "final_error"), MRAD),
             _fmt(_pool(results, e, None, None, "settling_time")),
@@ -145,15 +149,16 @@ def leaderboard(results: dict[str, Any]) -> str:
     lines += _table(head, [r[3] for r in rows2])
     lines += [
         "",
-        "## 3. Under which sensing grade? Mean RMS link error [mrad] (rank in that grade)",
+        "## 3. Under which sensing grade? Mean 2nd-half RMS link error [mrad] (rank in grade)",
         "",
     ]
     per = {g: sorted(joint_entries, key=lambda e, g=g: (_key(_pool(results, e, g, None,
-           "rms_error")), e)) for g in grades}  # fmt: skip
+           "tail_rms_error")), e)) for g in grades}  # fmt: skip
     order = per[grades[-1]]
 
     def cell(e: str, g: str) -> str:
-        return f"{_fmt(_pool(results, e, g, None, 'rms_error'), MRAD)} ({per[g].index(e) + 1})"
+        v = _pool(results, e, g, None, "tail_rms_error")
+        return f"{_fmt(v, MRAD)} ({per[g].index(e) + 1})" if v is not None else "–"
 
     lines += _table(["entry", *grades], [[f"`{e}`"] + [cell(e, g) for g in grades] for e in order])
     lines += ["", "## The 2-joint arm (ideal sensing)", ""]
@@ -183,7 +188,8 @@ def _detail(results: dict[str, Any], scenario: str, grade: str) -> list[str]:
         "failed / runs",
     ]  # fmt: skip
     return _table(head, [[
-        f"`{e}`", _fmt(get(a, "rms_error"), MRAD), _fmt(get(a, "rms_error", "worst"), MRAD),
+        f"`{e}`", _fmt(get(a, "rms_error"), MRAD), _fmt(get(a, "tail_rms_error"), MRAD),
+        _fmt(get(a, "tail_rms_error", "worst"), MRAD),
         _fmt(get(a, "final_error"), MRAD), _fmt(get(a, "settling_time")),
         _fmt(get(a, "peak_torsion"), MRAD), _fmt(get(a, "effort")), _fmt(get(a, "chattering")),
         _fmt(get(a, "observer_rms"), MRAD) if results["entries"][e]["observer"] else "–",
@@ -192,8 +198,8 @@ def _detail(results: dict[str, Any], scenario: str, grade: str) -> list[str]:
 
 
 def plot(results: dict[str, Any], out: Path) -> list[Path]:
-    """score_vs_grade.png (mean RMS link and observer error per grade) and
-    score_vs_payload.png (RMS link error against H in the ideal grade)."""
+    """score_vs_grade.png (mean 2nd-half RMS link error and RMS observer error per grade) and
+    score_vs_payload.png (2nd-half RMS link error against H in the ideal grade)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -203,12 +209,12 @@ def plot(results: dict[str, Any], out: Path) -> list[Path]:
     entries = [e for e in results["entries"] if not e.startswith("arm:")]
     fig, axes = plt.subplots(1, 2, figsize=(12, 5))
     for e in entries:
-        ys = [_pool(results, e, g, None, "rms_error") for g in grades]
+        ys = [_pool(results, e, g, None, "tail_rms_error") for g in grades]
         axes[0].plot(grades, [math.nan if y is None else y * MRAD for y in ys], "o-", label=e)
         if results["entries"][e]["observer"]:
             ys = [_pool(results, e, g, None, "observer_rms") for g in grades]
             axes[1].plot(grades, [math.nan if y is None else y * MRAD for y in ys], "o-", label=e)
-    axes[0].set(yscale="log", ylabel="mean RMS link error [mrad]", title="controllers")
+    axes[0].set(yscale="log", ylabel="mean 2nd-half RMS link error [mrad]", title="controllers")
     axes[1].set(yscale="log", ylabel="mean RMS torsion estimate error [mrad]", title="observers")
     for ax in axes:
         ax.set_xlabel("sensing grade")
@@ -224,11 +230,12 @@ def plot(results: dict[str, Any], out: Path) -> list[Path]:
         by_h: dict[float, list[float]] = {}
         for r in results["runs"]:
             if r["entry"] == e and r["grade"] == grades[0] and r["status"] == "ok" and "H" in r:
-                by_h.setdefault(r["H"], []).append(r["metrics"]["rms_error"])
+                by_h.setdefault(r["H"], []).append(r["metrics"]["tail_rms_error"])
         if by_h:
             hs = sorted(by_h)
             ax.plot(hs, [MRAD * math.fsum(by_h[h]) / len(by_h[h]) for h in hs], "o-", label=e)
-    ax.set(xlabel="link inertia H [kg m²]", ylabel="mean RMS link error [mrad]", yscale="log",
+    ax.set(xlabel="link inertia H [kg m²]", ylabel="mean 2nd-half RMS link error [mrad]",
+           yscale="log",
            title=f"payload, {grades[0]} sensing (mean over the joint cases)")  # fmt: skip
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)

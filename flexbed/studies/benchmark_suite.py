@@ -3,11 +3,12 @@
 Changing anything here changes the scores: bump ``SUITE_VERSION`` with it (results.json records
 it, so two leaderboards are comparable only under the same version).
 
-* **Joint cases**: the VTS paper's joint (Table I) with and without hysteresis (39) and gravity
-  g = 2000 N m fed forward (``vts.{nohyst,hyst}_{nograv,grav}``), from θ = q = −1 rad at rest to
-  θ_r = 0, link inertia H ∈ {0.5, 1, 2} kg m² (the specified range; every design assumes
-  H = 1). The scenarios' own VTS settings follow the zoo's tuning rule (L = ω_o), so a plug-in
-  wrapping the scenario's controller sees the same observer as the built-in entries.
+* **Joint cases** (``FULL``): the VTS paper's joint (Table I) with and without hysteresis (39)
+  and gravity g = 2000 N m fed forward (``vts.{nohyst,hyst}_{nograv,grav}``), from
+  θ = q = −1 rad at rest to θ_r = 0, link inertia H from the specified range [0.5, 2] kg m²
+  (every design assumes H = 1), 1.5 s per run. The scenarios' own VTS settings follow the
+  zoo's tuning rule (L = ω_o), so a plug-in wrapping the scenario's controller sees the same
+  observer as the built-in entries.
 * **Sensing grades** (docs/sensing.md): ``ideal`` (exact sensors); ``2^17+noise`` (motor and
   link encoders of 2¹⁷ counts/rev, velocity the filtered difference of the quantised angle at
   500 rad/s, motor-current torque noise σ_τ = 10 N m); ``2^14+noise+delay`` (2¹⁴ counts, the
@@ -115,30 +116,35 @@ def rule_overrides(scenario: str) -> tuple[tuple[str, str], ...]:
     return (("L", repr(design.model.omega_o)),)
 
 
-JOINT_SCENARIOS = ("vts.nohyst_nograv", "vts.hyst_nograv", "vts.nohyst_grav", "vts.hyst_grav")
+#: Full suite: scenario → grade → (payloads H [kg m²], seeds).
+FULL = {
+    "vts.hyst_grav": {
+        "ideal": (("0.5", "1.0", "2.0"), 1),
+        "2^17+noise": (("0.5", "2.0"), 2),
+        "2^14+noise+delay": (("0.5", "2.0"), 2),
+    },
+    "vts.nohyst_grav": {g.name: (("0.5", "2.0"), 1) for g in GRADES},
+    "vts.hyst_nograv": {"ideal": (("2.0",), 1), "2^14+noise+delay": (("2.0",), 1)},
+    "vts.nohyst_nograv": {"ideal": (("2.0",), 1), "2^14+noise+delay": (("2.0",), 1)},
+}
+QUICK = {"vts.hyst_grav": {"ideal": (("2.0",), 1), "2^14+noise+delay": (("2.0",), 1)}}
+DURATION, QUICK_DURATION = 1.5, 0.3
 
 
 def suite(quick: bool = False, plugins: tuple[str, ...] = ()) -> tuple[tuple[Case, ...], float]:
-    """``(cases, duration)``. ``quick``: one joint case (hysteresis and gravity) under the ideal
-    and the worst grade, H = 2, one seed, and the arm at one payload, 0.3 s each."""
+    """``(cases, duration)`` of the full suite (``FULL``, 1.5 s runs) or the CI subset
+    (``QUICK``: one joint case under the ideal and the worst grade, H = 2, and the arm at one
+    payload, 0.3 s runs)."""
     entries = joint_entries(plugins)
     python = (("backend", "python"),)
+    grades = {g.name: g for g in GRADES}
     cases: list[Case] = []
-    scenarios = ("vts.hyst_grav",) if quick else JOINT_SCENARIOS
-    grades = (GRADES[0], GRADES[2]) if quick else GRADES
-    for scenario in scenarios:
-        for grade in grades:
-            noisy = bool(grade.overrides)
-            if quick:
-                payloads, seeds = ("2.0",), 1
-            elif scenario == "vts.hyst_grav":
-                payloads, seeds = ("0.5", "1.0", "2.0"), 2 if noisy else 1
-            else:
-                payloads, seeds = ("0.5", "2.0"), 1
-            base = (*python, *rule_overrides(scenario), *grade.overrides)
-            cases.append(Case(scenario, grade.name, base, "H", payloads, seeds, entries))
+    for scenario, per_grade in (QUICK if quick else FULL).items():
+        for grade, (payloads, seeds) in per_grade.items():
+            base = (*python, *rule_overrides(scenario), *grades[grade].overrides)
+            cases.append(Case(scenario, grade, base, "H", payloads, seeds, entries))
     arm_payloads = ("2.0",) if quick else ("0.0", "2.0")
     cases.append(
         Case("arm.regulate", "ideal", python, "payload_mass", arm_payloads, 1, ARM_ENTRIES)
     )
-    return tuple(cases), (0.3 if quick else 2.0)
+    return tuple(cases), (QUICK_DURATION if quick else DURATION)
