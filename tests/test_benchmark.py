@@ -117,3 +117,17 @@ def test_quick_benchmark_is_deterministic_and_a_plugin_scores_like_its_builtin(
         assert pair[PLUGIN]["metrics"] == pair["pi+vts"]["metrics"]  # same floats, bit for bit
     # and every built-in entry ran (LQG may fail under the worst grade: a measured result)
     assert {r["entry"] for r in results["runs"] if r["status"] == "ok"} >= {"pd", "pd+vts", "lqr"}
+
+
+def test_zoo_plugins_run_on_python_and_are_refused_by_the_compiled_backend():
+    """No compiled kernel is registered for the zoo: auto picks the Python loop, compiled says
+    so in one line."""
+    import flexbed
+    from flexbed.errors import FlexbedError
+    from flexbed.studies.benchmark_entries import spec_of_entry
+
+    spec = spec_of_entry("pd+kalman")
+    with pytest.raises(FlexbedError, match="backend=compiled has no kernel for controller"):
+        flexbed.run("vts.hyst_grav", {"backend": "compiled"}, spec, duration=0.001)
+    r = flexbed.run("vts.hyst_grav", {"backend": "auto"}, spec, duration=0.001)
+    assert r.status == "ok"
