@@ -30,7 +30,7 @@ from .dob import DisturbanceObserver
 from .linear_observer import LinearTorqueObserver
 from .vts import TorsionInverse, VTSObserver
 
-__all__ = ["TorqueObserver", "TorsionFeedbackPD", "observer_block", "observer_size"]
+__all__ = ["TorqueObserver", "TorsionFeedbackPD", "observer_block"]
 
 TorqueObserver = VTSObserver | DisturbanceObserver | LinearTorqueObserver
 Feedback = Literal["none", "observer", "encoder"]
@@ -53,12 +53,6 @@ def observer_block(observer: TorqueObserver | None) -> np.ndarray:
         f"no kernel for observer {type(observer).__name__}; use VTSObserver, "
         "DisturbanceObserver or LinearTorqueObserver"
     )
-
-
-def observer_size(observer: TorqueObserver | None) -> int:
-    if observer is None:
-        return 0
-    return observer.size if hasattr(observer, "size") else 1
 
 
 def observer_initial(observer: TorqueObserver | None, y0: np.ndarray) -> np.ndarray:

@@ -35,14 +35,6 @@ def observer_size(p, o):
     return 1
 
 
-def observer_block_length(p, o):
-    """Number of parameter entries of the observer block at ``p[o]``."""
-    if p[o] == OBS_LINEAR:
-        n, m = int(p[o + 1]), int(p[o + 2])
-        return 3 + n * n + n + 2 * n * m + n + 1
-    return 5
-
-
 def dob_observe(J, g, T, B, w, theta_dot_prev, theta_dot, u_prev):
     """Disturbance observer (Ohnishi), forward-Euler form at period T: ``(w_n, τ̂_n)``::
 
