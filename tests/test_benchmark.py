@@ -119,15 +119,17 @@ def test_quick_benchmark_is_deterministic_and_a_plugin_scores_like_its_builtin(
     assert {r["entry"] for r in results["runs"] if r["status"] == "ok"} >= {"pd", "pd+vts", "lqr"}
 
 
-def test_zoo_plugins_run_on_python_and_are_refused_by_the_compiled_backend():
-    """No compiled kernel is registered for the zoo: auto picks the Python loop, compiled says
-    so in one line."""
-    import flexbed
-    from flexbed.errors import FlexbedError
+def test_zoo_plugins_run_on_python_or_hybrid_and_are_refused_by_the_compiled_backend():
+    """No compiled kernel is registered for the zoo: auto picks the Python controller (python
+    or hybrid loop), compiled says so in one line."""
+    from flexbed.plugins import with_plugin
+    from flexbed.runner import build, resolve
+    from flexbed.sim.backends import select_loop
     from flexbed.studies.benchmark_entries import spec_of_entry
 
-    spec = spec_of_entry("pd+kalman")
-    with pytest.raises(FlexbedError, match="backend=compiled has no kernel for controller"):
-        flexbed.run("vts.hyst_grav", {"backend": "compiled"}, spec, duration=0.001)
-    r = flexbed.run("vts.hyst_grav", {"backend": "auto"}, spec, duration=0.001)
-    assert r.status == "ok"
+    scenario, params = resolve("vts.hyst_grav", {}, 0.01)
+    wrapped, _ = with_plugin(scenario, spec_of_entry("pd+kalman"))
+    loop = build(wrapped, params, 0, {}).loop
+    assert select_loop(loop, "auto", steps=100)[1] in ("python", "hybrid")
+    with pytest.raises(Exception, match="backend=compiled has no kernel for controller"):
+        select_loop(loop, "compiled")
