@@ -179,13 +179,14 @@ def _detail(results: dict[str, Any], scenario: str, grade: str) -> list[str]:
         v = a.get(m)
         return v.get(stat) if v else None
 
-    rows = sorted(
-        ents.items(), key=lambda kv: (kv[1]["failed"] > 0, _key(get(kv[1], "rms_error")), kv[0])
-    )
+    def rank(kv):
+        return (kv[1]["failed"] > 0, _key(get(kv[1], "tail_rms_error", "worst")), kv[0])
+
+    rows = sorted(ents.items(), key=rank)
     head = [
-        "entry", "RMS error [mrad]", "worst RMS [mrad]", "final [mrad]", "settling [s]",
-        "peak torsion [mrad]", "effort [N m]", "chattering [N m]", "x̂ error RMS [mrad]",
-        "failed / runs",
+        "entry", "RMS error [mrad]", "2nd-half RMS [mrad]", "worst 2nd-half [mrad]",
+        "final [mrad]", "settling [s]", "peak torsion [mrad]", "effort [N m]",
+        "chattering [N m]", "x̂ error RMS [mrad]", "failed / runs",
     ]  # fmt: skip
     return _table(head, [[
         f"`{e}`", _fmt(get(a, "rms_error"), MRAD), _fmt(get(a, "tail_rms_error"), MRAD),
