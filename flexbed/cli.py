@@ -290,7 +290,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             viewer=Viewer(spawn=args.spawn, connect=args.connect, serve=args.serve),
             overwrite=args.overwrite,
             max_steps=args.max_steps,
-            max_trace_bytes=round(args.max_trace_mb * 2**20),
+            max_trace_bytes=args.max_trace_mb * 2**20,  # a float: 1e308 MiB is "no limit"
             live=live,
         )
     finally:
@@ -301,6 +301,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"flexbed: warning: live viewer: {result.viewer_error}", file=sys.stderr)
     files = sorted(p.name for p in result.out_dir.iterdir() if p.is_file())
     print(f"wrote {result.out_dir}: {', '.join(files)}")
+    if result.note:
+        print(result.note)
     for key, value in (result.metrics or {}).items():
         print(f"  {key} = {value:.6g}" if isinstance(value, float) else f"  {key} = {value}")
     _print_settling(args.name, result)
@@ -334,7 +336,12 @@ def _print_settling(name: str, result) -> None:
 
 def _cmd_replay(args: argparse.Namespace) -> int:
     from flexbed.plugins import change_note
-    from flexbed.traces.replay import format_report, replay_controller, resimulate
+    from flexbed.traces.replay import (
+        format_report,
+        replay_controller,
+        require_checked,
+        resimulate,
+    )
 
     overrides = parse_assignments(args.overrides)
     if args.resimulate:
@@ -350,7 +357,10 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         print(note)
     print(format_report(deviations))
     if args.check:
+        require_checked(deviations, meta.get("incomplete"))
         _check(deviations, [])
+    elif meta.get("incomplete"):
+        print(f"note: {meta['incomplete']}")
     return 0
 
 
@@ -370,8 +380,14 @@ def _check(deviations, unmatched) -> None:
 
 
 def _cmd_diff(args: argparse.Namespace) -> int:
-    from flexbed.traces.replay import compare, format_report, require_comparable
-    from flexbed.traces.trace import read_trace
+    from flexbed.traces.replay import (
+        compare,
+        format_report,
+        incomplete,
+        read_trace,
+        require_checked,
+        require_comparable,
+    )
 
     meta_a, a = read_trace(args.a)
     meta_b, b = read_trace(args.b)
@@ -380,6 +396,8 @@ def _cmd_diff(args: argparse.Namespace) -> int:
     print(format_report(deviations))
     for item in unmatched:
         print(f"unmatched: {item}")
+    if args.check:
+        require_checked(deviations, incomplete(args.a, meta_a, a), incomplete(args.b, meta_b, b))
     # Not the same channels or steps: the comparison is incomplete, with or without --check.
     _check(deviations if args.check else [], unmatched)
     return 0
@@ -486,13 +504,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     with signals.handling(), warnings.catch_warnings():
         warnings.simplefilter("ignore")  # a library's warning is never printed (see runner)
         try:
-            args = _parser().parse_args(argv)
+            try:
+                args = _parser().parse_args(argv)
+            except SystemExit as exc:  # --help: argparse's own exit
+                if exc.code not in (0, None):
+                    raise
+                return 0
             signals.check()  # a signal whose exception an import swallowed
             code = _dispatch(args)
             signals.check()
             return code
-        except SystemExit:
-            raise
         except BrokenPipeError:  # the reader of stdout went away (e.g. `| head`): say nothing
             import os
 

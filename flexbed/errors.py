@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import signal
 
-from flexbed.signals import Interrupted, acknowledge, interrupt_in
+from flexbed.signals import Interrupted, acknowledge, interrupt_in, saved_note
 from hysteresis import InvalidParameterError
 
 __all__ = [
@@ -27,6 +27,7 @@ __all__ = [
     "SimulationError",
     "UnknownScenarioError",
     "WorkLimitError",
+    "exit_request",
     "exit_status",
     "one_line",
     "report",
@@ -107,6 +108,15 @@ class MuJoCoWarningError(SimulationError):
     a NaN/huge control, or dropped contacts)."""
 
 
+def exit_request(exc: SystemExit) -> str:
+    """What a ``sys.exit``/``SystemExit`` raised by code flexbed runs (a plug-in, a callback)
+    becomes: one sentence; flexbed, not that code, chooses the exit status."""
+    return (
+        f"code run by flexbed (a controller plug-in or a callback) called sys.exit({exc.code!r}); "
+        "a plug-in cannot end flexbed: raise an exception to fail the run instead"
+    )
+
+
 def one_line(text: object) -> str:
     """``text`` on one line: line breaks and runs of blanks become single separators."""
     lines = [" ".join(part.split()) for part in str(text).splitlines()]
@@ -137,11 +147,13 @@ def report(exc: BaseException) -> tuple[int, str]:
         interrupt.saved = getattr(interrupt, "saved", None) or getattr(exc, "saved", None)
         exc = interrupt
     if isinstance(exc, KeyboardInterrupt):
-        where = getattr(exc, "saved", None) or "nothing was written yet"
+        where = getattr(exc, "saved", None) or saved_note() or "nothing was written yet"
         what = exc if isinstance(exc, Interrupted) else Interrupted(signal.SIGINT)
         return code, f"flexbed: {what}; {where}"
     if isinstance(exc, OSError) and not isinstance(exc, FlexbedError) and exc.filename:
         return USER_ERROR, f"flexbed: error: cannot use {exc.filename}: {exc.strerror or exc}"
+    if isinstance(exc, SystemExit) and getattr(exc, "summary", None) is None:
+        exc.summary = exit_request(exc)
     text = getattr(exc, "summary", None)  # a run's own account of why it stopped
     if text is None:
         known = isinstance(exc, (FlexbedError, InvalidParameterError))

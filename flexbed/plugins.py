@@ -126,7 +126,7 @@ def _import(module_name: str, spec: str):
             f"controller plug-in {spec}: cannot import module '{module_name}' ({exc}); "
             "install its package or run from the directory that holds it"
         ) from None
-    except Exception as exc:
+    except (Exception, SystemExit) as exc:
         raise PluginError(
             f"controller plug-in {spec}: importing '{module_name}' failed: "
             f"{type(exc).__name__}: {_one_line(exc)}"
@@ -296,6 +296,11 @@ def plant_info(scenario: str, loop: ClosedLoop) -> PlantInfo:
 def _call_factory(plugin: Plugin, params: Any, info: PlantInfo) -> Controller:
     try:
         ctl = plugin.factory(params, info)
+    except SystemExit as exc:  # a plug-in cannot choose flexbed's exit status
+        raise PluginError(
+            f"controller plug-in {plugin.spec}: the factory called sys.exit({exc.code!r}); "
+            "raise an exception to refuse the parameters instead"
+        ) from None
     except Exception as exc:
         raise PluginError(
             f"controller plug-in {plugin.spec}: the factory raised "
@@ -336,6 +341,10 @@ def _check_first_step(plugin: Plugin, loop: ClosedLoop) -> None:
     try:
         x0 = probe.initial_state(y0)
         out = probe.step(t0, y0, x0)
+    except SystemExit as exc:
+        raise PluginError(
+            f"{where} the controller called sys.exit({exc.code!r}); raise an exception instead"
+        ) from None
     except Exception as exc:
         msg = f"{where} the controller raised {type(exc).__name__}: {_one_line(exc)}"
         raise PluginError(msg) from None
@@ -345,7 +354,13 @@ def _check_first_step(plugin: Plugin, loop: ClosedLoop) -> None:
         raise PluginError(
             f"{where} step returned {type(out).__name__}; return ControlStep(u, state, internals)"
         ) from None
-    u = np.asarray(u, dtype=float) if np.ndim(u) or np.isscalar(u) else np.asarray(u)
+    try:
+        u = np.asarray(u, dtype=float)
+    except (TypeError, ValueError):
+        raise PluginError(
+            f"{where} the command is {type(u).__name__} {u!r:.60}, not numbers: return a float "
+            "array with one entry per actuator"
+        ) from None
     if u.shape != (len(ctl.actuators),):
         raise PluginError(
             f"{where} the command has shape {u.shape}, expected ({len(ctl.actuators)},) "

@@ -18,6 +18,7 @@ Failure paths (see docs/errors.md): the work is bounded before anything runs
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import math
@@ -43,9 +44,18 @@ from flexbed.errors import (
     ModelCompileError,
     OverrideError,
     SimulationError,
+    exit_request,
     one_line,
 )
-from flexbed.limits import MAX_STEPS, MAX_TRACE_BYTES, check_work
+from flexbed.limits import (
+    MAX_STEPS,
+    MAX_TRACE_BYTES,
+    check_derived,
+    check_inertia,
+    check_seed,
+    check_work,
+    duration_note,
+)
 from flexbed.overrides import apply_overrides
 from flexbed.plugins import split_plugin, with_plugin
 from flexbed.scenarios import Metrics
@@ -54,10 +64,15 @@ from flexbed.sim.mjwarnings import raise_on_warnings
 from flexbed.sim.sensing import check_backend
 from flexbed.traces.recording import Trajectory
 
+from flexbed.traces.rundir import (
+    claim_run_dir,
+    make_dir,
+    remove_if_empty,
+    write_atomic,
+    write_json_atomic,
+)
+
 __all__ = ["Evaluation", "RunResult", "evaluate", "resolve", "run_scenario", "versions"]
-
-
-from flexbed.traces.rundir import claim_run_dir, make_dir, remove_if_empty
 
 
 @dataclass(frozen=True)
@@ -68,6 +83,7 @@ class RunResult:
     trajectory: Trajectory
     error: str | None = None
     viewer_error: str | None = None
+    note: str | None = None  # e.g. the duration rounded to whole steps
 
 
 def versions() -> dict[str, str]:
@@ -137,16 +153,18 @@ def build(
     """``scenario.build(params, seed)``, with its failures as one-line bad input
     (:class:`ModelCompileError`): MuJoCo's compile errors and warnings, and arithmetic errors
     or numpy warnings while deriving the model and controller from the parameters."""
-    if seed < 0:
-        raise InvalidParameterError(f"need --seed >= 0 (a numpy seed), got {seed}")
+    check_seed(seed)
     if hasattr(params, "duration") and hasattr(params, "dt"):  # building may tabulate the run
         check_work(float(params.duration), float(params.dt), max_steps=max_steps)
+        check_derived(params)
     given = ", ".join(f"{k}={v}" for k, v in (overrides or {}).items()) or "the defaults"
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error", RuntimeWarning)  # numpy overflow while deriving
             warnings.simplefilter("error", UserWarning)  # MuJoCo's compile-time warnings
-            return scenario.build(params, seed)
+            setup = scenario.build(params, seed)
+        check_inertia(setup.plant.model, scenario.name, given)
+        return setup
     except ValueError as exc:
         text = str(exc)
         if not text.startswith("Error"):
@@ -218,6 +236,10 @@ def _stopped(exc: BaseException) -> tuple[str, str]:
     if isinstance(exc, KeyboardInterrupt):
         name = exc.signame if isinstance(exc, Interrupted) else "SIGINT"
         return "interrupted", f"interrupted by {name}"
+    if isinstance(exc, SystemExit):
+        return "failed", exit_request(exc)
+    if isinstance(exc, OSError) and exc.filename:
+        return "failed", f"cannot write {exc.filename}: {exc.strerror or exc}"
     if isinstance(exc, (RuntimeWarning, ArithmeticError)):
         return "failed", (
             f"numerical error in the simulation ({type(exc).__name__}: {one_line(exc)}): "
@@ -289,14 +311,16 @@ def run_scenario(
         release()
         raise
     try:
-        return _run_in(release, out, name, scenario, plugin, params, seed, setup, active,
-                       backend, n_steps, width, progress, recording, chunk_size, viewer,
-                       spill_bytes, live)  # fmt: skip
+        result = _run_in(release, out, name, scenario, plugin, params, seed, setup, active,
+                         backend, n_steps, width, progress, recording, chunk_size, viewer,
+                         spill_bytes, live)  # fmt: skip
+        signals.note_saved(f"the run had finished: {out} holds it complete (run.json ok)")
+        return result
     except BaseException as exc:
         if not (out / "run.json").exists():
             if created:
                 remove_if_empty(out)
-            exc.saved = "nothing was written yet"
+            exc.saved = getattr(exc, "saved", None) or "nothing was written yet"
         raise
     finally:
         held.release()
@@ -341,22 +365,44 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
     tick = _checked_tick(plant, progress, n_steps)
     files: list[str] = ["trace.rrd", "run.json"]
 
-    def finish(traj: Trajectory) -> None:
-        writer.log_loops(traj)
+    def finish(traj: Trajectory) -> str | None:
+        """Close the trace and write ``run.json`` (atomically); returns why the run failed
+        while doing so (a plot of the trace, a full disk), recorded in ``run.json`` too."""
+        nonlocal status, error
+        late = None
+        try:
+            writer.log_loops(traj)
+        except Exception as exc:  # noqa: BLE001 - any failure here must reach run.json
+            late = f"drawing the loops into trace.rrd failed ({type(exc).__name__}: {one_line(exc)})"
+        if late is not None and status == "ok":
+            status, error = "failed", late
         info["status"] = status
         info["steps_done"] = int(traj.step[-1] - traj.step[0]) if len(traj) else 0
         if error is not None:
             info["error"] = error
             info["stopped_at_time"] = float(traj.time[-1]) if len(traj) else 0.0
             info["stopped_at_step"] = int(traj.step[-1]) if len(traj) else 0
+        try:
+            writer.log_static("run/status", json.dumps({"status": status, "error": error}))
+            writer.close()
+        except Exception as exc:  # noqa: BLE001 - e.g. the file writer on a full disk
+            why = f"closing {out / 'trace.rrd'} failed ({type(exc).__name__}: {one_line(exc)})"
+            late = late or why
+            if status == "ok":
+                status, error = "failed", why
+                info.update(status=status, error=error, stopped_at_time=float(traj.time[-1])
+                            if len(traj) else 0.0,
+                            stopped_at_step=int(traj.step[-1]) if len(traj) else 0)  # fmt: skip
+        if status != "ok":
+            (out / "metrics.json").unlink(missing_ok=True)  # a failed run has no metrics
+            files[:] = [f for f in files if f != "metrics.json"]
         info["files"] = files
-        writer.log_static("run/status", json.dumps({"status": status, "error": error}))
-        writer.close()
         if writer.live_errors:
             info["viewer_error"] = writer.live_errors[0]
-        (out / "run.json").write_text(json.dumps(info, indent=2, default=str) + "\n")
+        _write_run_json(out, info)
         if spill is not None:  # the mapped arrays stay readable until released
             shutil.rmtree(spill, ignore_errors=True)
+        return late
 
     session = nullcontext(tick) if live is None else live.session(active, writer, tick, plant)
     try:
@@ -375,7 +421,7 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
             files.append(Path(path).name)
             writer.log_image(f"figures/{Path(path).stem}", Path(path))
         files.append("metrics.json")
-        (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+        write_atomic(out / "metrics.json", (json.dumps(metrics, indent=2) + "\n").encode())
     except BaseException as exc:
         status, error = _stopped(exc)
         (out / "metrics.json").unlink(missing_ok=True)  # a failed run has no metrics
@@ -384,14 +430,53 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
             traj = recorder.trajectory()
             finish(traj)
         exc.summary = error
-        exc.saved = (
-            f"stopped at step {info['stopped_at_step']}, t={info['stopped_at_time']:.6g} s; "
-            f"trace.rrd and run.json ({status}) saved in {out}"
-        )
+        exc.saved = _saved(info, status, out)
+        if isinstance(exc, SystemExit):  # flexbed, not the plug-in, chooses the exit status
+            failure = SimulationError(error, info["stopped_at_time"], info["stopped_at_step"])
+            failure.saved = exc.saved
+            raise failure from exc
         raise
     with signals.deferred():
-        finish(traj)
-    return RunResult(out, status, metrics, traj, error, info.get("viewer_error"))
+        late = finish(traj)
+    if late is not None:
+        failure = SimulationError(error or late, info["stopped_at_time"], info["stopped_at_step"])
+        failure.saved = _saved(info, status, out)
+        raise failure
+    note = duration_note(info["parameters"].get("duration"), n_steps, dt)
+    return RunResult(out, status, metrics, traj, error, info.get("viewer_error"), note)
+
+
+def _saved(info: dict[str, Any], status: str, out: Path) -> str:
+    return (
+        f"stopped at step {info['stopped_at_step']}, t={info['stopped_at_time']:.6g} s; "
+        f"trace.rrd and run.json ({status}) saved in {out}"
+    )
+
+
+def _write_run_json(out: Path, info: dict[str, Any]) -> None:
+    """``run.json``, atomically; if even that fails (a full disk) a short one saying so is
+    tried, and the ``OSError`` naming the file is raised."""
+    try:
+        write_json_atomic(out / "run.json", info, default=str)
+    except OSError as exc:
+        short = {
+            "scenario": info.get("scenario"),
+            "status": "failed",
+            "error": f"cannot write {exc.filename}: {exc.strerror or exc}",
+            "stopped_at_step": info.get("stopped_at_step", 0),
+            "stopped_at_time": info.get("stopped_at_time", 0.0),
+            "steps_done": info.get("steps_done", 0),
+            "dt": info.get("dt"),
+        }
+        with contextlib.suppress(OSError):
+            write_json_atomic(out / "run.json", short, default=str)
+        (out / "metrics.json").unlink(missing_ok=True)
+        raise SimulationError(
+            f"cannot write {exc.filename}: {exc.strerror or exc}; the run directory {out} is "
+            "incomplete (no metrics.json): free space or choose another --out",
+            float(info.get("stopped_at_time", 0.0)),
+            int(info.get("stopped_at_step", 0)),
+        ) from None
 
 
 @dataclass(frozen=True)
@@ -436,7 +521,7 @@ def evaluate(
                 active.run(n_steps, recorder, _checked_tick(plant, None, n_steps))
                 raise_on_warnings(plant.model, plant.data, plant.warnings)
             require_finite(recorder.trajectory())
-        except Exception as exc:
+        except (Exception, SystemExit) as exc:  # a plug-in's sys.exit fails the run too
             status, error = _stopped(exc)
         traj = recorder.trajectory()
         try:

@@ -27,7 +27,9 @@ __all__ = [
     "hold",
     "install",
     "interrupt_in",
+    "note_saved",
     "restore",
+    "saved_note",
 ]
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
@@ -37,6 +39,7 @@ class _State:
     received: int | None = None  # the first signal; later ones are ignored
     acknowledged = False  # its Interrupted has been caught by a clean-up path
     depth = 0  # nesting of hold()/deferred()
+    saved: str | None = None  # what the command has completed on disk (see note_saved)
 
 
 class Interrupted(KeyboardInterrupt):
@@ -93,6 +96,17 @@ def check() -> None:
         raise _interrupted(_State.received)
 
 
+def note_saved(text: str | None) -> None:
+    """Record what the command has finished writing, so that a signal arriving after that
+    says so (instead of "nothing was written yet")."""
+    _State.saved = text
+
+
+def saved_note() -> str | None:
+    """What :func:`note_saved` last recorded in this command (None: nothing yet)."""
+    return _State.saved
+
+
 def acknowledge() -> None:
     """The signal's Interrupted has been caught by a clean-up path: do not raise it again."""
     _State.acknowledged = True
@@ -103,6 +117,7 @@ def install() -> dict[int, object]:
     if signal.getsignal(signal.SIGTERM) is _handler:  # already ours (the console script)
         return {}
     _State.received, _State.acknowledged, _State.depth = None, False, 0
+    _State.saved = None
     previous = {}
     try:
         for s in SIGNALS:

@@ -23,16 +23,20 @@ from typing import Any
 import numpy as np
 
 from flexbed import scenarios
-from flexbed.errors import FlexbedError
+from flexbed.errors import CheckFailed, FlexbedError, one_line
 from flexbed.overrides import apply_overrides
 from flexbed.plugins import OVERRIDE_KEY, recorded_plugin, with_plugin
-from flexbed.traces.trace import POSE_GROUP, TIME_ENTITY, read_trace
+from flexbed.traces.trace import POSE_GROUP, TIME_ENTITY, TraceReadError
+from flexbed.traces.trace import read_trace as _read_trace
 
 __all__ = [
     "Deviation",
     "ReplayError",
     "compare",
     "format_report",
+    "incomplete",
+    "read_trace",
+    "require_checked",
     "replay_controller",
     "resimulate",
 ]
@@ -41,6 +45,10 @@ Groups = dict[str, tuple[tuple[str, ...], np.ndarray, np.ndarray, np.ndarray]]
 
 
 MEASURED_GROUP = "controller/measured"
+
+#: The last bytes of a closed Rerun 0.41 ``.rrd``: its footer (the chunk manifest), written
+#: when the recording is closed. A file still being written, or a copy of one, lacks it.
+FOOTER_MAGIC = b"RRF2FOOT"
 
 
 class ReplayError(FlexbedError):
@@ -58,6 +66,65 @@ class Deviation:
     @property
     def ok(self) -> bool:
         return self.max_abs <= self.limit
+
+
+def read_trace(path: str | Path):
+    """:func:`flexbed.traces.trace.read_trace`, with a trace whose metadata is corrupt (not
+    JSON, not an object) refused as :class:`TraceReadError` naming the file."""
+    try:
+        meta, groups = _read_trace(path)
+    except FlexbedError:
+        raise
+    except (ValueError, AttributeError, TypeError, KeyError, IndexError) as exc:
+        raise TraceReadError(
+            f"{path} has corrupt flexbed metadata ({type(exc).__name__}: {one_line(exc)}); "
+            "re-record it with flexbed run"
+        ) from None
+    if not isinstance(meta, dict):
+        raise TraceReadError(
+            f"{path} has corrupt flexbed metadata (run/metadata is a {type(meta).__name__}, not "
+            "an object); re-record it with flexbed run"
+        )
+    return meta, groups
+
+
+def incomplete(path: str | Path, meta: Mapping[str, Any], groups: Groups) -> str | None:
+    """Why the recording at ``path`` is not a complete run (None if it is): no footer (still
+    being written, or a copy of an unfinished file), no rows, or fewer steps than its run was
+    asked for (it stopped early)."""
+    try:
+        with open(path, "rb") as f:
+            f.seek(max(0, Path(path).stat().st_size - 64))
+            tail = f.read()
+    except OSError as exc:
+        return f"{path} cannot be read ({exc.strerror or exc})"
+    if FOOTER_MAGIC not in tail:
+        return (
+            f"{path} has no Rerun footer: it is still being written, or a copy of an unfinished "
+            "file"
+        )
+    rows = groups.get(TIME_ENTITY)
+    if rows is None or len(rows[2]) == 0:
+        return f"{path} holds no recorded rows (its run stopped before the first step)"
+    steps, last = meta.get("steps"), int(np.max(rows[2]))
+    if isinstance(steps, int) and last < steps:
+        return (
+            f"{path} holds steps 0…{last} of the {steps} its run was asked for (the run "
+            "stopped early)"
+        )
+    return None
+
+
+def require_checked(deviations: list[Deviation], *problems: str | None) -> None:
+    """What a ``--check`` demands besides every channel within tolerance: a complete
+    recording and at least one channel compared (:class:`CheckFailed` otherwise)."""
+    for problem in problems:
+        if problem:
+            raise CheckFailed(f"an incomplete recording cannot pass a check: {problem}")
+    if not deviations:
+        raise CheckFailed(
+            "no channel was compared (0 channels): an empty comparison cannot pass a check"
+        )
 
 
 def _deviation(channel: str, a: np.ndarray, b: np.ndarray, atol: float, rtol: float) -> Deviation:
@@ -126,7 +193,13 @@ def _params_from_metadata(meta: Mapping[str, Any], overrides: Mapping[str, str])
         raise ReplayError(
             f"the trace is from scenario '{name}', which this version of flexbed does not have"
         ) from None
-    recorded = dict(meta.get("parameters", {}))
+    recorded = meta.get("parameters", {})
+    if not isinstance(recorded, dict):
+        raise ReplayError(
+            f"the trace's metadata is corrupt (parameters is a {type(recorded).__name__}, not an "
+            "object); re-record the trace with flexbed run"
+        )
+    recorded = dict(recorded)
     fields = {f.name for f in dataclasses.fields(scenario.defaults)}
     unknown = sorted(set(recorded) - fields)
     if unknown:
@@ -134,7 +207,13 @@ def _params_from_metadata(meta: Mapping[str, Any], overrides: Mapping[str, str])
             f"the trace's parameters {', '.join(unknown)} do not exist in scenario '{name}' any "
             "more; re-record the trace with this version"
         )
-    params = dataclasses.replace(scenario.defaults, **recorded)
+    try:
+        params = dataclasses.replace(scenario.defaults, **recorded)
+    except (TypeError, ValueError, FlexbedError) as exc:
+        raise ReplayError(
+            f"the trace's recorded parameters are not valid for '{name}' ({one_line(exc)}); "
+            "re-record the trace with this version"
+        ) from None
     return scenario, apply_overrides(params, dict(overrides))
 
 
@@ -144,11 +223,15 @@ def replay_controller(
     atol: float = 1e-9,
     rtol: float = 1e-9,
 ) -> tuple[list[Deviation], dict[str, Any]]:
-    """Recorded sensors → current controller → deviation of commands and internals."""
+    """Recorded sensors → current controller → deviation of commands and internals.
+
+    The metadata gains ``"incomplete"``: why the recording is not a complete run (None if it
+    is; see :func:`incomplete`)."""
     meta, groups = read_trace(path)
+    meta = {**meta, "incomplete": incomplete(path, meta, groups)}
     scenario, params = _params_from_metadata(meta, overrides or {})
     scenario, _ = with_plugin(scenario, recorded_plugin(meta))
-    setup = scenario.build(params, int(meta.get("seed", 0)))
+    setup = scenario.build(params, _seed(meta))
     loop = setup.loop
     ctl = loop.controller
     if "plant/sensors" not in groups or "controller/command" not in groups:
@@ -198,19 +281,21 @@ def resimulate(
     overwrite: bool = False,
 ) -> tuple[list[Deviation], dict[str, Any], Path]:
     """Re-run the recorded scenario/parameters/seed and compare every recorded channel
-    (``overwrite``: replace a run already in ``out_dir``)."""
+    (``overwrite``: replace a run already in ``out_dir``); ``meta["incomplete"]`` as for
+    :func:`replay_controller`."""
     import tempfile
 
     from flexbed.runner import run_scenario
 
     meta, recorded = read_trace(path)
+    meta = {**meta, "incomplete": incomplete(path, meta, recorded)}
     scenario, params = _params_from_metadata(meta, overrides or {})
     sets = {f.name: _as_text(getattr(params, f.name)) for f in dataclasses.fields(params)}
     if recorded_plugin(meta):
         sets[OVERRIDE_KEY] = recorded_plugin(meta)
     out = Path(out_dir) if out_dir else Path(tempfile.mkdtemp(prefix="flexbed-resim-"))
     run_scenario(
-        scenario.name, sets, seed=int(meta.get("seed", 0)), out_dir=out, overwrite=overwrite
+        scenario.name, sets, seed=_seed(meta), out_dir=out, overwrite=overwrite
     )
     _, fresh = read_trace(out / "trace.rrd")
     names = [g for g in recorded if g != POSE_GROUP]
@@ -220,6 +305,13 @@ def resimulate(
             "the re-simulated run records different channels: " + "; ".join(unmatched)
         )
     return deviations, meta, out
+
+
+def _seed(meta: Mapping[str, Any]) -> int:
+    seed = meta.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ReplayError(f"the trace's metadata is corrupt (seed {seed!r}); re-record it")
+    return seed
 
 
 def _as_text(value: Any) -> str:

@@ -14,15 +14,28 @@ import fcntl
 import json
 import os
 import shutil
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 from flexbed.errors import FlexbedError, OutputBusyError
 
-__all__ = ["RUN_FILES", "DirLock", "claim_run_dir", "lock", "make_dir"]
+__all__ = [
+    "RUN_FILES",
+    "DirLock",
+    "claim_output_dir",
+    "claim_run_dir",
+    "lock",
+    "make_dir",
+    "write_atomic",
+    "write_json_atomic",
+]
 
 #: What a run directory holds (figures are listed in run.json's ``files``).
-RUN_FILES = ("run.json", "metrics.json", "trace.rrd", ".trajectory", ".write-test")
+RUN_FILES = (
+    "run.json", "metrics.json", "trace.rrd", ".trajectory", ".write-test", ".run.json.tmp",
+    ".metrics.json.tmp",
+)  # fmt: skip
 
 
 class OutputDirError(FlexbedError, OSError):
@@ -87,23 +100,41 @@ def claim_run_dir(out: Path, overwrite: bool) -> tuple[DirLock, bool]:
     Returns ``(lock, created)``. Raises :class:`OutputBusyError` if another process holds
     it, or if it holds files and ``overwrite`` is not set (or files that are not a run's).
     """
+    return claim_output_dir(out, overwrite, "run", _earlier_run_files)
+
+
+def claim_output_dir(
+    out: Path,
+    overwrite: bool,
+    what: str,
+    ours: Callable[[Path], set[str]],
+    *,
+    resumable: Callable[[Path], bool] | None = None,
+) -> tuple[DirLock, bool]:
+    """Create and lock ``out`` for one ``what`` ("run", "identify", "stability", "campaign").
+
+    A directory that holds files is refused unless ``overwrite`` (then the files named by
+    ``ours(out)`` are removed first, and anything else is refused) or ``resumable(out)`` says
+    it holds the same work to continue (a campaign's own directory). Returns
+    ``(lock, created)``.
+    """
     created = make_dir(out)
-    held = lock(out, "run")
+    held = lock(out, what)
     try:
         present = sorted(p.name for p in out.iterdir())
-        if present and not overwrite:
+        if present and not overwrite and not (resumable is not None and resumable(out)):
             raise OutputBusyError(
                 f"{out} already holds files ({', '.join(present[:4])}"
                 f"{', ...' if len(present) > 4 else ''}); pass --overwrite to replace that "
-                "run, or choose another --out"
+                f"{what}'s output, or choose another --out"
             )
-        if present:
-            ours = _earlier_run_files(out)
-            foreign = [n for n in present if n not in ours]
+        if present and overwrite:
+            known = ours(out)
+            foreign = [n for n in present if n not in known]
             if foreign:
                 raise OutputBusyError(
-                    f"{out} holds files that are not a flexbed run's ({', '.join(foreign[:4])}); "
-                    "--overwrite only replaces a run: choose another --out"
+                    f"{out} holds files that are not a flexbed {what}'s ({', '.join(foreign[:4])}"
+                    f"); --overwrite only replaces a {what}'s output: choose another --out"
                 )
             for name in present:
                 path = out / name
@@ -115,6 +146,40 @@ def claim_run_dir(out: Path, overwrite: bool) -> tuple[DirLock, bool]:
         held.release()
         raise
     return held, created
+
+
+def files_named(*names: str, patterns: tuple[str, ...] = ("*.png",)) -> Callable[[Path], set[str]]:
+    """An ``ours`` for :func:`claim_output_dir`: these names and files matching ``patterns``."""
+
+    def ours(out: Path) -> set[str]:
+        found = set(names) | {".write-test"}
+        for pattern in patterns:
+            found.update(p.name for p in out.glob(pattern))
+        return found
+
+    return ours
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write ``path`` through a temporary file in the same directory and a rename, so that a
+    reader (or a crash, a full disk) never sees a partial file: on failure the temporary file
+    is removed and the ``OSError`` (naming ``path``) is raised."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
+
+
+def write_json_atomic(path: Path, obj: object, **kwargs) -> None:
+    """``obj`` as indented JSON in ``path``, atomically (:func:`write_atomic`)."""
+    write_atomic(path, (json.dumps(obj, indent=2, **kwargs) + "\n").encode())
 
 
 def remove_if_empty(out: Path) -> bool:
