@@ -170,6 +170,9 @@ def _parser() -> argparse.ArgumentParser:
     )
     stab.add_argument("--out", default="runs/stability", help="output directory")
     stab.add_argument(
+        "--overwrite", action="store_true", help="replace an earlier analysis in --out"
+    )
+    stab.add_argument(
         "--arm",
         action="store_true",
         help="per-joint analysis of the 2-joint arm at its Hmin/Hmax (--set takes arm.regulate "
@@ -432,12 +435,11 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def _cmd_stability(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from flexbed.analysis.stability import run_stability
-    from flexbed.runner import prepare_out_dir
+    from flexbed.analysis.stability import build_report, params_from_overrides, write_stability
 
     out = Path(args.out)
     overrides = parse_assignments(args.overrides)
-    prepare_out_dir(out)
+    given = ", ".join(f"{k}={v}" for k, v in overrides.items()) or "the defaults"
     if args.arm:
         import json
 
@@ -445,10 +447,17 @@ def _cmd_stability(args: argparse.Namespace) -> int:
         from flexbed.overrides import apply_overrides
 
         params = apply_overrides(scenarios.get("arm.regulate").defaults, overrides)
-        doc = stability_report(params, out)
+        with _staged(out, args.overwrite) as stage:  # computed first: no file in --out on failure
+            doc = _numerically("the arm's stability analysis", given,
+                               lambda: stability_report(params, stage))  # fmt: skip
         print(json.dumps({k: doc[k] for k in ("inertia_bounds", "coupled_linear")}, indent=1))
         return 0
-    report = run_stability(overrides, out)
+    built = _numerically(
+        "the stability analysis", given, lambda: build_report(params_from_overrides(overrides))
+    )
+    with _staged(out, args.overwrite) as stage:
+        report = _numerically("the stability plots", given,
+                              lambda: write_stability(built, overrides, stage))  # fmt: skip
     print(f"wrote {out / 'stability.json'} and the Popov plots")
     for label in ("result", "H_min", "H_max"):
         r = report[label]
@@ -466,6 +475,68 @@ def _cmd_stability(args: argparse.Namespace) -> int:
         f" (critical H: {', '.join(f'{h:.4f}' for h in rhp['H_critical']) or 'none'})"
     )
     return 0
+
+
+def _numerically(what: str, given: str, compute):
+    """``compute()``, with numerical failures (overflow, a singular matrix, numpy warnings) as
+    one-line bad input naming the ``--set`` values."""
+    import numpy as np
+
+    from flexbed.errors import InvalidParameterError
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)
+            return compute()
+    except FlexbedError:
+        raise
+    except (ArithmeticError, ValueError, np.linalg.LinAlgError, RuntimeWarning) as exc:
+        if isinstance(exc, InvalidParameterError):
+            raise
+        raise InvalidParameterError(
+            f"{what} cannot be computed with {given} ({type(exc).__name__}: {exc}); choose "
+            "values of a physical magnitude (see flexbed params)"
+        ) from None
+
+
+class _staged:
+    """Write a command's files into a private directory, then move them into ``out`` once
+    everything is written: ``out`` follows the run-directory rule (claimed, refused when it
+    holds files unless ``overwrite``), and a failure part-way leaves no file in it."""
+
+    def __init__(self, out, overwrite: bool) -> None:
+        self.out, self.overwrite = out, overwrite
+
+    def __enter__(self):
+        import tempfile
+        from pathlib import Path
+
+        from flexbed.traces.rundir import claim_output_dir, files_named
+
+        self.held, self.created = claim_output_dir(
+            self.out, self.overwrite, "stability", files_named("stability.json",
+            "arm_stability.json", patterns=("*.png", "joint_*"))
+        )  # fmt: skip
+        self._tmp = tempfile.TemporaryDirectory(prefix="flexbed-stage-")
+        return Path(self._tmp.name)
+
+    def __exit__(self, kind, exc, tb) -> None:
+        import shutil
+        from pathlib import Path
+
+        from flexbed.traces.rundir import remove_if_empty
+
+        try:
+            if kind is None:
+                with signals.deferred():
+                    for item in sorted(Path(self._tmp.name).iterdir()):
+                        shutil.move(str(item), str(self.out / item.name))
+                signals.note_saved(f"the analysis had finished: {self.out} holds it")
+        finally:
+            self._tmp.cleanup()
+            if kind is not None and self.created:
+                remove_if_empty(self.out)
+            self.held.release()
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:

@@ -40,7 +40,6 @@ from flexbed import __version__, scenarios, signals
 from flexbed.errors import (
     DivergenceError,
     Interrupted,
-    InvalidParameterError,
     ModelCompileError,
     OverrideError,
     SimulationError,
@@ -63,7 +62,6 @@ from flexbed.sim.backends import BACKENDS, DEFAULT_BACKEND, select_loop
 from flexbed.sim.mjwarnings import raise_on_warnings
 from flexbed.sim.sensing import check_backend
 from flexbed.traces.recording import Trajectory
-
 from flexbed.traces.rundir import (
     claim_run_dir,
     make_dir,
@@ -372,8 +370,9 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
         late = None
         try:
             writer.log_loops(traj)
-        except Exception as exc:  # noqa: BLE001 - any failure here must reach run.json
-            late = f"drawing the loops into trace.rrd failed ({type(exc).__name__}: {one_line(exc)})"
+        except Exception as exc:
+            why = f"{type(exc).__name__}: {one_line(exc)}"
+            late = f"drawing the loops into trace.rrd failed ({why})"
         if late is not None and status == "ok":
             status, error = "failed", late
         info["status"] = status
@@ -385,7 +384,7 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
         try:
             writer.log_static("run/status", json.dumps({"status": status, "error": error}))
             writer.close()
-        except Exception as exc:  # noqa: BLE001 - e.g. the file writer on a full disk
+        except Exception as exc:
             why = f"closing {out / 'trace.rrd'} failed ({type(exc).__name__}: {one_line(exc)})"
             late = late or why
             if status == "ok":

@@ -36,8 +36,8 @@ __all__ = [
     "format_report",
     "incomplete",
     "read_trace",
-    "require_checked",
     "replay_controller",
+    "require_checked",
     "resimulate",
 ]
 

@@ -125,8 +125,8 @@ def claim_output_dir(
         if present and not overwrite and not (resumable is not None and resumable(out)):
             raise OutputBusyError(
                 f"{out} already holds files ({', '.join(present[:4])}"
-                f"{', ...' if len(present) > 4 else ''}); pass --overwrite to replace that "
-                f"{what}'s output, or choose another --out"
+                f"{', ...' if len(present) > 4 else ''}); pass --overwrite to replace the "
+                f"earlier {what}, or choose another --out"
             )
         if present and overwrite:
             known = ours(out)

@@ -52,14 +52,23 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--units", metavar="IN,OUT", help="units of input and output for the report")
     p.add_argument("--starts", type=int, metavar="N", help="starts of the nonlinear fit (4)")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    p.add_argument(
+        "--overwrite", action="store_true",
+        help="replace an earlier identification in --out (identified.json, fit.png)",
+    )  # fmt: skip
+
+
+#: What ``flexbed identify`` writes (``--overwrite`` removes only these).
+OUTPUT_FILES = ("identified.json", "fit.png")
 
 
 def run(args: argparse.Namespace) -> int:
+    from flexbed import signals
     from flexbed.analysis.identify.core import Request, identify
     from flexbed.analysis.identify.data import IdentifyInputError
     from flexbed.analysis.identify.report import to_document, write_report
     from flexbed.overrides import parse_assignments
-    from flexbed.runner import prepare_out_dir
+    from flexbed.traces.rundir import claim_output_dir, files_named
 
     units = ("", "")
     if args.units:
@@ -74,10 +83,22 @@ def run(args: argparse.Namespace) -> int:
         parse_assignments(args.fix), parse_assignments(args.init), args.validate, args.delay,
         args.initial_input, args.starts,
     )  # fmt: skip
-    result = identify(req)
+    import numpy as np
+
+    try:
+        result = identify(req)
+    except (np.linalg.LinAlgError, ArithmeticError) as exc:
+        raise IdentifyInputError(
+            f"the fit of {args.law} failed numerically ({type(exc).__name__}: {exc}); check "
+            "that input and output are of a physical magnitude and vary enough"
+        ) from None
     out = Path(args.out)
-    prepare_out_dir(out)
-    path = write_report(result, out, units)
+    held, _ = claim_output_dir(out, args.overwrite, "identify", files_named(*OUTPUT_FILES))
+    try:
+        path = write_report(result, out, units)
+    finally:
+        held.release()
+    signals.note_saved(f"the identification had finished: {out} holds it")
     doc = to_document(result, units)
     print(f"identified {doc['law']} from {len(result.series)} samples: {doc['method']}")
     for name, p in doc["parameters"].items():

@@ -141,10 +141,27 @@ def pick(table: dict[str, np.ndarray], kind: str, name: str) -> np.ndarray:
         raise IdentifyInputError(
             f"unknown {kind} channel '{name}'; available: {', '.join(sorted(table))}"
         )
-    values = np.asarray(table[name], dtype=float)
+    try:
+        values = np.asarray(table[name], dtype=float)
+    except (TypeError, ValueError):
+        raise IdentifyInputError(
+            f"the {kind} channel '{name}' holds values that are not numbers; give a numeric column"
+        ) from None
     if not np.all(np.isfinite(values)):
         raise IdentifyInputError(f"the {kind} channel '{name}' has non-finite samples")
+    scale = float(np.max(np.abs(values), initial=0.0))
+    if scale and not (MIN_SCALE <= scale <= MAX_SCALE):
+        raise IdentifyInputError(
+            f"the {kind} channel '{name}' has magnitude {scale:.3g}: the fit works in float64 on "
+            f"values between {MIN_SCALE:g} and {MAX_SCALE:g} in size; rescale the data (e.g. "
+            "to SI units)"
+        )
     return values
+
+
+#: The magnitudes of data a fit accepts: squares and products of the values (residuals, the
+#: Jacobian's columns) stay far from float64's under- and overflow (1e-308 … 1e308).
+MIN_SCALE, MAX_SCALE = 1e-100, 1e100
 
 
 def align(
@@ -160,6 +177,13 @@ def align(
     ``initial_input`` (the input at rest, from which the memory starts virgin)."""
     if delay < 0:
         raise IdentifyInputError(f"need --delay >= 0, got {delay}")
+    if delay >= len(u):
+        raise IdentifyInputError(
+            f"--delay {delay} is not shorter than the record ({len(u)} rows): no output row "
+            "would be paired with a recorded input; give a delay in rows below that"
+        )
+    if not np.isfinite(initial_input):
+        raise IdentifyInputError(f"need a finite --initial-input, got {initial_input}")
     if delay:
         pad = np.full(min(delay, len(u)), float(initial_input))
         u = np.concatenate([pad, u[: len(u) - delay]])

@@ -156,7 +156,7 @@ def _vts_overrides(law: str) -> Callable[[dict[str, float]], dict[str, str]]:
 
 
 _JOINT_UNITS = ("rad", "N m")
-_JOINT = "VTS joint law (scenarios joint.*, vts.*, joint.identify)"
+_JOINT = "VTS joint law (scenarios joint.*, vts.*, e.g. joint.excite)"
 
 LINEAR = Law(
     "linear", "VTS joint law τ = k x + D ẋ", "linear",

@@ -39,6 +39,7 @@ from flexbed.analysis.stability.report import (
     report_figures,
     rhp_figure,
     run_stability,
+    write_stability,
 )
 
 __all__ = [
@@ -66,4 +67,5 @@ __all__ = [
     "run_stability",
     "state_space",
     "transfer_function",
+    "write_stability",
 ]

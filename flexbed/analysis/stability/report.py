@@ -215,7 +215,12 @@ def run_stability(overrides: Mapping[str, str], out_dir: Path) -> dict:
     Raises OverrideError (unknown key / unparsable value) or InvalidParameterError (invalid
     value). Returns the JSON document.
     """
-    report = build_report(params_from_overrides(overrides))
+    return write_stability(build_report(params_from_overrides(overrides)), overrides, out_dir)
+
+
+def write_stability(report: StabilityReport, overrides: Mapping[str, str], out_dir: Path) -> dict:
+    """Write ``report``'s Popov PNGs and ``stability.json`` into ``out_dir``; returns the
+    JSON document."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     figures = report_figures(report)
