@@ -150,7 +150,11 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--steps", type=_COUNT, default=20_000, help="steps timed per variant")
     bench.add_argument("--out", default="runs/bench", help="output directory (bench.json)")
     bench.add_argument(
-        "--campaign", type=int, metavar="SAMPLES",
+        "--check", action="store_true",
+        help="exit 1 if a per-step target (docs/performance.md) is not met",
+    )  # fmt: skip
+    bench.add_argument(
+        "--campaign", type=_COUNT, metavar="SAMPLES",
         help="also time smc.fig3 campaigns of SAMPLES, backend=auto vs python",
     )  # fmt: skip
     bench.add_argument(
@@ -209,6 +213,10 @@ def _parser() -> argparse.ArgumentParser:
     camp.add_argument("--duration", type=_DURATION, help="simulated time per sample [s]")
     camp.add_argument("--seed", type=_SEED, default=0, help="campaign seed >= 0 (default 0)")
     camp.add_argument("--out", required=True, help="campaign directory (rerun to resume)")
+    camp.add_argument(
+        "--overwrite", action="store_true",
+        help="replace an earlier campaign or sweep in --out instead of resuming or refusing",
+    )  # fmt: skip
     camp.add_argument("--controller", metavar="PKG.MODULE:FACTORY", help=_CONTROLLER_HELP)
     from flexbed.analysis.identify.cli import add_parser as add_identify_parser
 
@@ -411,8 +419,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from flexbed.plugins import substituted
-    from flexbed.runner import prepare_out_dir
-    from flexbed.studies.bench import format_table, run_bench
+    from flexbed.studies.bench import format_table, run_bench, unmet_targets
+    from flexbed.traces.rundir import make_dir, remove_if_empty
 
     if args.steps < 1:
         raise OverrideError(f"need --steps >= 1, got {args.steps}")
@@ -420,15 +428,25 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         scenarios.get(name)  # unknown names fail before anything is timed
     if args.controller and not args.names:
         raise OverrideError("bench --controller needs the scenario names to run it on")
+    out = Path(args.out)
     with ExitStack() as stack:
         for name in args.names if args.controller else ():
             stack.enter_context(substituted(name, args.controller))
-        prepare_out_dir(Path(args.out))
-        report = run_bench(
-            Path(args.out), args.names or None, args.steps, args.campaign, args.fresh
-        )
+        created = make_dir(out)  # writable, checked before anything is timed
+        try:
+            report = run_bench(out, args.names or None, args.steps, args.campaign, args.fresh)
+        except BaseException:
+            if created:
+                remove_if_empty(out)  # a bench stopped before bench.json leaves no directory
+            raise
+    signals.note_saved(f"the bench had finished: {out / 'bench.json'} holds it")
     print(format_table(report))
-    print(f"wrote {Path(args.out) / 'bench.json'}")
+    print(f"wrote {out / 'bench.json'}")
+    if args.check:
+        missed = unmet_targets(report)
+        if missed:
+            what = "; ".join(missed)
+            raise CheckFailed(f"bench --check: {len(missed)} target(s) not met: {what}")
     return 0
 
 
@@ -550,6 +568,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         result = run_campaign(
             spec, args.out, workers=args.workers, backend=args.backend, address=args.address,
             runtime_env=parse_runtime_env(args.runtime_env), progress=True,
+            overwrite=args.overwrite,
         )  # fmt: skip
     except KeyboardInterrupt as exc:
         from pathlib import Path

@@ -42,7 +42,7 @@ from flexbed import scenarios
 from flexbed.traces.golden import paper_scenarios
 from hysteresis.kernels import cubic_inverse
 
-__all__ = ["bench_scenario", "run_bench"]
+__all__ = ["bench_params", "bench_scenario", "run_bench", "unmet_targets"]
 
 
 def _best(fn, repeats: int) -> float:
@@ -172,10 +172,30 @@ def _scipy_vts(params) -> tuple[float, float]:
     return time.perf_counter() - t0, float(sol.y[2, -1])
 
 
-def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str, Any]:
+def bench_params(name: str, steps: int):
+    """The scenario's default parameters, lengthened to ``steps`` steps if its duration is
+    shorter (every variant then times exactly ``steps`` steps); :class:`WorkLimitError` if
+    the recorded variants would hold more than the trace limit in memory."""
+    from flexbed.limits import check_work
+
     scenario = scenarios.get(name)
     params = scenario.defaults
-    n = min(steps, round(params.duration / params.dt))
+    if steps * params.dt > params.duration:
+        params = dataclasses.replace(params, duration=steps * params.dt)
+    width = sum(len(v) for v in scenario.build(params, 0).loop.channel_groups().values()) + 2
+    try:
+        check_work(steps * params.dt, params.dt, width)
+    except Exception as exc:
+        raise type(exc)(
+            f"bench {name} --steps {steps}: {str(exc).split(': shorten')[0]}; lower --steps"
+        ) from None
+    return params
+
+
+def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str, Any]:
+    scenario = scenarios.get(name)
+    params = bench_params(name, steps)
+    n = steps
     setup = scenario.build(params, 0)
     bare_model = _bare_model(setup)
     from flexbed.sim.backends import UnsupportedBackendError, select_loop
@@ -229,6 +249,7 @@ def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str
         },
     }
     if name.startswith("vts.nohyst"):
+        params = scenario.defaults  # the whole scenario, as written
         wall_scipy, q_scipy = min(_scipy_vts(params) for _ in range(repeats))
         full = round(params.duration / params.dt)
         out["scenario_wall_s"] = {
@@ -297,8 +318,18 @@ def run_bench(
     fresh: bool = False,
 ) -> dict:
     """Benchmark ``names`` (default: every paper scenario); write ``out_dir/bench.json``."""
+    import sys
+
+    from tqdm import tqdm
+
     names = names or paper_scenarios()
-    results = [bench_scenario(n, steps) for n in names]
+    for n in names:  # every --steps is checked before anything is timed
+        bench_params(n, steps)
+    results = []
+    with tqdm(names, unit="scenario", leave=False, disable=not sys.stderr.isatty()) as bar:
+        for n in bar:
+            bar.set_description(n)
+            results.append(bench_scenario(n, steps))
     out_dir.mkdir(parents=True, exist_ok=True)
     report: dict[str, Any] = {
         "results": results, "note": "ratios to a bare mj_step loop measured in the same run"
@@ -313,6 +344,18 @@ def run_bench(
 
 #: The per-step targets ``flexbed bench`` checks (docs/performance.md): backend -> at most ×bare.
 TARGETS = {"compiled": 1.10, "hybrid": 3.0}
+
+
+def unmet_targets(report: dict) -> list[str]:
+    """The :data:`TARGETS` a report misses (against the bare loop as flexbed runs it, with the
+    profiling clock off), one phrase each; empty when all are met."""
+    out = []
+    for key, limit in TARGETS.items():
+        for r in report["results"]:
+            ratio = r.get(f"{key}_ratio_clock_off")
+            if ratio is not None and ratio > limit:
+                out.append(f"{key} on {r['scenario']} ×{ratio:.2f} > {limit:.2f}")
+    return out
 
 
 def _pair(r: dict, key: str) -> str:

@@ -24,8 +24,11 @@ only the missing samples. A sample that diverges or raises is recorded with its 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import csv
 import dataclasses
+import functools
+import io
 import json
 import math
 import multiprocessing
@@ -46,7 +49,12 @@ import numpy as np
 from flexbed import scenarios, signals
 from flexbed.errors import FlexbedError, one_line
 from flexbed.scenarios import Metrics, Scenario
-from flexbed.traces.rundir import lock, make_dir, remove_if_empty
+from flexbed.traces.rundir import (
+    claim_output_dir,
+    files_named,
+    remove_if_empty,
+    write_atomic,
+)
 
 __all__ = [
     "CampaignError",
@@ -163,10 +171,47 @@ def _finite_or_null(v: Any) -> bool:
 
 
 # ----------------------------------------------------------------------------- workers
-def _worker_init() -> None:
-    """Leave Ctrl-C to the parent (it cancels and saves); import the simulation stack once."""
+def _worker_init(parent: int | None = None) -> None:
+    """Leave Ctrl-C to the parent (it cancels and saves), let SIGTERM end the worker, watch
+    the parent (a worker whose campaign died, e.g. by ``kill -9``, exits within
+    :data:`PARENT_POLL_S`), and import the simulation stack once."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    if parent is not None:
+        import threading
+
+        def watch() -> None:
+            while os.getppid() == parent:
+                time.sleep(PARENT_POLL_S)
+            os._exit(1)  # the campaign is gone: nobody will read this worker's result
+
+        threading.Thread(target=watch, name="flexbed-parent-watch", daemon=True).start()
     from flexbed import runner  # noqa: F401
+
+
+#: How often a campaign worker checks that its parent is alive [s].
+PARENT_POLL_S = 0.5
+#: How long a stopping campaign waits for a terminated worker before killing it [s].
+STOP_GRACE_S = 2.0
+
+
+def _stop_workers(pool: cf.ProcessPoolExecutor) -> None:
+    """End a pool at once (a signal, an error in the parent): SIGTERM every worker, SIGKILL
+    the ones still alive after :data:`STOP_GRACE_S`; never waits on a sample in flight (a
+    plug-in that blocks would hold the campaign for ever)."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.terminate()
+    deadline = time.monotonic() + STOP_GRACE_S
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.join(max(0.0, deadline - time.monotonic()))
+            if p.is_alive():
+                p.kill()
+                p.join(1.0)
+    with contextlib.suppress(Exception):
+        pool.shutdown(wait=False, cancel_futures=True)
 
 
 def run_sample(
@@ -248,9 +293,11 @@ def _run_pool(spec: CampaignSpec, todo: list[Sample], workers: int, task: Task) 
     queue = list(reversed(todo))
     window = 2 * workers
     finished = 0
+    init = functools.partial(_worker_init, os.getpid())
     while queue:
         suspects: list[Sample] = []
-        pool = cf.ProcessPoolExecutor(workers, mp_context=ctx, initializer=_worker_init)
+        pool = cf.ProcessPoolExecutor(workers, mp_context=ctx, initializer=init)
+        stopped = True
         try:
             inflight: dict[cf.Future[Row], Sample] = {}
             broken = False
@@ -282,10 +329,15 @@ def _run_pool(spec: CampaignSpec, todo: list[Sample], workers: int, task: Task) 
                         yield row
             if broken:
                 suspects += list(inflight.values())
+            stopped = False
         finally:
-            pool.shutdown(wait=True, cancel_futures=True)
+            if stopped:  # a signal or an error: do not wait for the samples in flight
+                _stop_workers(pool)
+            else:
+                pool.shutdown(wait=True, cancel_futures=True)
         for s in sorted(suspects, key=lambda s: s.id):
-            with cf.ProcessPoolExecutor(1, mp_context=ctx, initializer=_worker_init) as solo:
+            solo = cf.ProcessPoolExecutor(1, mp_context=ctx, initializer=init)
+            try:
                 try:
                     with signals.deferred():
                         future = solo.submit(task, spec.scenario, base, s, spec.duration)
@@ -298,6 +350,10 @@ def _run_pool(spec: CampaignSpec, todo: list[Sample], workers: int, task: Task) 
                             "an `if __name__ == '__main__':` guard); nothing was recorded"
                         ) from None
                     row = _died_row(spec.scenario, s, str(exc) or "pool broken")
+            except BaseException:
+                _stop_workers(solo)
+                raise
+            solo.shutdown(wait=True)
             finished += 1
             yield row
 
@@ -401,6 +457,7 @@ def _read_log(path: Path) -> dict[int, Row]:
         if line.strip():
             try:
                 row = json.loads(line)
+                _check_row(row)
                 rows.setdefault(int(row["sample"]), row)
             except (ValueError, KeyError, TypeError) as exc:
                 raise CampaignError(
@@ -408,6 +465,27 @@ def _read_log(path: Path) -> dict[int, Row]:
                     "line to rerun its sample, or choose another --out"
                 ) from None
     return rows
+
+
+#: The statuses a result row can have.
+STATUSES = ("ok", "diverged", "failed")
+
+
+def _check_row(row: Any) -> None:
+    """A result row as :func:`run_sample` writes it (``ValueError`` naming what is wrong)."""
+    if not isinstance(row, dict):
+        raise ValueError(f"a {type(row).__name__}, not an object")
+    kinds = {"sample": int, "kind": str, "name": str, "seed": int, "overrides": dict,
+             "status": str, "metrics": dict}  # fmt: skip
+    for key, kind in kinds.items():
+        value = row[key]
+        if isinstance(value, bool) or not isinstance(value, kind):
+            raise ValueError(f'"{key}" is {value!r}, not {kind.__name__}')
+    if row["status"] not in STATUSES:
+        raise ValueError(f'"status" is {row["status"]!r}, not one of {", ".join(STATUSES)}')
+    for name, value in row["metrics"].items():
+        if not (value is None or isinstance(value, (int, float))):
+            raise ValueError(f'metric "{name}" is {value!r}, not a number or null')
 
 
 def _open_campaign(spec: CampaignSpec, out: Path, scenario: Scenario) -> dict[int, Row]:
@@ -432,7 +510,8 @@ def _open_campaign(spec: CampaignSpec, out: Path, scenario: Scenario) -> dict[in
             ]
             raise CampaignError(
                 f"{out} holds a different campaign ({'; '.join(diff)}); "
-                "rerun with its arguments to resume, or choose another --out"
+                "rerun with its arguments to resume, pass --overwrite to replace it, or choose "
+                "another --out"
             )
         plugin_changed(json.loads(meta_path.read_text()), out)
         return _read_log(out / "results.jsonl")
@@ -477,15 +556,16 @@ def write_table(rows: list[Row], path: Path) -> None:
         keys.update(dict.fromkeys(r["overrides"]))
         mets.update(dict.fromkeys(r["metrics"]))
     head = ["sample", "kind", "name", "seed", "status", "success", "error"]
-    with path.open("w", newline="") as f:
-        w = csv.writer(f, lineterminator="\n")
-        w.writerow(head + [f"set.{k}" for k in keys] + list(mets))
-        for r in rows:
-            w.writerow(
-                [_csv_value(r[h]) for h in head]
-                + [r["overrides"].get(k, "") for k in keys]
-                + [_csv_value(r["metrics"].get(m)) for m in mets]
-            )
+    f = io.StringIO()
+    w = csv.writer(f, lineterminator="\n")
+    w.writerow(head + [f"set.{k}" for k in keys] + list(mets))
+    for r in rows:
+        w.writerow(
+            [_csv_value(r[h]) for h in head]
+            + [r["overrides"].get(k, "") for k in keys]
+            + [_csv_value(r["metrics"].get(m)) for m in mets]
+        )
+    write_atomic(path, f.getvalue().encode())
 
 
 def rerun_command(spec: CampaignSpec, row: Row) -> str:
@@ -562,17 +642,18 @@ def summarize(spec: CampaignSpec, rows: list[Row], total: int) -> dict[str, Any]
 def run_campaign(spec: CampaignSpec, out_dir: str | Path, **kwargs: Any) -> CampaignResult:
     """Run (or resume) ``spec`` into ``out_dir``, holding an advisory lock on it (a second
     process on the same directory is refused with :class:`~flexbed.errors.OutputBusyError`);
-    the keyword arguments are those of :func:`_run_campaign`."""
+    the keyword arguments are those of :func:`_run_campaign`, and ``overwrite``.
+
+    ``out_dir`` follows the run-directory rule: a directory holding files that are not this
+    campaign's (no ``campaign.json``) is refused unless ``overwrite=True``, which first removes
+    an earlier campaign's or sweep's files (and refuses anything else)."""
     out = Path(out_dir)
-    _scenario_with_uncertainty(spec.scenario)  # bad input fails before a directory appears
+    overwrite = bool(kwargs.pop("overwrite", False))
+    spec.target()  # bad input fails before a directory appears (a campaign needs a set)
     _validate_inputs(spec)
-    created = make_dir(out)
-    try:
-        held = lock(out, "campaign")
-    except BaseException:
-        if created:
-            remove_if_empty(out)
-        raise
+    held, created = claim_output_dir(
+        out, overwrite, "campaign", OURS, resumable=lambda d: (d / "campaign.json").exists()
+    )
     try:
         return _run_campaign(spec, out, **kwargs)
     except BaseException:
@@ -581,6 +662,13 @@ def run_campaign(spec: CampaignSpec, out_dir: str | Path, **kwargs: Any) -> Camp
         raise
     finally:
         held.release()
+
+
+#: What a campaign or sweep directory holds (``--overwrite`` removes only these).
+OURS = files_named(
+    "campaign.json", "campaign.tmp", "results.jsonl", "results.csv", "summary.json", "report.md",
+    "sweep_table.md", ".results.csv.tmp", ".summary.json.tmp", patterns=("*.png",),
+)  # fmt: skip
 
 
 def _run_campaign(
@@ -639,27 +727,57 @@ def _run_campaign(
                 if backend == "local"
                 else _run_ray(spec, todo, workers, address, task, runtime_env)
             )
-            with (out / "results.jsonl").open("a", encoding="utf-8") as log:
-                for row in rows_iter:
-                    log.write(json.dumps(row, allow_nan=False, default=_plain) + "\n")
-                    log.flush()
-                    os.fsync(log.fileno())
-                    done[row["sample"]] = row
-                    if bar is not None:
-                        bar.update(1)
+            try:
+                with (out / "results.jsonl").open("a", encoding="utf-8") as log:
+                    for row in rows_iter:
+                        _append(log, out / "results.jsonl", row, len(done))
+                        done[row["sample"]] = row
+                        if bar is not None:
+                            bar.update(1)
+            finally:
+                rows_iter.close()  # stops the workers at once if this ends early
     finally:
         if bar is not None:
             bar.close()
         rows = [_scored(done[s.id], crit) for s in plan if s.id in done]
-        write_table(rows, out / "results.csv")
         summary = summarize(spec, rows, len(plan))
-        (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+        try:
+            write_table(rows, out / "results.csv")
+            write_atomic(
+                out / "summary.json",
+                (json.dumps(summary, indent=2, allow_nan=False) + "\n").encode(),
+            )
+        except OSError as exc:
+            raise CampaignError(
+                f"cannot write {exc.filename}: {exc.strerror or exc}; the {len(rows)} finished "
+                f"samples are kept in {out / 'results.jsonl'}: free space and rerun the same "
+                "command to resume (it rewrites the table and summary)"
+            ) from None
         if plots and summary["complete"]:
             from flexbed.studies.campaign_report import write_report
 
             desc = scenario.uncertainty.description if scenario.uncertainty else ""
             write_report(spec, rows, summary, out, rerun_command, desc)
     return CampaignResult(out, rows, summary, summary["complete"])
+
+
+def _append(log, path: Path, row: Row, kept: int) -> None:
+    """Append ``row`` to the resume log and fsync it; on a write error (a full disk) the torn
+    line is cut off again and a :class:`CampaignError` says what is kept."""
+    start = log.tell()
+    try:
+        log.write(json.dumps(row, allow_nan=False, default=_plain) + "\n")
+        log.flush()
+        os.fsync(log.fileno())
+    except OSError as exc:
+        try:
+            log.truncate(start)
+        except OSError:
+            pass  # a torn last line is cut off when the log is next read
+        raise CampaignError(
+            f"cannot write {path}: {exc.strerror or exc}; the {kept} samples finished before "
+            "are kept there: free space and rerun the same command to resume"
+        ) from None
 
 
 def _plain(o: Any) -> Any:
@@ -679,11 +797,19 @@ def _scored(row: Row, crit: Callable[[Metrics], bool] | None) -> Row:
 def _validate_inputs(spec: CampaignSpec) -> None:
     """Bad ``--set`` keys or values fail here, before any worker starts; a drawn value the
     scenario rejects is recorded as that sample's failure instead."""
+    from flexbed.errors import WorkLimitError
     from flexbed.limits import check_work
     from flexbed.plugins import check
     from flexbed.runner import build, resolve
 
     scenario, params = resolve(spec.scenario, dict(spec.overrides), spec.duration)
     check(spec.scenario, dict(spec.overrides), spec.duration)  # a bad plug-in: one line
-    setup = build(scenario, params, spec.seed, dict(spec.overrides))  # compile errors too
-    check_work(setup.duration, setup.plant.model.opt.timestep)
+    try:
+        setup = build(scenario, params, spec.seed, dict(spec.overrides))  # compile errors too
+        check_work(setup.duration, setup.plant.model.opt.timestep)
+    except WorkLimitError as exc:  # a campaign has no --max-steps: give the advice it takes
+        raise WorkLimitError(
+            str(exc).replace(", or pass --max-steps N", "").replace(
+                "shorten --duration, raise dt", "shorten --duration or raise dt (--set dt=...)"
+            )
+        ) from None

@@ -113,8 +113,38 @@ def _validate_points(spec: SweepSpec) -> None:
     """Every grid point's overrides must resolve: a bad key or value fails before any run."""
     from flexbed.runner import resolve
 
+    seen: dict[tuple[str, Any], str] = {}
     for point in spec.points():
-        resolve(spec.scenario, {**dict(spec.overrides), **point}, spec.duration)
+        _, params = resolve(spec.scenario, {**dict(spec.overrides), **point}, spec.duration)
+        for key, text in point.items():
+            value = getattr(params, key, text)
+            other = seen.setdefault((key, repr(value)), text)
+            if other != text:
+                raise CampaignError(
+                    f"--grid {key} gives the same value twice ({other} and {text} are both "
+                    f"{value!r}): each point would run twice; list distinct values"
+                )
+
+
+def _validate_metrics(spec: SweepSpec, metrics: Sequence[str]) -> None:
+    """``--metrics`` names the scenario's metrics: checked on a two-step run of the base
+    parameters, before the grid runs."""
+    from flexbed.runner import evaluate, resolve
+
+    if not metrics:
+        return
+    _, params = resolve(spec.scenario, dict(spec.overrides), spec.duration)
+    dt = float(getattr(params, "dt", 0.0) or 0.0)
+    probe = evaluate(spec.scenario, dict(spec.overrides), duration=2 * dt if dt else None)
+    known = set(probe.metrics)
+    if not known:
+        return  # the probe could not score: the sweep's own rows will say why
+    unknown = [m for m in metrics if m not in known]
+    if unknown:
+        raise CampaignError(
+            f"unknown metric(s) {', '.join(unknown)} for {spec.scenario}; it has: "
+            f"{', '.join(sorted(known))}"
+        )
 
 
 def run_sweep(
@@ -127,12 +157,15 @@ def run_sweep(
     runtime_env: Mapping[str, Any] | None = None,
     metrics: Sequence[str] = (),
     progress: bool = False,
+    overwrite: bool = False,
 ) -> CampaignResult:
-    """Run (or resume) the sweep into ``out_dir``; plot ``metrics`` (all when empty)."""
+    """Run (or resume) the sweep into ``out_dir``; plot ``metrics`` (all when empty).
+    ``overwrite``: replace an earlier campaign or sweep there (see :func:`run_campaign`)."""
     _validate_points(spec)
+    _validate_metrics(spec, metrics)
     result = run_campaign(
         spec, out_dir, workers=workers, backend=backend, address=address,
-        runtime_env=runtime_env, progress=progress, plots=False,
+        runtime_env=runtime_env, progress=progress, plots=False, overwrite=overwrite,
     )  # fmt: skip
     if result.complete:
         plot_sweep(spec, result.rows, Path(out_dir), metrics)
@@ -274,6 +307,10 @@ def add_parser(sub: Any) -> None:
     sw.add_argument("--address", help="Ray cluster address (with --backend ray)")
     sw.add_argument("--runtime-env", help="Ray runtime environment as JSON (as for campaign)")
     sw.add_argument("--out", required=True, help="sweep directory (rerun to resume)")
+    sw.add_argument(
+        "--overwrite", action="store_true",
+        help="replace an earlier sweep or campaign in --out instead of resuming or refusing",
+    )  # fmt: skip
 
 
 def command(args: Any) -> int:
@@ -291,6 +328,7 @@ def command(args: Any) -> int:
         result = run_sweep(
             spec, args.out, workers=args.workers, backend=args.backend, address=args.address,
             runtime_env=parse_runtime_env(args.runtime_env), metrics=metrics, progress=True,
+            overwrite=args.overwrite,
         )  # fmt: skip
     except KeyboardInterrupt as exc:  # SIGINT/SIGTERM/SIGHUP: flexbed.errors.report says it
         exc.saved = f"finished runs are saved in {args.out}; rerun the same command to resume"
