@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,7 +39,8 @@ from typing import Any
 import numpy as np
 
 from flexbed import scenarios as _registry
-from flexbed.errors import FlexbedError, InvalidParameterError, SimulationError
+from flexbed.errors import FlexbedError, InvalidParameterError, OverrideError, SimulationError
+from flexbed.limits import check_seed
 from flexbed.plugins import OVERRIDE_KEY, spec_of
 from flexbed.runner import evaluate, resolve, run_scenario
 from flexbed.scenarios import Metrics
@@ -126,6 +128,15 @@ def _signals_from_trace(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
 def _overrides(
     overrides: Mapping[str, Any] | None, controller: str | Callable[..., Any] | None
 ) -> dict[str, str]:
+    if overrides is not None and not isinstance(overrides, Mapping):
+        hint = f" (e.g. {{'{overrides.split('=')[0]}': ...}})" if isinstance(overrides, str) else ""
+        raise OverrideError(
+            f"overrides must be a mapping of parameter names to values{hint}, got "
+            f"{type(overrides).__name__} {overrides!r:.60}"
+        )
+    for key in overrides or {}:
+        if not isinstance(key, str):
+            raise OverrideError(f"override keys are parameter names (str), got {key!r}")
     out = {k: v if isinstance(v, str) else _as_text(v) for k, v in (overrides or {}).items()}
     if controller is not None:
         out[OVERRIDE_KEY] = controller if isinstance(controller, str) else spec_of(controller)
@@ -143,6 +154,12 @@ def run(
     """Run ``scenario`` as ``flexbed run`` would, with ``overrides`` (values as Python objects
     or as the text ``--set`` takes) and an optional plug-in ``controller``."""
     ovr = _overrides(overrides, controller)
+    seed = check_seed(seed)
+    if duration is not None and not (
+        isinstance(duration, (int, float)) and not isinstance(duration, bool)
+        and math.isfinite(duration) and duration > 0
+    ):  # fmt: skip
+        raise InvalidParameterError(f"need a duration > 0 [s], got {duration!r}")
     plugin = ovr.get(OVERRIDE_KEY)
     if out is None:
         ev = evaluate(scenario, ovr, seed=seed, duration=duration)

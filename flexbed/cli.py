@@ -272,9 +272,25 @@ def _cmd_params(name: str) -> int:
     return 0
 
 
+#: What ``--connect`` takes: Rerun's gRPC URL schemes, a host, and the ``/proxy`` path.
+CONNECT_URL = r"^rerun(\+https?)?://[^/\s]+/proxy$"
+
+
+def _check_connect(url: str | None) -> None:
+    import re
+
+    if url is not None and not re.match(CONNECT_URL, url):
+        raise UsageError(
+            f"flexbed run: bad --connect {url!r}: give a Rerun URL such as "
+            "rerun+http://127.0.0.1:9876/proxy (scheme rerun://, rerun+http:// or rerun+https://)"
+        )
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from flexbed.runner import run_scenario
     from flexbed.traces.trace import Viewer
+
+    _check_connect(args.connect)
 
     overrides = _with_controller(parse_assignments(args.overrides), args.controller)
     if args.params_from:

@@ -46,8 +46,9 @@ import numpy as np
 
 from controllers import Controller, ControlStep
 from flexbed import scenarios
-from flexbed.errors import DivergenceError, InvalidParameterError
+from flexbed.errors import InvalidParameterError, SimulationError
 from flexbed.overrides import apply_overrides
+from flexbed.sim.mjwarnings import raise_on_warnings
 from flexbed.sim.sensing import nonideal_keys
 from flexbed.sim.simulation import ClosedLoop, LoopState
 from flexbed.traces.recording import Recorder
@@ -219,6 +220,9 @@ class FlexbedEnv(gym.Env):
         self._episode += 1
         with self.loop.callback_installed():
             self.plant.restore(self._initial)
+            for w in self.plant.data.warning:  # a new episode starts with no warning counted
+                w.number = 0
+            self.plant.warnings.clear()
             if self.init_noise > 0:
                 d = self.plant.data
                 for adr in self._motor_qpos:
@@ -231,19 +235,31 @@ class FlexbedEnv(gym.Env):
         return self._observation(), {}
 
     def step(self, action):
-        u = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), self.action_space.low,
-                    self.action_space.high)  # fmt: skip
-        state = self.loop.loop_state()
-        self.loop.set_loop_state(LoopState(u.copy(), state.command, state.internals, state.step))
+        """One control period. A non-finite action, a MuJoCo warning (e.g. MuJoCo zeroing a
+        control) or a diverged state ends the episode: ``terminated`` with ``info["error"]``
+        saying why, as ``flexbed run`` fails such a run (docs/errors.md)."""
+        raw = np.asarray(action, dtype=np.float64).reshape(-1)
         info: dict[str, Any] = {}
         obs_before = self._observation()
+        penalty = -float(self.max_error**2 * len(self._links))
+        if not np.all(np.isfinite(raw)):
+            info["error"] = (
+                f"the action {raw.tolist()} is not finite: MuJoCo would zero every control "
+                "(mjWARN_BADCTRL) and carry on, so the episode ends here"
+            )
+            self._close_trace()
+            return obs_before, penalty, True, False, info
+        u = np.clip(raw, self.action_space.low, self.action_space.high)
+        state = self.loop.loop_state()
+        self.loop.set_loop_state(LoopState(u.copy(), state.command, state.internals, state.step))
         try:
             with self.loop.callback_installed():
                 self.loop.run(self.every)
-        except DivergenceError as exc:
+            raise_on_warnings(self.plant.model, self.plant.data, self.plant.warnings)
+        except SimulationError as exc:  # diverged, or a MuJoCo warning
             info["error"] = str(exc)
             self._close_trace()
-            return obs_before, -float(self.max_error**2 * len(self._links)), True, False, info
+            return obs_before, penalty, True, False, info
         self._k += 1
         err = self.plant.data.sensordata[self._links] - self.reference
         reward = -float(np.sum(err**2))

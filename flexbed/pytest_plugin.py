@@ -18,6 +18,11 @@ exactly. ``tolerances={"plant/sensors/link_angle": {"atol": 1e-4}}`` overrides a
 
 Accept an intended change with ``pytest --force-regen`` (rewrites the failing files) and commit
 them. Needs ``pytest-regressions`` (``pip install 'flexbed[pytest]'``).
+
+Stored data stay valid when flexbed adds keys (a new metric, a new channel of a stored group):
+only the keys of the stored file are compared, and the new ones are reported as one
+:class:`NewRegressionKeys` warning (``--force-regen`` stores them). A stored key that the run
+no longer has still fails.
 """
 
 from __future__ import annotations
@@ -30,7 +35,17 @@ from typing import Any
 import numpy as np
 import pytest
 
-__all__ = ["DEFAULT_GROUPS", "FlexbedRegression", "regression_data", "regression_tolerances"]
+__all__ = [
+    "DEFAULT_GROUPS",
+    "FlexbedRegression",
+    "NewRegressionKeys",
+    "regression_data",
+    "regression_tolerances",
+]
+
+
+class NewRegressionKeys(UserWarning):
+    """A run has keys (metrics, channels) the stored regression data predate: not compared."""
 
 #: The groups stored by default: what the controller saw, what it did and what it computed.
 DEFAULT_GROUPS = ("plant/sensors", "controller/command", "controller/internals")
@@ -91,11 +106,49 @@ class FlexbedRegression:
         __tracebackhide__ = True
         if not result.ok:
             pytest.fail(f"flexbed run of {result.scenario} ended {result.status}: {result.error}")
+        for what, value in (("rtol", rtol), ("floor", floor)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ValueError(f"need a finite {what} >= 0, got {value!r}")
         data = regression_data(result, groups, rows)
+        stored = self._stored_keys(basename, fullpath)
+        if stored is not None and not self._regenerating():
+            new = sorted(k for k in data if k not in stored)
+            if new:
+                import warnings
+
+                warnings.warn(
+                    NewRegressionKeys(
+                        f"flexbed: {len(new)} key(s) not in the stored regression data, not "
+                        f"compared: {', '.join(new)} (pytest --force-regen stores them)"
+                    ),
+                    stacklevel=2,
+                )
+                data = {k: v for k, v in data.items() if k in stored}
         tol = regression_tolerances(data, rtol, floor)
         for key, given in (tolerances or {}).items():
             tol[key] = {"atol": 0.0, "rtol": 0.0, **given}
         self._nd.check(data, basename=basename, fullpath=fullpath, tolerances=tol)
+
+    def _regenerating(self) -> bool:
+        config = self._nd.request.config
+        return bool(config.getoption("force_regen") or config.getoption("regen_all"))
+
+    def _stored_keys(self, basename: str | None, fullpath: str | Path | None) -> set[str] | None:
+        """The keys of the stored ``.npz`` this check compares with (None: none stored yet, or
+        pytest-regressions resolves paths differently)."""
+        try:
+            from pytest_regressions.common import resolve_check_paths
+
+            paths = resolve_check_paths(
+                datadir=self._nd.datadir, original_datadir=self._nd.original_datadir,
+                request=self._nd.request, extension=".npz", basename=basename, fullpath=fullpath,
+            )  # fmt: skip
+            if not Path(paths.expected).is_file():
+                return None
+            with np.load(paths.expected) as stored:
+                return set(stored.files)
+        except (ImportError, AttributeError, TypeError, OSError, ValueError):
+            return None
 
     def run_and_check(
         self,

@@ -430,7 +430,8 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
             finish(traj)
         exc.summary = error
         exc.saved = _saved(info, status, out)
-        if isinstance(exc, SystemExit):  # flexbed, not the plug-in, chooses the exit status
+        if isinstance(exc, (SystemExit, OSError)):  # a plug-in's exit, a full disk: the run
+            # failed (exit 1, run.json says where); flexbed, not a plug-in, chooses the status
             failure = SimulationError(error, info["stopped_at_time"], info["stopped_at_step"])
             failure.saved = exc.saved
             raise failure from exc

@@ -62,7 +62,16 @@ def _campaign_dir(tmp: Path) -> Path:
 
 def _corrupt_log(tmp: Path) -> None:
     out = _campaign_dir(tmp)
-    (out / "results.jsonl").write_text('{"sample": 0, "status": "ok"}\n{"sample": 1, broken\n')
+    (out / "results.jsonl").write_text(_ROW + '\n{"sample": 1, broken\n')
+
+
+_ROW = json.dumps({"sample": 0, "kind": "corner", "name": "nominal", "seed": 0, "overrides": {},
+                   "status": "ok", "error": None, "metrics": {"q_final": 0.1}, "wall_s": 0.1})
+
+
+def _bad_status_log(tmp: Path) -> None:
+    out = _campaign_dir(tmp)
+    (out / "results.jsonl").write_text(_ROW.replace('"status": "ok"', '"status": 5') + "\n")
 
 
 def _corrupt_meta(tmp: Path) -> None:
@@ -209,6 +218,105 @@ def _campaign_api_busy(tmp: Path) -> object:
         return run_campaign(CampaignSpec("vts.hyst_grav", 1, duration=0.01), tmp / "c")
     finally:
         held.release()
+
+
+# ----------------------------------------------------------------------------- round 2 set-ups
+def _cut_footer(tmp: Path, traces: Path | None = None) -> None:
+    """A copy of a finished trace without its last 12 bytes (the Rerun footer): what a trace
+    still being written, or a copy of one, looks like to a reader."""
+    src = (traces or TRACES[0]) / "a" / "trace.rrd"
+    (tmp / "cut.rrd").write_bytes(src.read_bytes()[:-12])
+
+
+def _diverged_trace(tmp: Path) -> None:
+    args = ["run", "joint.pd", *DIVERGE, "--out", str(tmp / "d")]
+    assert main(args) == 1
+
+
+def _corrupt_metadata(text: str) -> Callable[[Path], None]:
+    def setup(tmp: Path) -> None:
+        import rerun as rr
+
+        rec = rr.RecordingStream("flexbed")
+        rec.save(str(tmp / "meta.rrd"))
+        rec.log("run/metadata", rr.TextDocument(text), static=True)
+        rec.flush()
+        rec.disconnect()
+
+    return setup
+
+
+def _identify_data(scale: float = 1.0, text_column: bool = False) -> Callable[[Path], None]:
+    def setup(tmp: Path) -> None:
+        t = np.linspace(0.0, 2.0, 401)
+        x = 0.01 * np.sin(2 * np.pi * t) * scale
+        tau = 1e4 * x + 5.0 * np.gradient(x, t)
+        rows = ["t,x,tau,label"] + [
+            f"{a!r},{b!r},{c!r},{'abc' if text_column else 1}"
+            for a, b, c in zip(t, x, tau, strict=True)
+        ]
+        (tmp / "data.csv").write_text("\n".join(rows) + "\n")
+
+    return setup
+
+
+def _identified(tmp: Path) -> None:
+    _identify_data()(tmp)
+    argv = [a.replace("{tmp}", str(tmp)) for a in IDENT]
+    assert main([*argv, "--out", str(tmp / "id")]) == 0
+
+
+def _stability_done(tmp: Path) -> None:
+    assert main(["stability", "--out", str(tmp / "s")]) == 0
+
+
+def _foreign_dir(name: str) -> Callable[[Path], None]:
+    def setup(tmp: Path) -> None:
+        (tmp / name).mkdir()
+        (tmp / name / "notes.txt").write_text("mine")
+
+    return setup
+
+
+def _sweep_done(tmp: Path) -> None:
+    assert main([*SWEEP, "--out", str(tmp / "w")]) == 0
+
+
+def _api(call: Callable[[], object]) -> Callable[[Path], object]:
+    return lambda tmp: call()
+
+
+def _api_run(*args, **kwargs) -> Callable[[Path], object]:
+    def call(tmp: Path) -> object:
+        import flexbed
+
+        r = flexbed.run(*args, **kwargs)
+        return f"{r.status}: {r.error}"
+
+    return call
+
+
+def _api_run_out(*args, **kwargs) -> Callable[[Path], object]:
+    def call(tmp: Path) -> object:
+        import flexbed
+
+        r = flexbed.run(*args, out=tmp / "r", **kwargs)
+        return f"{r.status}: {r.error}"
+
+    return call
+
+
+def _empty_check(tmp: Path) -> object:
+    from flexbed.traces.replay import require_checked
+
+    require_checked([], None)
+    return "passed"
+
+
+IDENT = ("identify", "{tmp}/data.csv", "--law", "linear", "--input", "x", "--output", "tau")
+SWEEP = ("sweep", "joint.pd", "--grid", "kp=5000,10000", "--duration", "0.01", "--workers", "1")
+PLUG = ("run", "joint.pd", "--duration", "0.01", "--out", "{tmp}/r", "--controller")
+TRACES: list[Path] = []
 
 
 # ----------------------------------------------------------------------------- the table
@@ -416,6 +524,140 @@ CASES = [
          fragment="already holds files (run.json)"),
     Case("api-campaign-busy", call=_campaign_api_busy, code=2,
          fragment="in use by another flexbed process"),
+    # === round 2 (docs/errors.md clauses 6-10) ===============================================
+    # --- an incomplete or empty recording never passes a check -------------------------------
+    Case("replay-check-no-footer", ("replay", "{tmp}/cut.rrd", "--check"), code=1,
+         fragment="no Rerun footer", setup=_cut_footer),
+    Case("replay-no-footer-note", ("replay", "{tmp}/cut.rrd"), fragment="note: {tmp}/cut.rrd has "
+         "no Rerun footer", setup=_cut_footer),
+    Case("diff-check-no-footer", ("diff", "{tmp}/cut.rrd", "{tmp}/cut.rrd", "--check"), code=1,
+         fragment="incomplete recording cannot pass a check", setup=_cut_footer),
+    Case("diff-check-stopped-early", ("diff", "{tmp}/d/trace.rrd", "{tmp}/d/trace.rrd",
+                                      "--check"), code=1, fragment="the run stopped early",
+         setup=_diverged_trace),
+    Case("check-of-zero-channels", call=_empty_check, code=1, fragment="0 channels"),
+    # --- a plug-in cannot choose flexbed's exit status ---------------------------------------
+    Case("plugin-exit-in-factory", (*PLUG, "plugin_faults:exit_in_factory"), code=2,
+         fragment="the factory called sys.exit(0)", files={"r": False}),
+    Case("plugin-exit0-mid-run", (*PLUG, "plugin_faults:exit0_mid_run"), code=1,
+         fragment="called sys.exit(0)", files={"r/run.json": "failed", "r/metrics.json": False}),
+    Case("plugin-exit3-mid-run", (*PLUG, "plugin_faults:exit3_mid_run"), code=1,
+         fragment="called sys.exit(3)", files={"r/run.json": "failed"}),
+    Case("api-plugin-exit-in-memory", call=_api_run("joint.pd", duration=0.01,
+                                                    controller="plugin_faults:exit0_mid_run"),
+         fragment="failed: code run by flexbed (a controller plug-in or a callback) called "
+         "sys.exit(0)"),
+    Case("plugin-string-command", (*PLUG, "plugin_faults:string_command"), code=2,
+         fragment="the command is str 'full throttle', not numbers", files={"r": False}),
+    Case("plugin-none-mid-run", (*PLUG, "plugin_faults:none_mid_run"), code=1,
+         fragment="NoneType", files={"r/run.json": "failed"}),
+    # --- physically meaningless parameters are refused before any file -------------------------
+    Case("inertia-ratio-huge-H", ("run", "joint.pd", "--set", "H=1e308", *RUN), code=2,
+         fragment="the inertias differ by a factor", files={"r": False}),
+    Case("inertia-ratio-1e12", ("run", "joint.pd", "--set", "H=1e12", *RUN), code=2,
+         fragment="more than the 1e+12 MuJoCo resolves", files={"r": False}),
+    Case("inertia-ratio-overwrite-keeps-earlier-run", ("run", "joint.pd", "--set", "H=1e308",
+                                                       *RUN, "--overwrite"), code=2,
+         fragment="inertias differ", setup=_prior_run("joint.pd"),
+         files={"r/run.json": "ok", "r/metrics.json": True}),
+    Case("delay-longer-than-run", ("run", "joint.pd", "--set", "delay=1000000000000", *RUN),
+         code=2, fragment="need delay <= the run's 100 steps", files={"r": False}),
+    Case("delay-overwrite-keeps-earlier-run", ("run", "joint.pd", "--set", "delay=1000000000000",
+                                               *RUN, "--overwrite"), code=2,
+         fragment="need delay", setup=_prior_run("joint.pd"), files={"r/run.json": "ok"}),
+    Case("late-failure-recorded", ("run", "joint.pd", "--set", "u_rate=1e-308", *RUN), code=1,
+         fragment="trace.rrd and run.json (failed) saved",
+         files={"r/run.json": "failed", "r/metrics.json": False, "r/trace.rrd": True}),
+    # --- every stated limit is an upper bound that holds ------------------------------------
+    Case("trace-limit-bound", ("run", "joint.pd", "--duration", "0.5", "--max-trace-mb", "3",
+                               "--out", "{tmp}/r"), code=2, fragment="could reach", files={"r": False}),
+    Case("trace-limit-huge", ("run", "joint.pd", "--max-trace-mb", "1e308", *RUN),
+         files={"r/run.json": "ok"}),
+    Case("bench-steps-too-many", ("bench", "joint.pd", "--steps", "100000000", "--out", "{tmp}/b"),
+         code=2, fragment="lower --steps", files={"b": False}),
+    Case("bench-campaign-negative", ("bench", "--campaign", "-5", "--out", "{tmp}/b"), code=2,
+         fragment="need --campaign >= 1", files={"b": False}),
+    # --- a duration that is not a whole number of steps is rounded with a note ------------------
+    Case("duration-rounded-note", ("run", "joint.pd", "--duration", "0.00026", "--out", "{tmp}/r"),
+         fragment="note: --duration 0.00026 s is not a whole number of dt = 0.0001 s steps; "
+         "simulated 3 steps = 0.0003 s", files={"r/run.json": "ok"}),
+    Case("duration-below-one-step-note", ("run", "joint.pd", "--duration", "0.00004", "--out",
+                                          "{tmp}/r"), fragment="simulated 1 step = 0.0001 s"),
+    Case("duration-whole-no-note", ("run", "joint.pd", *RUN), fragment="wrote"),
+    # --- campaign, sweep, identify and stability follow the run-directory rule -----------------
+    Case("campaign-into-foreign-dir", (*CAMP, "--out", "{tmp}/c"), code=2,
+         fragment="already holds files (notes.txt)", setup=_foreign_dir("c"),
+         files={"c/notes.txt": True, "c/campaign.json": False}),
+    Case("campaign-overwrite-foreign", (*CAMP, "--out", "{tmp}/c", "--overwrite"), code=2,
+         fragment="not a flexbed campaign's (notes.txt)", setup=_foreign_dir("c"),
+         files={"c/notes.txt": True}),
+    Case("campaign-overwrite-other-campaign", (*CAMP, "--set", "kp=5000", "--out", "{tmp}/c",
+                                               "--overwrite"), fragment="success",
+         setup=lambda tmp: _campaign_dir(tmp), files={"c/summary.json": True}),
+    Case("campaign-work-limit-advice", (*CAMP, "--set", "dt=1e-9", "--duration", "100", "--out",
+                                        "{tmp}/c"), code=2, fragment="(--set dt=...)",
+         files={"c": False}),
+    Case("sweep-into-earlier-sweep", (*SWEEP[:3], "kp=1,3", *SWEEP[4:], "--out", "{tmp}/w"),
+         code=2, fragment="holds a different campaign", setup=_sweep_done),
+    Case("sweep-overwrite", (*SWEEP[:3], "kp=1,3", *SWEEP[4:], "--out", "{tmp}/w",
+                             "--overwrite"), fragment="2 ok", setup=_sweep_done),
+    Case("sweep-into-foreign-dir", (*SWEEP, "--out", "{tmp}/w"), code=2,
+         fragment="already holds files (notes.txt)", setup=_foreign_dir("w")),
+    Case("sweep-duplicate-grid-value", (*SWEEP[:3], "kp=1,1.0", *SWEEP[4:], "--out", "{tmp}/w"),
+         code=2, fragment="1 and 1.0 are both 1.0", files={"w": False}),
+    Case("sweep-unknown-metric-first", (*SWEEP, "--metrics", "nosuch", "--out", "{tmp}/w"), code=2,
+         fragment="unknown metric(s) nosuch for joint.pd; it has:", files={"w": False}),
+    Case("identify-twice", (*IDENT, "--out", "{tmp}/id"), code=2, fragment="already holds files",
+         setup=_identified, files={"id/identified.json": True}),
+    Case("identify-overwrite", (*IDENT, "--out", "{tmp}/id", "--overwrite"),
+         fragment="identified linear", setup=_identified),
+    Case("identify-into-foreign-dir", (*IDENT, "--out", "{tmp}/id"), code=2,
+         fragment="already holds files (notes.txt)",
+         setup=lambda tmp: (_identify_data()(tmp), _foreign_dir("id")(tmp))),
+    Case("stability-twice", ("stability", "--out", "{tmp}/s"), code=2,
+         fragment="already holds files", setup=_stability_done),
+    Case("stability-overwrite", ("stability", "--out", "{tmp}/s", "--overwrite"),
+         fragment="wrote", setup=_stability_done),
+    # --- user errors that were raw exceptions ---------------------------------------------------
+    Case("stability-tiny-L", ("stability", "--set", "L=1e-308", "--out", "{tmp}/s"), code=2,
+         fragment="cannot be computed with L=1e-308", files={"s": False}),
+    Case("identify-tiny-data", (*IDENT, "--out", "{tmp}/id"), code=2,
+         fragment="has magnitude 3.33e-301", setup=_identify_data(scale=3.33e-299),
+         files={"id": False}),
+    Case("identify-huge-data", (*IDENT, "--out", "{tmp}/id"), code=2,
+         fragment="rescale the data", setup=_identify_data(scale=1e300), files={"id": False}),
+    Case("identify-string-column", ("identify", "{tmp}/data.csv", "--law", "linear", "--input",
+                                    "label", "--output", "tau", "--out", "{tmp}/id"), code=2,
+         fragment="holds values that are not numbers", setup=_identify_data(text_column=True)),
+    Case("identify-delay-beyond-record", (*IDENT, "--delay", "100000", "--out", "{tmp}/id"),
+         code=2, fragment="--delay 100000 is not shorter than the record (401 rows)",
+         setup=_identify_data()),
+    Case("identify-initial-input-inf", (*IDENT, "--delay", "1", "--initial-input", "inf",
+                                        "--out", "{tmp}/id"), code=2,
+         fragment="need a finite --initial-input", setup=_identify_data()),
+    Case("replay-corrupt-metadata-json", ("replay", "{tmp}/meta.rrd"), code=2,
+         fragment="meta.rrd has corrupt flexbed metadata", setup=_corrupt_metadata("{not json")),
+    Case("replay-corrupt-metadata-list", ("replay", "{tmp}/meta.rrd"), code=2,
+         fragment="meta.rrd has corrupt flexbed metadata", setup=_corrupt_metadata("[1, 2]")),
+    Case("replay-corrupt-parameters", ("replay", "{tmp}/meta.rrd"), code=2,
+         fragment="parameters is a str", setup=_corrupt_metadata(
+             '{"scenario": "joint.pd", "parameters": "kp=1"}')),
+    Case("campaign-bad-status-row", (*CAMP, "--out", "{tmp}/c"), code=2,
+         fragment='results.jsonl line 1 is not a result row ("status" is 5, not str)',
+         setup=_bad_status_log),
+    Case("connect-not-a-url", ("run", "joint.pd", "--connect", "notaurl", *RUN), code=2,
+         fragment="bad --connect 'notaurl'", files={"r": False}),
+    # --- API ----------------------------------------------------------------------------------
+    Case("api-overrides-as-text", call=_api_run("joint.pd", "H=0.5"), code=2,
+         fragment="overrides must be a mapping of parameter names to values (e.g. {'H': ...})"),
+    Case("api-seed-text", call=_api_run("joint.pd", seed="abc"), code=2,
+         fragment="need an integer seed >= 0 (a numpy seed), got 'abc' of type str"),
+    Case("api-seed-float", call=_api_run("joint.pd", seed=1.5), code=2,
+         fragment="got 1.5 of type float"),
+    Case("api-seed-float-out", call=_api_run_out("joint.pd", seed=1.5), code=2,
+         fragment="got 1.5 of type float", files={"r": False}),
+    Case("api-duration-nan", call=_api_run("joint.pd", duration=float("nan")), code=2,
+         fragment="need a duration > 0"),
 ]
 
 
@@ -431,6 +673,7 @@ def traces(tmp_path_factory) -> Path:
     ):
         assert main(["run", *argv, "--out", str(root / name)]) == 0
     (root / "garbage.rrd").write_text("not a recording\n")
+    TRACES[:] = [root]
     return root
 
 
@@ -464,7 +707,7 @@ def test_case(case: Case, tmp_path: Path, traces: Path, capsys) -> None:
             code, text = exit_status(exc), str(exc)
             assert "\n" not in text
     assert code == case.code, text
-    assert case.fragment in text, text
+    assert case.fragment.replace("{tmp}", str(tmp_path)) in text, text
     for rel, expected in case.files.items():
         path = tmp_path / rel
         if expected is True or expected is False:

@@ -91,3 +91,27 @@ def test_doctests_and_make_by_module_path():
     assert doctest.testmod(fg).failed == 0
     env = gym.make("flexbed.gym_env:flexbed/joint.pd")  # imports the module, which registers
     assert env.observation_space.shape == (3,)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_a_non_finite_action_ends_the_episode_saying_why(bad):
+    """As ``flexbed run`` fails a run whose control MuJoCo would zero (docs/errors.md)."""
+    env = gym.make("flexbed/joint.pd")
+    obs0, _ = env.reset(seed=0)
+    obs, reward, terminated, truncated, info = env.step(np.array([bad]))
+    assert terminated and not truncated
+    assert "not finite" in info["error"] and "mjWARN_BADCTRL" in info["error"]
+    assert np.all(np.isfinite(obs)) and np.array_equal(obs, obs0) and reward < 0
+    env.reset(seed=0)  # a new episode runs normally again
+    _, reward, terminated, _, info = env.step(np.array([0.0]))
+    assert not terminated and info == {} and np.isfinite(reward)
+    env.close()
+
+
+def test_a_mujoco_warning_inside_the_step_ends_the_episode():
+    """A control MuJoCo refuses (here |u| > 1e10 via a huge actuator range) terminates."""
+    env = gym.make("flexbed/joint.pd", max_torque=1e12)
+    env.reset(seed=0)
+    _, _, terminated, _, info = env.step(np.array([1e11]))
+    assert terminated and "MuJoCo" in info["error"]
+    env.close()

@@ -45,3 +45,39 @@ def test_a_diverged_run_fails_the_check(flexbed_regression, tmp_path):
     with pytest.raises(pytest.fail.Exception, match="ended diverged"):
         flexbed_regression.check(r, fullpath=tmp_path / "never.npz")
     assert not (tmp_path / "never.npz").exists()
+
+
+def test_stored_data_without_a_new_metric_stay_valid_and_the_new_key_is_reported(
+    short_run, flexbed_regression, tmp_path
+):
+    data = regression_data(short_run)
+    old = {k: v for k, v in data.items() if k != "metrics/peak_abs_x"}  # stored before it existed
+    np.savez_compressed(tmp_path / "ref.npz", **old)
+    from flexbed.pytest_plugin import NewRegressionKeys
+
+    with pytest.warns(NewRegressionKeys, match="metrics/peak_abs_x"):
+        flexbed_regression.check(short_run, fullpath=tmp_path / "ref.npz")
+    assert set(np.load(tmp_path / "ref.npz").files) == set(old)  # the stored file is untouched
+
+
+def test_a_stored_key_the_run_no_longer_has_still_fails(short_run, flexbed_regression, tmp_path):
+    data = regression_data(short_run)
+    data["metrics/removed_metric"] = np.array(1.0)
+    np.savez_compressed(tmp_path / "ref.npz", **data)
+    with pytest.raises(AssertionError, match="removed_metric"):
+        flexbed_regression.check(short_run, fullpath=tmp_path / "ref.npz")
+
+
+def test_a_new_key_still_compares_the_stored_ones(short_run, flexbed_regression, tmp_path):
+    data = regression_data(short_run)
+    del data["metrics/peak_abs_x"]
+    data["plant/sensors/motor_angle"] = data["plant/sensors/motor_angle"] + 1e-3
+    np.savez_compressed(tmp_path / "ref.npz", **data)
+    with pytest.warns(UserWarning), pytest.raises(AssertionError, match="motor_angle"):
+        flexbed_regression.check(short_run, fullpath=tmp_path / "ref.npz")
+
+
+@pytest.mark.parametrize("bad", [math.nan, -1.0, math.inf, "x"])
+def test_run_and_check_refuses_a_tolerance_that_is_not_a_finite_number(bad, flexbed_regression):
+    with pytest.raises(ValueError, match="need a finite rtol >= 0"):
+        flexbed_regression.run_and_check("joint.pd", duration=0.01, rtol=bad)

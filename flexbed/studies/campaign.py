@@ -478,6 +478,8 @@ def _check_row(row: Any) -> None:
     kinds = {"sample": int, "kind": str, "name": str, "seed": int, "overrides": dict,
              "status": str, "metrics": dict}  # fmt: skip
     for key, kind in kinds.items():
+        if key not in row:
+            raise ValueError(f'no "{key}"')
         value = row[key]
         if isinstance(value, bool) or not isinstance(value, kind):
             raise ValueError(f'"{key}" is {value!r}, not {kind.__name__}')
