@@ -570,7 +570,8 @@ CASES = [
          files={"r/run.json": "failed", "r/metrics.json": False, "r/trace.rrd": True}),
     # --- every stated limit is an upper bound that holds ------------------------------------
     Case("trace-limit-bound", ("run", "joint.pd", "--duration", "0.5", "--max-trace-mb", "3",
-                               "--out", "{tmp}/r"), code=2, fragment="could reach", files={"r": False}),
+                               "--out", "{tmp}/r"), code=2, fragment="could reach",
+         files={"r": False}),
     Case("trace-limit-huge", ("run", "joint.pd", "--max-trace-mb", "1e308", *RUN),
          files={"r/run.json": "ok"}),
     Case("bench-steps-too-many", ("bench", "joint.pd", "--steps", "100000000", "--out", "{tmp}/b"),
