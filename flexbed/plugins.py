@@ -54,6 +54,7 @@ import numpy as np
 
 from controllers import Controller
 from flexbed.errors import FlexbedError, InvalidParameterError
+from flexbed.resolve import OVERRIDE_KEY, resolve, split_plugin
 from flexbed.scenarios import Metrics, Scenario, Setup
 from flexbed.sim.simulation import ClosedLoop
 from flexbed.traces.recording import Trajectory
@@ -75,8 +76,6 @@ __all__ = [
     "with_plugin",
 ]
 
-#: The reserved override key that carries a plug-in's import path through a run's overrides.
-OVERRIDE_KEY = "controller_plugin"
 
 Factory = Callable[[Any, "PlantInfo"], Controller]
 
@@ -226,12 +225,6 @@ def spec_of(factory: Callable[..., Any]) -> str:
     if load(spec).factory is not factory:
         raise PluginError(f"controller factory {factory!r} is not what {spec} imports")
     return spec
-
-
-def split_plugin(overrides: Mapping[str, str] | None) -> tuple[str | None, dict[str, str]]:
-    """The plug-in import path carried in ``overrides`` (or None) and the other overrides."""
-    rest = dict(overrides or {})
-    return rest.pop(OVERRIDE_KEY, None) or None, rest
 
 
 def recorded_plugin(meta: Mapping[str, Any]) -> str | None:
@@ -445,7 +438,6 @@ def check(
 ) -> Plugin | None:
     """Build scenario ``name`` with the plug-in in ``overrides`` once, so that a bad plug-in
     fails with its one line before a campaign starts its workers; None without a plug-in."""
-    from flexbed.runner import resolve
 
     spec, _ = split_plugin(overrides)
     if spec is None:

@@ -36,12 +36,11 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from flexbed import __version__, scenarios, signals
+from flexbed import __version__, signals
 from flexbed.errors import (
     DivergenceError,
     Interrupted,
     ModelCompileError,
-    OverrideError,
     SimulationError,
     exit_request,
     one_line,
@@ -55,10 +54,10 @@ from flexbed.limits import (
     check_work,
     duration_note,
 )
-from flexbed.overrides import apply_overrides
-from flexbed.plugins import split_plugin, with_plugin
+from flexbed.plugins import with_plugin
+from flexbed.resolve import resolve, split_backend, split_plugin
 from flexbed.scenarios import Metrics
-from flexbed.sim.backends import BACKENDS, DEFAULT_BACKEND, select_loop
+from flexbed.sim.backends import select_loop
 from flexbed.sim.mjwarnings import raise_on_warnings
 from flexbed.sim.sensing import check_backend
 from flexbed.traces.recording import Trajectory
@@ -110,30 +109,9 @@ def versions() -> dict[str, str]:
     return out
 
 
-def split_backend(overrides: Mapping[str, str] | None) -> tuple[str, dict[str, str]]:
-    """``backend=auto|python|hybrid|compiled`` is a run option, not a scenario parameter
-    (:mod:`flexbed.sim.backends`)."""
-    rest = dict(overrides or {})
-    backend = rest.pop("backend", DEFAULT_BACKEND)
-    if backend not in BACKENDS:
-        raise OverrideError(f"bad value backend={backend!r}; choose one of {', '.join(BACKENDS)}")
-    return backend, rest
-
-
 def active_loop(loop, backend: str):
     """The loop to run under ``backend`` (see :func:`flexbed.sim.backends.select_loop`)."""
     return select_loop(loop, backend)[0]
-
-
-def resolve(name: str, overrides: Mapping[str, str] | None = None, duration: float | None = None):
-    """The scenario and its validated parameters after overrides (and ``--duration``)."""
-    scenario = scenarios.get(name)
-    _, overrides = split_backend(overrides)
-    _, overrides = split_plugin(overrides)
-    params = apply_overrides(scenario.defaults, dict(overrides or {}))
-    if duration is not None:
-        params = dataclasses.replace(params, duration=duration)
-    return scenario, params
 
 
 def prepare_out_dir(out_dir: Path) -> None:

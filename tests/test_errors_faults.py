@@ -174,7 +174,8 @@ def test_bench_and_stability_interrupted_leave_no_empty_directory(tmp_path, monk
     assert "nothing was written yet" in _one_line(capsys)
     assert not (tmp_path / "b").exists()
     monkeypatch.setattr("flexbed.analysis.stability.write_stability", interrupted)
-    assert main(["stability", "--out", str(tmp_path / "s")]) == 143
+    argv = ["stability", "--set", "points_per_decade=50", "--set", "n_sweep=3"]
+    assert main([*argv, "--out", str(tmp_path / "s")]) == 143
     assert "nothing was written yet" in _one_line(capsys)
     assert not (tmp_path / "s").exists()
 

@@ -131,3 +131,156 @@ def test_fuzz_on_the_command_line(assignment, tmp_path_factory, capsys):
     else:
         info = json.loads((out / "run.json").read_text())
         assert info["status"] in ("failed", "diverged") and not (out / "metrics.json").exists()
+
+
+# ----------------------------------------------------------------------------- other surfaces
+def _one_line_error(exc: BaseException) -> int:
+    code = exit_status(exc)
+    assert code in (1, 2), f"{type(exc).__name__}: {exc}"
+    assert isinstance(exc, Exception) and "\n" not in str(exc) and str(exc), repr(exc)
+    return code
+
+
+JSON_VALUES = st.one_of(
+    st.none(), st.booleans(), st.integers(-5, 5), st.floats(allow_nan=False), st.text(max_size=4),
+    st.lists(st.integers(), max_size=2), st.dictionaries(st.text(max_size=3), st.integers(),
+                                                         max_size=2),
+)  # fmt: skip
+ROW_KEYS = ("sample", "kind", "name", "seed", "overrides", "status", "metrics", "error")
+
+
+@settings(FAST, max_examples=60)
+@given(st.dictionaries(st.sampled_from(ROW_KEYS), JSON_VALUES, min_size=4))
+def test_fuzz_resume_log_rows(row):
+    """A result row of any shape is either usable (table and summary are written from it) or
+    refused naming the file and line (exit 2), never a raw exception."""
+    import tempfile
+
+    from flexbed.studies.campaign import (
+        CampaignError,
+        CampaignSpec,
+        _read_log,
+        _scored,
+        summarize,
+        write_table,
+    )
+
+    with tempfile.TemporaryDirectory() as tmp:
+        log = Path(tmp) / "results.jsonl"
+        log.write_text(json.dumps(row) + "\n")
+        try:
+            rows = _read_log(log)
+        except CampaignError as exc:
+            assert _one_line_error(exc) == 2 and "results.jsonl line 1" in str(exc)
+            return
+        scored = [_scored(r, None) for r in rows.values()]
+        write_table(scored, Path(tmp) / "results.csv")
+        summarize(CampaignSpec("vts.hyst_grav", 1), scored, 1)
+
+
+API_SEEDS = st.one_of(st.integers(-3, 3), st.sampled_from([1.5, "abc", True, None, 2**70, -0.0]))
+API_OVERRIDES = st.one_of(
+    st.none(), st.just("H=0.5"), st.just(["kp", 1]), st.just({"kp": 5000}), st.just({"kp": "x"}),
+    st.just({1: 2}), st.just({"nope": 1}), st.just({"kp": float("nan")}),
+)  # fmt: skip
+API_DURATIONS = st.sampled_from([0.002, None, float("nan"), -1.0, 0.0, "0.01", True, 1e308])
+
+
+@settings(FAST, max_examples=40)
+@given(API_OVERRIDES, API_SEEDS, API_DURATIONS)
+def test_fuzz_api_arguments(overrides, seed, duration):
+    """``flexbed.run`` returns a result or raises one specific one-line error (exit 2)."""
+    import flexbed
+
+    if duration is None:
+        duration = 0.002  # keep the valid runs short
+    try:
+        r = flexbed.run("joint.pd", overrides, duration=duration, seed=seed)
+    except Exception as exc:
+        assert _one_line_error(exc) == 2
+        return
+    assert isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0
+    assert r.status in ("ok", "failed", "diverged")
+
+
+GRID_TEXT = st.lists(
+    st.sampled_from(["kp=1,2", "kp=1,1.0", "kp=", "=1", "kd=1,x", "nope=1", "kp=1,2,1",
+                     "theta_ref=0,1e308", "kp=nan", "kp=1,2e0", "integrator=rk4,euler"]),
+    min_size=0, max_size=3,
+)  # fmt: skip
+
+
+@settings(FAST, max_examples=40)
+@given(GRID_TEXT)
+def test_fuzz_sweep_grid(items):
+    """``--grid`` values are parsed and every point resolved before any run: a bad grid is one
+    line (exit 2), never a raw exception or a point that runs twice."""
+    from flexbed.studies.sweep import SweepSpec, _validate_points, parse_grid
+
+    try:
+        spec = SweepSpec.of("joint.pd", parse_grid(items), 1, 0, {}, 0.002)
+        _validate_points(spec)
+    except Exception as exc:
+        assert _one_line_error(exc) == 2
+        return
+    points = [tuple(sorted(p.items())) for p in spec.points()]
+    assert len(set(points)) == len(points)
+
+
+@settings(FAST, max_examples=12)
+@given(
+    st.sampled_from([1.0, 1e-301, 1e300, 1e-120, 1e90]),
+    st.sampled_from([None, 0, 1, 400, 401, 100000]),
+    st.sampled_from(["0", "inf", "nan", "-1e308", "2"]),
+)
+def test_fuzz_identify_inputs(scale, delay, initial, tmp_path_factory, capsys):
+    """``flexbed identify`` on data of any magnitude, any delay and initial input: exit 0 with
+    identified.json, or exit 2 with one line and no output directory."""
+    import numpy as np
+
+    tmp = Path(tmp_path_factory.mktemp("ident"))
+    t = np.linspace(0.0, 2.0, 401)
+    x = 0.01 * np.sin(2 * np.pi * t) * scale
+    tau = 1e4 * x + 5.0 * np.gradient(x, t)
+    np.savez(tmp / "d.npz", t=t, x=x, tau=tau)
+    argv = ["identify", str(tmp / "d.npz"), "--law", "linear", "--input", "x", "--output", "tau",
+            "--initial-input", initial, "--out", str(tmp / "id")]  # fmt: skip
+    if delay is not None:
+        argv += ["--delay", str(delay)]
+    capsys.readouterr()
+    code = main(argv)
+    _, err = capsys.readouterr()
+    if code == 0:
+        assert (tmp / "id" / "identified.json").is_file()
+        return
+    assert code == 2 and len(err.splitlines()) == 1 and err.startswith("flexbed: error: "), err
+    assert not (tmp / "id").exists()
+
+
+@settings(FAST, max_examples=6)
+@given(st.sampled_from(["L", "J", "H", "k", "Kp", "D"]), st.sampled_from(SPECIAL_FLOATS))
+def test_fuzz_stability_set(key, value):
+    """The stability analysis from any ``--set`` value: a result, or one line (exit 2)."""
+    from flexbed.analysis.stability import build_report, params_from_overrides
+    from flexbed.cli import _numerically
+
+    overrides = {key: value, "points_per_decade": "50", "n_sweep": "3"}
+    try:
+        _numerically("the stability analysis", f"{key}={value}",
+                     lambda: build_report(params_from_overrides(overrides)))  # fmt: skip
+    except Exception as exc:
+        assert _one_line_error(exc) == 2
+
+
+@settings(FAST, max_examples=10)
+@given(st.sampled_from([1, 10, 20_000, 10**6, 10**8, 10**12]))
+def test_fuzz_bench_steps(steps):
+    """``bench --steps N`` times N steps or refuses before timing (exit 2); never fewer."""
+    from flexbed.studies.bench import bench_params
+
+    try:
+        params = bench_params("joint.pd", steps)
+    except Exception as exc:
+        assert _one_line_error(exc) == 2 and "lower --steps" in str(exc)
+        return
+    assert round(params.duration / params.dt) >= steps

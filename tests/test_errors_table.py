@@ -251,9 +251,11 @@ def _identify_data(scale: float = 1.0, text_column: bool = False) -> Callable[[P
         t = np.linspace(0.0, 2.0, 401)
         x = 0.01 * np.sin(2 * np.pi * t) * scale
         tau = 1e4 * x + 5.0 * np.gradient(x, t)
-        rows = ["t,x,tau,label"] + [
-            f"{a!r},{b!r},{c!r},{'abc' if text_column else 1}"
-            for a, b, c in zip(t, x, tau, strict=True)
+        if text_column:  # a file format that keeps a column of strings
+            np.savez(tmp / "data.npz", t=t, x=x, tau=tau, label=np.array(["abc"] * len(t)))
+            return
+        rows = ["t,x,tau"] + [
+            f"{float(a)!r},{float(b)!r},{float(c)!r}" for a, b, c in zip(t, x, tau, strict=True)
         ]
         (tmp / "data.csv").write_text("\n".join(rows) + "\n")
 
@@ -267,7 +269,7 @@ def _identified(tmp: Path) -> None:
 
 
 def _stability_done(tmp: Path) -> None:
-    assert main(["stability", "--out", str(tmp / "s")]) == 0
+    assert main(["stability", *STAB, "--out", str(tmp / "s")]) == 0
 
 
 def _foreign_dir(name: str) -> Callable[[Path], None]:
@@ -315,6 +317,7 @@ def _empty_check(tmp: Path) -> object:
 
 IDENT = ("identify", "{tmp}/data.csv", "--law", "linear", "--input", "x", "--output", "tau")
 SWEEP = ("sweep", "joint.pd", "--grid", "kp=5000,10000", "--duration", "0.01", "--workers", "1")
+STAB = ("--set", "points_per_decade=50", "--set", "n_sweep=3")  # a coarse grid: seconds
 PLUG = ("run", "joint.pd", "--duration", "0.01", "--out", "{tmp}/r", "--controller")
 TRACES: list[Path] = []
 
@@ -615,19 +618,19 @@ CASES = [
     Case("identify-into-foreign-dir", (*IDENT, "--out", "{tmp}/id"), code=2,
          fragment="already holds files (notes.txt)",
          setup=lambda tmp: (_identify_data()(tmp), _foreign_dir("id")(tmp))),
-    Case("stability-twice", ("stability", "--out", "{tmp}/s"), code=2,
+    Case("stability-twice", ("stability", *STAB, "--out", "{tmp}/s"), code=2,
          fragment="already holds files", setup=_stability_done),
-    Case("stability-overwrite", ("stability", "--out", "{tmp}/s", "--overwrite"),
+    Case("stability-overwrite", ("stability", *STAB, "--out", "{tmp}/s", "--overwrite"),
          fragment="wrote", setup=_stability_done),
     # --- user errors that were raw exceptions ---------------------------------------------------
-    Case("stability-tiny-L", ("stability", "--set", "L=1e-308", "--out", "{tmp}/s"), code=2,
+    Case("stability-tiny-L", ("stability", *STAB, "--set", "L=1e-308", "--out", "{tmp}/s"), code=2,
          fragment="cannot be computed with L=1e-308", files={"s": False}),
     Case("identify-tiny-data", (*IDENT, "--out", "{tmp}/id"), code=2,
          fragment="has magnitude 3.33e-301", setup=_identify_data(scale=3.33e-299),
          files={"id": False}),
     Case("identify-huge-data", (*IDENT, "--out", "{tmp}/id"), code=2,
          fragment="rescale the data", setup=_identify_data(scale=1e300), files={"id": False}),
-    Case("identify-string-column", ("identify", "{tmp}/data.csv", "--law", "linear", "--input",
+    Case("identify-string-column", ("identify", "{tmp}/data.npz", "--law", "linear", "--input",
                                     "label", "--output", "tau", "--out", "{tmp}/id"), code=2,
          fragment="holds values that are not numbers", setup=_identify_data(text_column=True)),
     Case("identify-delay-beyond-record", (*IDENT, "--delay", "100000", "--out", "{tmp}/id"),
