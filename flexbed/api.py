@@ -6,7 +6,7 @@ True
 >>> flexbed.params("joint.pd").kp
 10000.0
 >>> r = flexbed.run("joint.pd", {"kp": 5000}, duration=0.05)
->>> r.status, r.out_dir
+>>> r.status, r.out
 ('ok', None)
 >>> r.parameters["kp"], len(r.time)
 (5000.0, 501)
@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from flexbed import scenarios as _registry
+from flexbed.deprecation import deprecated_alias
 from flexbed.errors import FlexbedError, InvalidParameterError, OverrideError, SimulationError
 from flexbed.limits import check_seed
 from flexbed.plugins import OVERRIDE_KEY, spec_of
@@ -75,8 +76,10 @@ class Result:
     parameters: dict[str, Any]
     time: np.ndarray
     signals: Mapping[str, np.ndarray]
-    out_dir: Path | None = None
+    out: Path | None = None
     controller_plugin: str | None = None
+
+    out_dir = deprecated_alias("out", "out_dir")
 
     @property
     def ok(self) -> bool:
@@ -172,7 +175,7 @@ def run(
     out_dir = Path(out)
     parameters = dataclasses.asdict(resolve(scenario, ovr, duration)[1])  # bad input raises here
     try:
-        rr = run_scenario(scenario, ovr, seed=seed, out_dir=out_dir, duration=duration)
+        rr = run_scenario(scenario, ovr, seed=seed, out=out_dir, duration=duration)
     except (FlexbedError, InvalidParameterError) as exc:
         if not isinstance(exc, SimulationError):  # diverged, or a MuJoCo warning
             raise  # bad input: nothing ran

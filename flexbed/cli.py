@@ -311,7 +311,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             args.name,
             overrides,
             seed=args.seed,
-            out_dir=args.out,
+            out=args.out,
             duration=args.duration,
             progress=progress,
             viewer=Viewer(spawn=args.spawn, connect=args.connect, serve=args.serve),
@@ -326,14 +326,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(_live_summary(live), file=sys.stderr if live.error else sys.stdout)
     if result.viewer_error:
         print(f"flexbed: warning: live viewer: {result.viewer_error}", file=sys.stderr)
-    files = sorted(p.name for p in result.out_dir.iterdir() if p.is_file())
-    print(f"wrote {result.out_dir}: {', '.join(files)}")
+    files = sorted(p.name for p in result.out.iterdir() if p.is_file())
+    print(f"wrote {result.out}: {', '.join(files)}")
     if result.note:
         print(result.note)
     for key, value in (result.metrics or {}).items():
         print(f"  {key} = {value:.6g}" if isinstance(value, float) else f"  {key} = {value}")
     _print_settling(args.name, result)
-    print(f"look at the trace: rerun {result.out_dir / 'trace.rrd'}")
+    print(f"look at the trace: rerun {result.out / 'trace.rrd'}")
     return 0
 
 
@@ -349,7 +349,7 @@ def _print_settling(name: str, result) -> None:
 
     from flexbed.analysis.diagnosis import not_settled
 
-    info = json.loads((result.out_dir / "run.json").read_text())
+    info = json.loads((result.out / "run.json").read_text())
     line = not_settled(
         name,
         info["parameters"],
@@ -597,7 +597,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     s = result.summary
     counts = ", ".join(f"{n} {k}" for k, n in s["status_counts"].items())
     print(
-        f"wrote {result.out_dir} (results.csv, results.jsonl, summary.json; when complete: "
+        f"wrote {result.out} (results.csv, results.jsonl, summary.json; when complete: "
         "report.md, histograms.png, sensitivity.png)"
     )
     print(f"  {s['samples_done']} samples ({s['corners']} corners, {s['random']} random): {counts}")

@@ -26,7 +26,7 @@ the scenario's ``duration`` (then ``truncated``).
   and the reward ``−n_links · max_error²``).
 * **Reset** – the scenario's initial state; with ``init_noise > 0`` each motor angle and its
   link move together by ``U(−init_noise, init_noise)`` rad from the seeded ``np_random``.
-* **Recording** – ``record_dir=`` writes one Rerun trace per episode
+* **Recording** – ``out=`` (``record_dir=``, deprecated) writes one Rerun trace per episode
   (``episode-000000/trace.rrd``: all sensors, the commands and ``env/reward``).
 
 The plant is the scenario's, with its hysteresis and gravity; ``--set``-style ``overrides``
@@ -46,6 +46,7 @@ import numpy as np
 
 from controllers import Controller, ControlStep
 from flexbed import scenarios
+from flexbed.deprecation import deprecated_alias
 from flexbed.errors import InvalidParameterError, SimulationError
 from flexbed.overrides import apply_overrides
 from flexbed.sim.mjwarnings import raise_on_warnings
@@ -105,6 +106,7 @@ class FlexbedEnv(gym.Env):
     """A flexbed scenario's plant driven by an agent's motor torques (see module doc)."""
 
     metadata = {"render_modes": []}  # noqa: RUF012 (gymnasium's convention)
+    record_dir = deprecated_alias("out", "record_dir")
 
     def __init__(
         self,
@@ -114,8 +116,20 @@ class FlexbedEnv(gym.Env):
         max_torque: float = 1e4,
         max_error: float = math.pi,
         init_noise: float = 0.0,
+        out: str | Path | None = None,
         record_dir: str | Path | None = None,
     ) -> None:
+        if record_dir is not None:
+            import warnings
+
+            if out is not None:
+                raise TypeError("FlexbedEnv() got both record_dir= (deprecated) and out=")
+            warnings.warn(
+                "FlexbedEnv(record_dir=...) is deprecated; use out=...",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+            out = record_dir
         if scenario not in TASKS:
             raise InvalidParameterError(
                 f"no Gymnasium task for scenario '{scenario}'; tasks: {', '.join(TASKS)}"
@@ -160,7 +174,7 @@ class FlexbedEnv(gym.Env):
         self.observe = observe
         self.max_error = max_error
         self.init_noise = init_noise
-        self.record_dir = None if record_dir is None else Path(record_dir)
+        self.out = None if out is None else Path(out)
         self._motor_qpos = [
             int(m.jnt_qposadr[j])
             for j in range(m.njnt)
@@ -180,9 +194,9 @@ class FlexbedEnv(gym.Env):
         from flexbed.traces.trace import TraceWriter
 
         self._close_trace()
-        if self.record_dir is None:
+        if self.out is None:
             return
-        out = self.record_dir / f"episode-{self._episode:06d}"
+        out = self.out / f"episode-{self._episode:06d}"
         out.mkdir(parents=True, exist_ok=True)
         groups = {
             "plant/sensors": self.loop.channel_groups()["plant/sensors"],

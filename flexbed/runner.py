@@ -37,6 +37,7 @@ import mujoco
 import numpy as np
 
 from flexbed import __version__, signals
+from flexbed.deprecation import deprecated_alias, renamed
 from flexbed.errors import (
     DivergenceError,
     Interrupted,
@@ -74,13 +75,15 @@ __all__ = ["Evaluation", "RunResult", "evaluate", "resolve", "run_scenario", "ve
 
 @dataclass(frozen=True)
 class RunResult:
-    out_dir: Path
+    out: Path
     status: str
     metrics: Metrics | None
     trajectory: Trajectory
     error: str | None = None
     viewer_error: str | None = None
     note: str | None = None  # e.g. the duration rounded to whole steps
+
+    out_dir = deprecated_alias("out", "out_dir")
 
 
 def versions() -> dict[str, str]:
@@ -230,12 +233,13 @@ def _json_number(v: Any) -> Any:
     return v
 
 
+@renamed(name="scenario", out_dir="out")
 def run_scenario(
-    name: str,
+    scenario: str,
     overrides: Mapping[str, str] | None = None,
     *,
     seed: int = 0,
-    out_dir: str | Path | None = None,
+    out: str | Path | None = None,
     duration: float | None = None,
     progress: Callable[[float, float], None] | None = None,
     recording: Any = None,
@@ -247,7 +251,8 @@ def run_scenario(
     max_trace_bytes: int | None = MAX_TRACE_BYTES,
     live: Any = None,
 ) -> RunResult:
-    """Run ``name`` with ``overrides``; write ``out_dir`` (default ``runs/<name>-<time>``).
+    """Run ``scenario`` with ``overrides``; write the directory ``out`` (default
+    ``runs/<scenario>-<time>``; ``name=`` and ``out_dir=`` are deprecated aliases).
 
     ``live`` (a :class:`flexbed.live_viewer.LiveViewer`) shows the run in MuJoCo's viewer,
     paced to real time, and records the viewer's pushes in the trace.
@@ -265,6 +270,7 @@ def run_scenario(
     """
 
     signals.check()
+    name, out_dir = scenario, out
     backend, _ = split_backend(overrides)
     scenario, params = resolve(name, overrides, duration)
     out = Path(out_dir) if out_dir is not None else _default_out(name)
@@ -468,19 +474,22 @@ class Evaluation:
     trajectory: Trajectory | None = None
 
 
+@renamed(name="scenario")
 def evaluate(
-    name: str,
+    scenario: str,
     overrides: Mapping[str, str] | None = None,
     *,
     seed: int = 0,
     duration: float | None = None,
     max_steps: int | None = MAX_STEPS,
 ) -> Evaluation:
-    """Run ``name`` in memory (no trace, no files) and score it; for campaigns.
+    """Run ``scenario`` in memory (no trace, no files) and score it; for campaigns
+    (``name=`` is a deprecated alias).
 
     Bad input raises as in :func:`run_scenario`; a simulation that diverges or raises inside
     the loop is reported in the result instead, with the metrics of the part that ran.
     """
+    name = scenario
     backend, _ = split_backend(overrides)
     scenario, params = resolve(name, overrides, duration)
     scenario, _ = with_plugin(scenario, split_plugin(overrides)[0])

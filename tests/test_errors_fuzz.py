@@ -229,9 +229,9 @@ def test_fuzz_sweep_grid(items):
 
 @settings(FAST, max_examples=12)
 @given(
-    st.sampled_from([1.0, 1e-301, 1e300, 1e-120, 1e90]),
-    st.sampled_from([None, 0, 1, 400, 401, 100000]),
-    st.sampled_from(["0", "inf", "nan", "-1e308", "2"]),
+    scale=st.sampled_from([1.0, 1e-301, 1e300, 1e-120, 1e90]),
+    delay=st.sampled_from([None, 0, 1, 400, 401, 100000]),
+    initial=st.sampled_from(["0", "inf", "nan", "-1e308", "2"]),
 )
 def test_fuzz_identify_inputs(scale, delay, initial, tmp_path_factory, capsys):
     """``flexbed identify`` on data of any magnitude, any delay and initial input: exit 0 with

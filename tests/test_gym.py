@@ -59,7 +59,7 @@ def test_pd_through_the_env_equals_the_joint_pd_scenario():
 
 
 def test_actions_are_clipped_to_the_actuator_range_and_episodes_are_recorded(tmp_path):
-    env = gym.make("flexbed/arm.regulate", record_dir=tmp_path)
+    env = gym.make("flexbed/arm.regulate", out=tmp_path)
     env.reset(seed=0)
     for _ in range(3):
         env.step(np.array([1e9, -1e9]))

@@ -47,6 +47,7 @@ from typing import Any, Literal
 import numpy as np
 
 from flexbed import scenarios, signals
+from flexbed.deprecation import deprecated_alias, renamed
 from flexbed.errors import FlexbedError, one_line
 from flexbed.scenarios import Metrics, Scenario
 from flexbed.traces.rundir import (
@@ -125,10 +126,12 @@ class Sample:
 
 @dataclass(frozen=True)
 class CampaignResult:
-    out_dir: Path
+    out: Path
     rows: list[Row]
     summary: dict[str, Any]
     complete: bool
+
+    out_dir = deprecated_alias("out", "out_dir")
 
 
 def _scenario_with_uncertainty(name: str) -> Scenario:
@@ -641,7 +644,8 @@ def summarize(spec: CampaignSpec, rows: list[Row], total: int) -> dict[str, Any]
 
 
 # ----------------------------------------------------------------------------- campaign
-def run_campaign(spec: CampaignSpec, out_dir: str | Path, **kwargs: Any) -> CampaignResult:
+@renamed(out_dir="out")
+def run_campaign(spec: CampaignSpec, out: str | Path, **kwargs: Any) -> CampaignResult:
     """Run (or resume) ``spec`` into ``out_dir``, holding an advisory lock on it (a second
     process on the same directory is refused with :class:`~flexbed.errors.OutputBusyError`);
     the keyword arguments are those of :func:`_run_campaign`, and ``overwrite``.
@@ -649,7 +653,7 @@ def run_campaign(spec: CampaignSpec, out_dir: str | Path, **kwargs: Any) -> Camp
     ``out_dir`` follows the run-directory rule: a directory holding files that are not this
     campaign's (no ``campaign.json``) is refused unless ``overwrite=True``, which first removes
     an earlier campaign's or sweep's files (and refuses anything else)."""
-    out = Path(out_dir)
+    out = Path(out)
     overwrite = bool(kwargs.pop("overwrite", False))
     spec.target()  # bad input fails before a directory appears (a campaign needs a set)
     _validate_inputs(spec)

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from flexbed import scenarios
+from flexbed.deprecation import renamed
 from flexbed.scenarios import Scenario
 from flexbed.studies.campaign import (
     Backend,
@@ -147,9 +148,10 @@ def _validate_metrics(spec: SweepSpec, metrics: Sequence[str]) -> None:
         )
 
 
+@renamed(out_dir="out")
 def run_sweep(
     spec: SweepSpec,
-    out_dir: str | Path,
+    out: str | Path,
     *,
     workers: int | None = None,
     backend: Backend = "local",
@@ -159,17 +161,17 @@ def run_sweep(
     progress: bool = False,
     overwrite: bool = False,
 ) -> CampaignResult:
-    """Run (or resume) the sweep into ``out_dir``; plot ``metrics`` (all when empty).
+    """Run (or resume) the sweep into ``out``; plot ``metrics`` (all when empty).
     ``overwrite``: replace an earlier campaign or sweep there (see :func:`run_campaign`)."""
     _validate_points(spec)
     _validate_metrics(spec, metrics)
     result = run_campaign(
-        spec, out_dir, workers=workers, backend=backend, address=address,
+        spec, out, workers=workers, backend=backend, address=address,
         runtime_env=runtime_env, progress=progress, plots=False, overwrite=overwrite,
     )  # fmt: skip
     if result.complete:
-        plot_sweep(spec, result.rows, Path(out_dir), metrics)
-        write_sweep_table(spec, result.rows, Path(out_dir) / "sweep_table.md", metrics)
+        plot_sweep(spec, result.rows, Path(out), metrics)
+        write_sweep_table(spec, result.rows, Path(out) / "sweep_table.md", metrics)
     return result
 
 
@@ -336,7 +338,7 @@ def command(args: Any) -> int:
     s = result.summary
     counts = ", ".join(f"{n} {k}" for k, n in s["status_counts"].items())
     plots = ", ".join([*(f"sweep_{k}.png" for k, _ in spec.grid), "sweep_table.md"])
-    print(f"wrote {result.out_dir} (results.csv, results.jsonl, summary.json, {plots})")
+    print(f"wrote {result.out} (results.csv, results.jsonl, summary.json, {plots})")
     print(f"  {s['samples_done']} runs ({spec.samples // spec.seeds} points x {spec.seeds} seeds)"
           f": {counts}")  # fmt: skip
     return 0

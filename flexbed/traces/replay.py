@@ -295,7 +295,7 @@ def resimulate(
         sets[OVERRIDE_KEY] = recorded_plugin(meta)
     out = Path(out_dir) if out_dir else Path(tempfile.mkdtemp(prefix="flexbed-resim-"))
     run_scenario(
-        scenario.name, sets, seed=_seed(meta), out_dir=out, overwrite=overwrite
+        scenario.name, sets, seed=_seed(meta), out=out, overwrite=overwrite
     )
     _, fresh = read_trace(out / "trace.rrd")
     names = [g for g in recorded if g != POSE_GROUP]
