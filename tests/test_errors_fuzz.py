@@ -156,14 +156,9 @@ def test_fuzz_resume_log_rows(row):
     refused naming the file and line (exit 2), never a raw exception."""
     import tempfile
 
-    from flexbed.studies.campaign import (
-        CampaignError,
-        CampaignSpec,
-        _read_log,
-        _scored,
-        summarize,
-        write_table,
-    )
+    from flexbed.studies.campaign import CampaignError, CampaignSpec, summarize, write_table
+    from flexbed.studies.campaign_log import _read_log
+    from flexbed.studies.campaign_table import _scored
 
     with tempfile.TemporaryDirectory() as tmp:
         log = Path(tmp) / "results.jsonl"

@@ -150,6 +150,17 @@ def _perturbed(
     return out
 
 
+def _progress(starts: list[np.ndarray], law: str):
+    """The multistart loop with a progress bar on a terminal (after a second; quiet when
+    stderr is not a TTY)."""
+    import sys
+
+    from tqdm import tqdm
+
+    return tqdm(starts, desc=f"fitting {law}", unit="start", delay=1.0, leave=False,
+                disable=not sys.stderr.isatty())  # fmt: skip
+
+
 def _nonlinear_fit(pb: Problem, s: Series, starts: int) -> tuple[np.ndarray, str, int, float]:
     from scipy.optimize import least_squares
 
@@ -173,7 +184,7 @@ def _nonlinear_fit(pb: Problem, s: Series, starts: int) -> tuple[np.ndarray, str
     # the guesses first, then their neighbourhoods in turn
     candidates = firsts + [pools[j % len(pools)][j // len(pools)] for j in range(rest)]
     best, tried = None, 0
-    for start in candidates:
+    for start in _progress(candidates, pb.law.name):
         if np.any(residual(start) == penalty):  # outside the law's validity
             continue
         tried += 1
