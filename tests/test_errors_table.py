@@ -624,7 +624,7 @@ CASES = [
          fragment="wrote", setup=_stability_done),
     # --- user errors that were raw exceptions ---------------------------------------------------
     Case("stability-tiny-L", ("stability", *STAB, "--set", "L=1e-308", "--out", "{tmp}/s"), code=2,
-         fragment="cannot be computed with L=1e-308", files={"s": False}),
+         fragment="n_sweep=3, L=1e-308 (OverflowError", files={"s": False}),
     Case("identify-tiny-data", (*IDENT, "--out", "{tmp}/id"), code=2,
          fragment="has magnitude 3.33e-301", setup=_identify_data(scale=3.33e-299),
          files={"id": False}),

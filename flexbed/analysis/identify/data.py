@@ -84,10 +84,22 @@ def _columns_from_trace(path: Path) -> tuple[dict[str, tuple[np.ndarray, np.ndar
     return out, time
 
 
+def _numeric_or_raw(values: np.ndarray) -> np.ndarray:
+    """A column as floats, or as stored if it does not hold numbers (refused by :func:`pick`
+    if it is chosen, naming it)."""
+    try:
+        return np.asarray(values, dtype=float).ravel()
+    except (TypeError, ValueError):
+        return np.asarray(values).ravel()
+
+
 def _columns_from_file(path: Path) -> dict[str, np.ndarray]:
     if path.suffix.lower() == ".npz":
-        with np.load(path) as data:
-            return {k: np.asarray(data[k], dtype=float).ravel() for k in data.files}
+        try:
+            with np.load(path) as data:
+                return {k: _numeric_or_raw(data[k]) for k in data.files}
+        except (OSError, ValueError, EOFError) as exc:  # not an .npz, or pickled objects
+            raise IdentifyInputError(f"{path}: not a readable .npz file ({exc})") from None
     with path.open(newline="") as fh:
         rows = list(csv.reader(line for line in fh if not line.lstrip().startswith("#")))
     if len(rows) < 2:
@@ -132,7 +144,7 @@ def load_table(path: str | Path) -> tuple[np.ndarray | None, dict[str, np.ndarra
     if len(lengths) != 1:
         raise IdentifyInputError(f"{path}: the columns have different lengths {sorted(lengths)}")
     tname = next((n for n in TIME_NAMES if n in table), None)
-    return (table[tname] if tname else None), table
+    return (pick(table, "time", tname) if tname else None), table
 
 
 def pick(table: dict[str, np.ndarray], kind: str, name: str) -> np.ndarray:
