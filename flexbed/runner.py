@@ -224,7 +224,11 @@ def _stopped(exc: BaseException) -> tuple[str, str]:
             f"numerical error in the simulation ({type(exc).__name__}: {one_line(exc)}): "
             "reduce the gains or parameters, or dt"
         )
-    return "failed", f"{type(exc).__name__}: {one_line(exc)}"
+    text = f"{type(exc).__name__}: {one_line(exc)}"
+    if isinstance(exc, TypeError) and "NoneType" in str(exc):
+        text += " (does a controller's step return None? it must return ControlStep(u, state, "
+        text += "internals))"
+    return "failed", text
 
 
 def _json_number(v: Any) -> Any:
