@@ -41,7 +41,7 @@ def test_run_equals_the_command_line(controller, tmp_path, monkeypatch):
     before = sorted(p.name for p in (tmp_path / "cli").iterdir())
     r = flexbed.run("joint.pd", {"kp": 5000, "H": "0.7"}, controller, duration=0.1, seed=3)
     assert sorted(p.name for p in (tmp_path / "cli").iterdir()) == before  # no files
-    assert r.ok and r.out_dir is None and r.controller_plugin == controller
+    assert r.ok and r.out is None and r.controller_plugin == controller
     assert r.metrics == json.loads((tmp_path / "cli/metrics.json").read_text())
     run_json = json.loads((tmp_path / "cli/run.json").read_text())
     assert r.parameters == run_json["parameters"]
@@ -59,9 +59,9 @@ def test_run_equals_the_command_line(controller, tmp_path, monkeypatch):
 
 def test_run_with_out_writes_the_run_directory(tmp_path):
     r = flexbed.run("arm.regulate", duration=0.02, out=tmp_path / "r")
-    assert r.out_dir == tmp_path / "r"
-    assert {"run.json", "metrics.json", "trace.rrd"} <= {p.name for p in r.out_dir.iterdir()}
-    assert r.metrics == json.loads((r.out_dir / "metrics.json").read_text())
+    assert r.out == tmp_path / "r"
+    assert {"run.json", "metrics.json", "trace.rrd"} <= {p.name for p in r.out.iterdir()}
+    assert r.metrics == json.loads((r.out / "metrics.json").read_text())
     in_memory = flexbed.run("arm.regulate", duration=0.02)
     assert r.parameters == in_memory.parameters  # the same Python values either way
     assert r.metrics == in_memory.metrics

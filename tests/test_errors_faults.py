@@ -148,7 +148,7 @@ def test_a_signal_after_the_run_completed_does_not_say_nothing_was_written(tmp_p
     from flexbed.runner import run_scenario
 
     with signals.handling():
-        run_scenario("joint.pd", duration=0.01, out_dir=tmp_path / "r")
+        run_scenario("joint.pd", duration=0.01, out=tmp_path / "r")
         code, line = report(Interrupted(signal.SIGTERM))
     assert code == 143
     assert "nothing was written" not in line and "holds it complete (run.json ok)" in line

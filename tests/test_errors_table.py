@@ -205,7 +205,7 @@ def _run_into_existing(tmp: Path) -> object:
 
     (tmp / "r").mkdir()
     (tmp / "r" / "run.json").write_text("{}")
-    return run_scenario("joint.pd", {}, out_dir=tmp / "r", duration=0.01)
+    return run_scenario("joint.pd", {}, out=tmp / "r", duration=0.01)
 
 
 def _campaign_api_busy(tmp: Path) -> object:

@@ -28,7 +28,7 @@ def test_a_2x2_sweep_equals_four_separate_runs(tmp_path, capsys):
     ]  # fmt: skip
     for row in rows:
         sets = {"torque_noise": "2", "counts_motor": "65536", **row["overrides"]}
-        single = run_scenario("vts.hyst_grav", sets, seed=0, out_dir=tmp_path / row["name"],
+        single = run_scenario("vts.hyst_grav", sets, seed=0, out=tmp_path / row["name"],
                               duration=0.1)  # fmt: skip
         assert row["metrics"] == single.metrics  # bit for bit: the same run
     with (out / "results.csv").open() as f:

@@ -18,7 +18,7 @@ PY = [sys.executable, "-m", "flexbed.cli"]
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
     out = tmp_path_factory.mktemp("rec") / "run"
-    result = run_scenario("vts.hyst_grav", {}, out_dir=out, duration=0.5, chunk_size=1500)
+    result = run_scenario("vts.hyst_grav", {}, out=out, duration=0.5, chunk_size=1500)
     return out / "trace.rrd", result
 
 
@@ -65,7 +65,7 @@ def test_resimulate_reproduces_the_recorded_trajectory(recorded, tmp_path):
 def test_diff_of_two_recordings(recorded, tmp_path):
     path, _ = recorded
     other = tmp_path / "h"
-    run_scenario("vts.hyst_grav", {"H": "1.5"}, out_dir=other, duration=0.5)
+    run_scenario("vts.hyst_grav", {"H": "1.5"}, out=other, duration=0.5)
     same = _cli("diff", str(path), str(path), "--check")
     assert same.returncode == 0 and "within tolerance" in same.stdout
     differ = _cli("diff", str(path), str(other / "trace.rrd"), "--check")
@@ -102,7 +102,7 @@ def test_an_interrupted_run_leaves_a_valid_closed_trace(tmp_path):
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        run_scenario("vts.hyst_grav", {}, out_dir=out, progress=interrupt, chunk_size=700)
+        run_scenario("vts.hyst_grav", {}, out=out, progress=interrupt, chunk_size=700)
     info = json.loads((out / "run.json").read_text())
     assert info["status"] == "interrupted"
     _, groups = read_trace(out / "trace.rrd")
@@ -150,9 +150,9 @@ def test_run_with_connect_to_nothing_still_writes_the_trace(tmp_path):
 
 def test_a_long_run_spills_its_record_to_mapped_files_with_the_same_result(tmp_path):
     """Forcing the bounded-memory path (spill_bytes=0) changes nothing but where rows live."""
-    in_memory = run_scenario("vts.hyst_grav", {}, out_dir=tmp_path / "a", duration=0.3)
+    in_memory = run_scenario("vts.hyst_grav", {}, out=tmp_path / "a", duration=0.3)
     spilled = run_scenario(
-        "vts.hyst_grav", {}, out_dir=tmp_path / "b", duration=0.3, spill_bytes=0, chunk_size=500
+        "vts.hyst_grav", {}, out=tmp_path / "b", duration=0.3, spill_bytes=0, chunk_size=500
     )
     assert isinstance(spilled.trajectory.values["plant/sensors"], np.memmap)
     assert spilled.metrics == in_memory.metrics
@@ -164,7 +164,7 @@ def test_a_long_run_spills_its_record_to_mapped_files_with_the_same_result(tmp_p
 def test_diff_check_fails_for_a_shortened_recording(recorded, tmp_path):
     path, _ = recorded
     short = tmp_path / "short"
-    run_scenario("vts.hyst_grav", {}, out_dir=short, duration=0.2)
+    run_scenario("vts.hyst_grav", {}, out=short, duration=0.2)
     for a, b in ((path, short / "trace.rrd"), (short / "trace.rrd", path)):
         proc = _cli("diff", str(a), str(b), "--check")
         assert proc.returncode == 1 and "different steps" in proc.stdout
