@@ -38,7 +38,17 @@ class Faulty(Controller):
                 return ControlStep("full throttle", nxt, np.zeros(0))
             if self.how == "block":
                 time.sleep(3600)
+            if self.how == "configured":
+                return ControlStep(COMMAND[0], nxt, np.zeros(0))
         return ControlStep(np.array([-1e4 * y[0] - 200 * y[1]]), nxt, np.zeros(0))
+
+
+#: What ``configured`` commands (set by the fuzz test before each run, in-process).
+COMMAND: list[object] = [np.zeros(1)]
+
+
+def configured(params, plant):
+    return Faulty("configured")
 
 
 def exit_in_factory(params, plant):

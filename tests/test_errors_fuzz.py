@@ -279,3 +279,152 @@ def test_fuzz_bench_steps(steps):
         assert _one_line_error(exc) == 2 and "lower --steps" in str(exc)
         return
     assert round(params.duration / params.dt) >= steps
+
+
+COMMANDS = st.one_of(
+    st.sampled_from(["full", None, [], [1.0, 2.0], [[1.0]], {"u": 1}, b"x", [float("nan")],
+                     [float("inf")], [1e300], object(), [1j]]),
+    st.floats(allow_nan=True).map(lambda v: [v]),
+)  # fmt: skip
+
+
+@settings(FAST, max_examples=30)
+@given(COMMANDS)
+def test_fuzz_plugin_commands(command):
+    """Whatever a plug-in's step returns as its command, the run is refused at the first step
+    (exit 2) or runs to a status with one line: never a raw exception."""
+    import plugin_faults
+
+    plugin_faults.COMMAND[0] = command
+    try:
+        ev = evaluate("joint.pd", {"controller_plugin": "plugin_faults:configured"},
+                      duration=0.002)  # fmt: skip
+    except Exception as exc:
+        assert _one_line_error(exc) == 2
+        return
+    assert ev.status in ("ok", "failed", "diverged")
+    assert ev.status == "ok" or (ev.error and "\n" not in ev.error)
+
+
+@settings(FAST, max_examples=40)
+@given(st.one_of(st.text(max_size=20), JSON_VALUES.map(json.dumps),
+                 st.dictionaries(st.sampled_from(["scenario", "parameters", "seed", "steps"]),
+                                 JSON_VALUES).map(json.dumps)))  # fmt: skip
+def test_fuzz_corrupt_trace_metadata(text):
+    """A trace whose run/metadata is any text: replay and diff refuse it naming the file
+    (exit 2), or compare; never a raw exception."""
+    import tempfile
+
+    import rerun as rr
+
+    from flexbed.traces.replay import read_trace, replay_controller
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "meta.rrd"
+        rec = rr.RecordingStream("flexbed")
+        rec.save(str(path))
+        rec.log("run/metadata", rr.TextDocument(text), static=True)
+        rec.flush()
+        rec.disconnect()
+        for call in (read_trace, replay_controller):
+            try:
+                call(path)
+            except Exception as exc:
+                assert _one_line_error(exc) == 2, exc
+                assert "meta.rrd" in str(exc) or "scenario" in str(exc) or "trace" in str(exc)
+
+
+@settings(FAST, max_examples=20)
+@given(st.lists(st.one_of(st.floats(allow_nan=True, allow_infinity=True),
+                          st.sampled_from([1e11, -1e11, 0.0])), min_size=1, max_size=4))
+def test_fuzz_gym_actions(actions):
+    """Any action sequence: each step returns a finite observation; a step that MuJoCo would
+    not simulate as asked ends the episode with ``info["error"]``."""
+    import numpy as np
+
+    gym = pytest.importorskip("gymnasium")
+    import flexbed.gym_env  # noqa: F401 (registers the envs)
+
+    env = gym.make("flexbed/joint.pd", max_torque=1e12)
+    env.reset(seed=0)
+    for a in actions:
+        obs, reward, terminated, truncated, info = env.step(np.array([a]))
+        assert np.all(np.isfinite(obs)) and math.isfinite(reward)
+        if not math.isfinite(a) or abs(a) > 1e10:
+            assert terminated and info["error"], (a, info)
+        if terminated or truncated:
+            break
+        assert info == {}
+    env.close()
+
+
+@settings(FAST, max_examples=20)
+@given(st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-2, 2),
+                 st.sampled_from(["1e-6", None, True])))
+def test_fuzz_regression_tolerances(rtol):
+    """The pytest plugin's ``rtol``: a finite number >= 0, else one specific ValueError."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from flexbed.pytest_plugin import FlexbedRegression
+
+    class Stored:
+        request = None
+
+        def check(self, data, **kwargs):
+            self.data = data
+
+    result = SimpleNamespace(ok=True, time=np.arange(3.0), signals={"plant/sensors/q": np.ones(3)},
+                             metrics={"q_final": 1.0})  # fmt: skip
+    reg = FlexbedRegression(Stored())
+    reg._stored_keys = lambda basename, fullpath: None  # nothing stored yet
+    try:
+        reg.check(result, rtol=rtol)
+    except ValueError as exc:
+        assert "need a finite rtol >= 0" in str(exc)
+        assert not (isinstance(rtol, (int, float)) and not isinstance(rtol, bool)
+                    and math.isfinite(rtol) and rtol >= 0)  # fmt: skip
+        return
+    assert isinstance(rtol, (int, float)) and math.isfinite(rtol) and rtol >= 0
+
+
+@settings(FAST, max_examples=6)
+@given(st.sampled_from(["metrics.json", "run.json", "trace"]), st.integers(1, 3))
+def test_fuzz_full_disk(which, times):
+    """ENOSPC at any of a run's writes, once or more: exit 1 with one line, and the directory
+    is complete or its run.json says failed (no metrics.json beside a failure)."""
+    import errno
+    import tempfile
+
+    import flexbed.runner
+    from flexbed.traces import rundir
+    from flexbed.traces.trace import TraceWriter
+
+    real_write, real_close = rundir.write_atomic, TraceWriter.close
+    count = [0]
+
+    def write(path, data):
+        if Path(path).name == which and count[0] < times:
+            count[0] += 1
+            raise OSError(errno.ENOSPC, "No space left on device", str(path))
+        real_write(path, data)
+
+    def close(self):
+        real_close(self)
+        if which == "trace" and count[0] < times:
+            count[0] += 1
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+    with tempfile.TemporaryDirectory() as tmp, pytest.MonkeyPatch.context() as mp:
+        mp.setattr(rundir, "write_atomic", write)
+        mp.setattr(flexbed.runner, "write_atomic", write)
+        mp.setattr(TraceWriter, "close", close)
+        out = Path(tmp) / "r"
+        code = main(["run", "joint.pd", "--duration", "0.002", "--out", str(out)])
+        assert code == 1
+        if (out / "run.json").exists():
+            info = json.loads((out / "run.json").read_text())
+            assert info["status"] == "failed" and "No space left" in info["error"]
+        assert not (out / "metrics.json").exists()
+        assert not list(out.glob(".*.tmp"))

@@ -187,6 +187,11 @@ def compare(
 
 def _params_from_metadata(meta: Mapping[str, Any], overrides: Mapping[str, str]) -> tuple:
     name = meta.get("scenario")
+    if not isinstance(name, str):
+        raise ReplayError(
+            f"the trace's metadata is corrupt (scenario {name!r} is not a scenario name); "
+            "re-record it with flexbed run"
+        )
     try:
         scenario = scenarios.get(name)
     except FlexbedError:
