@@ -108,7 +108,9 @@ class FlexbedRegression:
             pytest.fail(f"flexbed run of {result.scenario} ended {result.status}: {result.error}")
         for what, value in (("rtol", rtol), ("floor", floor)):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"need a finite {what} >= 0, got {value!r}")
+                from flexbed.errors import InvalidParameterError  # a ValueError
+
+                raise InvalidParameterError(f"need a finite {what} >= 0, got {value!r}")
         data = regression_data(result, groups, rows)
         stored = self._stored_keys(basename, fullpath)
         if stored is not None and not self._regenerating():

@@ -308,6 +308,27 @@ def _api_run_out(*args, **kwargs) -> Callable[[Path], object]:
     return call
 
 
+def _gym_nan(tmp: Path) -> object:
+    import gymnasium as gym
+
+    import flexbed.gym_env  # noqa: F401 (registers the envs)
+
+    env = gym.make("flexbed/joint.pd")
+    env.reset(seed=0)
+    _, _, terminated, _, info = env.step(np.array([np.nan]))
+    env.close()
+    return f"terminated={terminated}: {info.get('error')}"
+
+
+def _regression_rtol_nan(tmp: Path) -> object:
+    from types import SimpleNamespace
+
+    from flexbed.pytest_plugin import FlexbedRegression
+
+    result = SimpleNamespace(ok=True, time=np.arange(2.0), signals={}, metrics={})
+    return FlexbedRegression(None).check(result, rtol=float("nan"))
+
+
 def _empty_check(tmp: Path) -> object:
     from flexbed.traces.replay import require_checked
 
@@ -662,6 +683,11 @@ CASES = [
          fragment="got 1.5 of type float", files={"r": False}),
     Case("api-duration-nan", call=_api_run("joint.pd", duration=float("nan")), code=2,
          fragment="need a duration > 0"),
+    Case("gym-step-nan-terminates", call=_gym_nan,
+         fragment="terminated=True: the action [nan] is not finite: MuJoCo would zero every "
+         "control (mjWARN_BADCTRL)"),
+    Case("pytest-plugin-rtol-nan", call=_regression_rtol_nan, code=2,
+         fragment="need a finite rtol >= 0, got nan"),
 ]
 
 
