@@ -710,7 +710,8 @@ def traces(tmp_path_factory) -> Path:
 def test_the_table_has_at_least_60_cases_over_every_command():
     assert len(CASES) >= 60 and len({c.id for c in CASES}) == len(CASES)
     commands = {c.argv[0] for c in CASES if c.argv}
-    assert {"list", "params", "run", "replay", "diff", "bench", "stability", "campaign"} <= commands
+    assert {"list", "params", "run", "replay", "diff", "bench", "stability", "campaign",
+            "identify", "sweep"} <= commands
 
 
 @pytest.mark.parametrize("case", CASES, ids=lambda c: c.id)
