@@ -208,10 +208,12 @@ def _descendants(pid: int) -> set[int]:
     todo = [pid]
     while todo:
         p = todo.pop()
-        try:
-            kids = Path(f"/proc/{p}/task/{p}/children").read_text().split()
-        except OSError:
-            continue
+        kids: list[str] = []
+        for task in Path(f"/proc/{p}/task").glob("*"):  # children of every thread
+            try:
+                kids += (task / "children").read_text().split()
+            except OSError:
+                continue
         for k in map(int, kids):
             out.add(k)
             todo.append(k)
@@ -245,7 +247,10 @@ def _blocking_campaign(tmp_path: Path) -> tuple[subprocess.Popen, set[int]]:
         time.sleep(0.2)
     assert workers, proc.communicate(timeout=10)
     time.sleep(8.0)  # the worker imports flexbed and enters the blocking sample
-    return proc, _descendants(proc.pid)
+    workers = _descendants(proc.pid)
+    spawned = [p for p in workers if "spawn_main" in Path(f"/proc/{p}/cmdline").read_text()]
+    assert spawned, "no worker process"
+    return proc, workers
 
 
 @pytest.mark.slow
