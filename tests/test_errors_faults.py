@@ -4,6 +4,7 @@ workers that stop with their campaign (a signal, ``kill -9``)."""
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import json
 import os
@@ -220,6 +221,19 @@ def _descendants(pid: int) -> set[int]:
     return out
 
 
+def _running_in(directory: Path) -> set[int]:
+    """The live processes whose working directory is ``directory`` (a campaign started there
+    and every process it spawned, whichever thread spawned it and whoever its parent is now)."""
+    out = set()
+    for proc in Path("/proc").glob("[0-9]*"):
+        try:
+            if Path(os.readlink(proc / "cwd")) == directory and _alive(int(proc.name)):
+                out.add(int(proc.name))
+        except OSError:
+            continue
+    return out
+
+
 def _alive(pid: int) -> bool:
     try:
         state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
@@ -247,36 +261,49 @@ def _blocking_campaign(tmp_path: Path) -> tuple[subprocess.Popen, set[int]]:
         time.sleep(0.2)
     assert workers, proc.communicate(timeout=10)
     time.sleep(8.0)  # the worker imports flexbed and enters the blocking sample
-    workers = _descendants(proc.pid)
+    workers = _running_in(tmp_path) - {proc.pid}
     spawned = [p for p in workers if "spawn_main" in Path(f"/proc/{p}/cmdline").read_text()]
     assert spawned, "no worker process"
     return proc, workers
 
 
+def _kill_all_in(directory: Path) -> list[int]:
+    left = sorted(_running_in(directory))
+    for p in left:  # never leave a test's processes running
+        with contextlib.suppress(OSError):
+            os.kill(p, signal.SIGKILL)
+    return left
+
+
+def _gone_within(directory: Path, seconds: float) -> bool:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline and _running_in(directory):
+        time.sleep(0.1)
+    return not _running_in(directory)
+
+
 @pytest.mark.slow
 def test_a_campaign_with_a_blocking_plugin_stops_within_seconds_of_sigterm(tmp_path):
-    proc, workers = _blocking_campaign(tmp_path)
-    t0 = time.monotonic()
-    proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=30)
-    assert time.monotonic() - t0 < 10, "the campaign waited for its blocked worker"
-    assert proc.returncode == 143, err
-    assert "interrupted by SIGTERM" in err and "rerun the same command to resume" in err
-    deadline = time.monotonic() + 5
-    while time.monotonic() < deadline and any(_alive(p) for p in workers):
-        time.sleep(0.1)
-    assert not [p for p in workers if _alive(p)]
+    proc, _ = _blocking_campaign(tmp_path)
+    try:
+        t0 = time.monotonic()
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=30)  # not communicate(): a surviving worker holds the pipes open
+        assert time.monotonic() - t0 < 10, "the campaign waited for its blocked worker"
+        assert proc.returncode == 143
+        assert _gone_within(tmp_path, 5), "workers outlived the stopped campaign"
+        err = proc.stderr.read()
+        assert "interrupted by SIGTERM" in err and "rerun the same command to resume" in err
+    finally:
+        _kill_all_in(tmp_path)
 
 
 @pytest.mark.slow
 def test_campaign_workers_exit_after_kill_9_of_the_campaign(tmp_path):
-    proc, workers = _blocking_campaign(tmp_path)
-    proc.kill()
-    proc.communicate(timeout=10)
-    deadline = time.monotonic() + 10
-    while time.monotonic() < deadline and any(_alive(p) for p in workers):
-        time.sleep(0.1)
-    left = [p for p in workers if _alive(p)]
-    for p in left:  # do not leave them running if the test fails
-        os.kill(p, signal.SIGKILL)
-    assert not left, "campaign workers outlived their campaign"
+    proc, _ = _blocking_campaign(tmp_path)
+    try:
+        proc.kill()
+        proc.wait(timeout=10)
+        assert _gone_within(tmp_path, 10), "campaign workers outlived their campaign"
+    finally:
+        _kill_all_in(tmp_path)
