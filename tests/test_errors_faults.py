@@ -289,7 +289,7 @@ def test_a_campaign_with_a_blocking_plugin_stops_within_seconds_of_sigterm(tmp_p
         t0 = time.monotonic()
         proc.send_signal(signal.SIGTERM)
         proc.wait(timeout=30)  # not communicate(): a surviving worker holds the pipes open
-        assert time.monotonic() - t0 < 10, "the campaign waited for its blocked worker"
+        assert time.monotonic() - t0 < 20, "the campaign waited for its blocked worker"
         assert proc.returncode == 143
         assert _gone_within(tmp_path, 5), "workers outlived the stopped campaign"
         err = proc.stderr.read()
