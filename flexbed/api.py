@@ -41,7 +41,7 @@ import numpy as np
 from flexbed import scenarios as _registry
 from flexbed.deprecation import deprecated_alias
 from flexbed.errors import FlexbedError, InvalidParameterError, OverrideError, SimulationError
-from flexbed.limits import check_seed
+from flexbed.limits import check_seed, duration_note
 from flexbed.plugins import OVERRIDE_KEY, spec_of
 from flexbed.runner import evaluate, resolve, run_scenario
 from flexbed.scenarios import Metrics
@@ -78,6 +78,7 @@ class Result:
     signals: Mapping[str, np.ndarray]
     out: Path | None = None
     controller_plugin: str | None = None
+    note: str | None = None  # e.g. the duration rounded to a whole number of steps
 
     out_dir = deprecated_alias("out", "out_dir")
 
@@ -168,9 +169,12 @@ def run(
         ev = evaluate(scenario, ovr, seed=seed, duration=duration)
         traj = ev.trajectory
         assert traj is not None
+        dt = ev.parameters.get("dt")
+        steps = len(traj) - 1 if len(traj) else 0
+        note = duration_note(duration, steps, dt) if dt and ev.status == "ok" else None
         return Result(
             scenario, ev.status, ev.error, ev.metrics, ev.parameters, traj.time,
-            _signals_of(traj), None, plugin,
+            _signals_of(traj), None, plugin, note,
         )  # fmt: skip
     out_dir = Path(out)
     parameters = dataclasses.asdict(resolve(scenario, ovr, duration)[1])  # bad input raises here
@@ -185,7 +189,7 @@ def run(
     else:
         return Result(
             scenario, rr.status, rr.error, dict(rr.metrics or {}), parameters,
-            rr.trajectory.time, _signals_of(rr.trajectory), out_dir, plugin,
+            rr.trajectory.time, _signals_of(rr.trajectory), out_dir, plugin, rr.note,
         )  # fmt: skip
     if not (out_dir / "run.json").is_file():
         raise failure

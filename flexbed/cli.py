@@ -580,6 +580,11 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     spec = CampaignSpec(
         args.name, args.samples, args.seed, args.corners, tuple(overrides.items()), args.duration
     )
+    from flexbed.resolve import duration_note_for
+
+    note = duration_note_for(args.name, overrides, args.duration)
+    if note:
+        print(note)
     try:
         result = run_campaign(
             spec, args.out, workers=args.workers, backend=args.backend, address=args.address,

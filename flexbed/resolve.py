@@ -16,7 +16,7 @@ from flexbed.errors import OverrideError
 from flexbed.overrides import apply_overrides
 from flexbed.sim.backends import BACKENDS, DEFAULT_BACKEND
 
-__all__ = ["OVERRIDE_KEY", "resolve", "split_backend", "split_plugin"]
+__all__ = ["OVERRIDE_KEY", "duration_note_for", "resolve", "split_backend", "split_plugin"]
 
 #: The reserved override key that carries a plug-in's import path through a run's overrides.
 OVERRIDE_KEY = "controller_plugin"
@@ -50,3 +50,19 @@ def resolve(
     if duration is not None:
         params = dataclasses.replace(params, duration=duration)
     return found, params
+
+
+def duration_note_for(
+    scenario: str, overrides: Mapping[str, str] | None, duration: float | None
+) -> str | None:
+    """The note of a ``--duration`` that is not a whole number of the scenario's steps (None
+    if it is, or if no duration is given); for the commands that run a scenario many times."""
+    from flexbed.limits import check_work, duration_note
+
+    if duration is None:
+        return None
+    _, params = resolve(scenario, overrides, duration)
+    dt = getattr(params, "dt", None)
+    if not dt:
+        return None
+    return duration_note(duration, check_work(duration, dt, max_steps=None), dt)

@@ -609,6 +609,10 @@ CASES = [
     Case("duration-below-one-step-note", ("run", "joint.pd", "--duration", "0.00004", "--out",
                                           "{tmp}/r"), fragment="simulated 1 step = 0.0001 s"),
     Case("duration-whole-no-note", ("run", "joint.pd", *RUN), fragment="wrote"),
+    Case("sweep-duration-rounded-note", (*SWEEP[:5], "0.00026", *SWEEP[6:], "--out", "{tmp}/w"),
+         fragment="note: --duration 0.00026 s is not a whole number of dt = 0.0001 s steps"),
+    Case("api-duration-rounded-note", call=lambda tmp: __import__("flexbed").run(
+        "joint.pd", duration=0.00026).note, fragment="simulated 3 steps = 0.0003 s"),
     # --- campaign, sweep, identify and stability follow the run-directory rule -----------------
     Case("campaign-into-foreign-dir", (*CAMP, "--out", "{tmp}/c"), code=2,
          fragment="already holds files (notes.txt)", setup=_foreign_dir("c"),

@@ -326,6 +326,11 @@ def command(args: Any) -> int:
         parse_assignments(args.overrides), args.duration,
     )  # fmt: skip
     metrics = [m.strip() for m in args.metrics.split(",")] if args.metrics else []
+    from flexbed.resolve import duration_note_for
+
+    note = duration_note_for(args.name, parse_assignments(args.overrides), args.duration)
+    if note:
+        print(note)
     try:
         result = run_sweep(
             spec, args.out, workers=args.workers, backend=args.backend, address=args.address,
