@@ -6,7 +6,7 @@ True
 >>> flexbed.params("joint.pd").kp
 10000.0
 >>> r = flexbed.run("joint.pd", {"kp": 5000}, duration=0.05)
->>> r.status, r.out_dir
+>>> r.status, r.out
 ('ok', None)
 >>> r.parameters["kp"], len(r.time)
 (5000.0, 501)
@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,7 +39,9 @@ from typing import Any
 import numpy as np
 
 from flexbed import scenarios as _registry
-from flexbed.errors import FlexbedError, InvalidParameterError, SimulationError
+from flexbed.deprecation import deprecated_alias
+from flexbed.errors import FlexbedError, InvalidParameterError, OverrideError, SimulationError
+from flexbed.limits import check_seed, duration_note
 from flexbed.plugins import OVERRIDE_KEY, spec_of
 from flexbed.runner import evaluate, resolve, run_scenario
 from flexbed.scenarios import Metrics
@@ -73,8 +76,11 @@ class Result:
     parameters: dict[str, Any]
     time: np.ndarray
     signals: Mapping[str, np.ndarray]
-    out_dir: Path | None = None
+    out: Path | None = None
     controller_plugin: str | None = None
+    note: str | None = None  # e.g. the duration rounded to a whole number of steps
+
+    out_dir = deprecated_alias("out", "out_dir")
 
     @property
     def ok(self) -> bool:
@@ -126,6 +132,15 @@ def _signals_from_trace(path: Path) -> tuple[np.ndarray, dict[str, np.ndarray]]:
 def _overrides(
     overrides: Mapping[str, Any] | None, controller: str | Callable[..., Any] | None
 ) -> dict[str, str]:
+    if overrides is not None and not isinstance(overrides, Mapping):
+        hint = f" (e.g. {{'{overrides.split('=')[0]}': ...}})" if isinstance(overrides, str) else ""
+        raise OverrideError(
+            f"overrides must be a mapping of parameter names to values{hint}, got "
+            f"{type(overrides).__name__} {overrides!r:.60}"
+        )
+    for key in overrides or {}:
+        if not isinstance(key, str):
+            raise OverrideError(f"override keys are parameter names (str), got {key!r}")
     out = {k: v if isinstance(v, str) else _as_text(v) for k, v in (overrides or {}).items()}
     if controller is not None:
         out[OVERRIDE_KEY] = controller if isinstance(controller, str) else spec_of(controller)
@@ -143,19 +158,28 @@ def run(
     """Run ``scenario`` as ``flexbed run`` would, with ``overrides`` (values as Python objects
     or as the text ``--set`` takes) and an optional plug-in ``controller``."""
     ovr = _overrides(overrides, controller)
+    seed = check_seed(seed)
+    if duration is not None and not (
+        isinstance(duration, (int, float)) and not isinstance(duration, bool)
+        and math.isfinite(duration) and duration > 0
+    ):  # fmt: skip
+        raise InvalidParameterError(f"need a duration > 0 [s], got {duration!r}")
     plugin = ovr.get(OVERRIDE_KEY)
     if out is None:
         ev = evaluate(scenario, ovr, seed=seed, duration=duration)
         traj = ev.trajectory
         assert traj is not None
+        dt = ev.parameters.get("dt")
+        steps = len(traj) - 1 if len(traj) else 0
+        note = duration_note(duration, steps, dt) if dt and ev.status == "ok" else None
         return Result(
             scenario, ev.status, ev.error, ev.metrics, ev.parameters, traj.time,
-            _signals_of(traj), None, plugin,
+            _signals_of(traj), None, plugin, note,
         )  # fmt: skip
     out_dir = Path(out)
     parameters = dataclasses.asdict(resolve(scenario, ovr, duration)[1])  # bad input raises here
     try:
-        rr = run_scenario(scenario, ovr, seed=seed, out_dir=out_dir, duration=duration)
+        rr = run_scenario(scenario, ovr, seed=seed, out=out_dir, duration=duration)
     except (FlexbedError, InvalidParameterError) as exc:
         if not isinstance(exc, SimulationError):  # diverged, or a MuJoCo warning
             raise  # bad input: nothing ran
@@ -165,7 +189,7 @@ def run(
     else:
         return Result(
             scenario, rr.status, rr.error, dict(rr.metrics or {}), parameters,
-            rr.trajectory.time, _signals_of(rr.trajectory), out_dir, plugin,
+            rr.trajectory.time, _signals_of(rr.trajectory), out_dir, plugin, rr.note,
         )  # fmt: skip
     if not (out_dir / "run.json").is_file():
         raise failure

@@ -150,7 +150,11 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--steps", type=_COUNT, default=20_000, help="steps timed per variant")
     bench.add_argument("--out", default="runs/bench", help="output directory (bench.json)")
     bench.add_argument(
-        "--campaign", type=int, metavar="SAMPLES",
+        "--check", action="store_true",
+        help="exit 1 if a per-step target (docs/performance.md) is not met",
+    )  # fmt: skip
+    bench.add_argument(
+        "--campaign", type=_COUNT, metavar="SAMPLES",
         help="also time smc.fig3 campaigns of SAMPLES, backend=auto vs python",
     )  # fmt: skip
     bench.add_argument(
@@ -169,6 +173,9 @@ def _parser() -> argparse.ArgumentParser:
         help="override an analysis parameter, e.g. H=0.5",
     )
     stab.add_argument("--out", default="runs/stability", help="output directory")
+    stab.add_argument(
+        "--overwrite", action="store_true", help="replace an earlier analysis in --out"
+    )
     stab.add_argument(
         "--arm",
         action="store_true",
@@ -206,6 +213,10 @@ def _parser() -> argparse.ArgumentParser:
     camp.add_argument("--duration", type=_DURATION, help="simulated time per sample [s]")
     camp.add_argument("--seed", type=_SEED, default=0, help="campaign seed >= 0 (default 0)")
     camp.add_argument("--out", required=True, help="campaign directory (rerun to resume)")
+    camp.add_argument(
+        "--overwrite", action="store_true",
+        help="replace an earlier campaign or sweep in --out instead of resuming or refusing",
+    )  # fmt: skip
     camp.add_argument("--controller", metavar="PKG.MODULE:FACTORY", help=_CONTROLLER_HELP)
     from flexbed.analysis.identify.cli import add_parser as add_identify_parser
 
@@ -262,9 +273,25 @@ def _cmd_params(name: str) -> int:
     return 0
 
 
+#: What ``--connect`` takes: Rerun's gRPC URL schemes, a host, and the ``/proxy`` path.
+CONNECT_URL = r"^rerun(\+https?)?://[^/\s]+/proxy$"
+
+
+def _check_connect(url: str | None) -> None:
+    import re
+
+    if url is not None and not re.match(CONNECT_URL, url):
+        raise UsageError(
+            f"flexbed run: bad --connect {url!r}: give a Rerun URL such as "
+            "rerun+http://127.0.0.1:9876/proxy (scheme rerun://, rerun+http:// or rerun+https://)"
+        )
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from flexbed.runner import run_scenario
     from flexbed.traces.trace import Viewer
+
+    _check_connect(args.connect)
 
     overrides = _with_controller(parse_assignments(args.overrides), args.controller)
     if args.params_from:
@@ -285,13 +312,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
             args.name,
             overrides,
             seed=args.seed,
-            out_dir=args.out,
+            out=args.out,
             duration=args.duration,
             progress=progress,
             viewer=Viewer(spawn=args.spawn, connect=args.connect, serve=args.serve),
             overwrite=args.overwrite,
             max_steps=args.max_steps,
-            max_trace_bytes=round(args.max_trace_mb * 2**20),
+            max_trace_bytes=args.max_trace_mb * 2**20,  # a float: 1e308 MiB is "no limit"
             live=live,
         )
     finally:
@@ -300,12 +327,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(_live_summary(live), file=sys.stderr if live.error else sys.stdout)
     if result.viewer_error:
         print(f"flexbed: warning: live viewer: {result.viewer_error}", file=sys.stderr)
-    files = sorted(p.name for p in result.out_dir.iterdir() if p.is_file())
-    print(f"wrote {result.out_dir}: {', '.join(files)}")
+    files = sorted(p.name for p in result.out.iterdir() if p.is_file())
+    print(f"wrote {result.out}: {', '.join(files)}")
+    if result.note:
+        print(result.note)
     for key, value in (result.metrics or {}).items():
         print(f"  {key} = {value:.6g}" if isinstance(value, float) else f"  {key} = {value}")
     _print_settling(args.name, result)
-    print(f"look at the trace: rerun {result.out_dir / 'trace.rrd'}")
+    print(f"look at the trace: rerun {result.out / 'trace.rrd'}")
     return 0
 
 
@@ -321,7 +350,7 @@ def _print_settling(name: str, result) -> None:
 
     from flexbed.analysis.diagnosis import not_settled
 
-    info = json.loads((result.out_dir / "run.json").read_text())
+    info = json.loads((result.out / "run.json").read_text())
     line = not_settled(
         name,
         info["parameters"],
@@ -335,7 +364,12 @@ def _print_settling(name: str, result) -> None:
 
 def _cmd_replay(args: argparse.Namespace) -> int:
     from flexbed.plugins import change_note
-    from flexbed.traces.replay import format_report, replay_controller, resimulate
+    from flexbed.traces.replay import (
+        format_report,
+        replay_controller,
+        require_checked,
+        resimulate,
+    )
 
     overrides = parse_assignments(args.overrides)
     if args.resimulate:
@@ -351,7 +385,10 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         print(note)
     print(format_report(deviations))
     if args.check:
+        require_checked(deviations, meta.get("incomplete"))
         _check(deviations, [])
+    elif meta.get("incomplete"):
+        print(f"note: {meta['incomplete']}")
     return 0
 
 
@@ -371,8 +408,14 @@ def _check(deviations, unmatched) -> None:
 
 
 def _cmd_diff(args: argparse.Namespace) -> int:
-    from flexbed.traces.replay import compare, format_report, require_comparable
-    from flexbed.traces.trace import read_trace
+    from flexbed.traces.replay import (
+        compare,
+        format_report,
+        incomplete,
+        read_trace,
+        require_checked,
+        require_comparable,
+    )
 
     meta_a, a = read_trace(args.a)
     meta_b, b = read_trace(args.b)
@@ -381,6 +424,8 @@ def _cmd_diff(args: argparse.Namespace) -> int:
     print(format_report(deviations))
     for item in unmatched:
         print(f"unmatched: {item}")
+    if args.check:
+        require_checked(deviations, incomplete(args.a, meta_a, a), incomplete(args.b, meta_b, b))
     # Not the same channels or steps: the comparison is incomplete, with or without --check.
     _check(deviations if args.check else [], unmatched)
     return 0
@@ -391,8 +436,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from flexbed.plugins import substituted
-    from flexbed.runner import prepare_out_dir
-    from flexbed.studies.bench import format_table, run_bench
+    from flexbed.studies.bench import format_table, run_bench, unmet_targets
+    from flexbed.traces.rundir import make_dir, remove_if_empty
 
     if args.steps < 1:
         raise OverrideError(f"need --steps >= 1, got {args.steps}")
@@ -400,27 +445,36 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         scenarios.get(name)  # unknown names fail before anything is timed
     if args.controller and not args.names:
         raise OverrideError("bench --controller needs the scenario names to run it on")
+    out = Path(args.out)
     with ExitStack() as stack:
         for name in args.names if args.controller else ():
             stack.enter_context(substituted(name, args.controller))
-        prepare_out_dir(Path(args.out))
-        report = run_bench(
-            Path(args.out), args.names or None, args.steps, args.campaign, args.fresh
-        )
+        created = make_dir(out)  # writable, checked before anything is timed
+        try:
+            report = run_bench(out, args.names or None, args.steps, args.campaign, args.fresh)
+        except BaseException:
+            if created:
+                remove_if_empty(out)  # a bench stopped before bench.json leaves no directory
+            raise
+    signals.note_saved(f"the bench had finished: {out / 'bench.json'} holds it")
     print(format_table(report))
-    print(f"wrote {Path(args.out) / 'bench.json'}")
+    print(f"wrote {out / 'bench.json'}")
+    if args.check:
+        missed = unmet_targets(report)
+        if missed:
+            what = "; ".join(missed)
+            raise CheckFailed(f"bench --check: {len(missed)} target(s) not met: {what}")
     return 0
 
 
 def _cmd_stability(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from flexbed.analysis.stability import run_stability
-    from flexbed.runner import prepare_out_dir
+    from flexbed.analysis.stability import build_report, params_from_overrides, write_stability
 
     out = Path(args.out)
     overrides = parse_assignments(args.overrides)
-    prepare_out_dir(out)
+    given = ", ".join(f"{k}={v}" for k, v in overrides.items()) or "the defaults"
     if args.arm:
         import json
 
@@ -428,10 +482,17 @@ def _cmd_stability(args: argparse.Namespace) -> int:
         from flexbed.overrides import apply_overrides
 
         params = apply_overrides(scenarios.get("arm.regulate").defaults, overrides)
-        doc = stability_report(params, out)
+        with _staged(out, args.overwrite) as stage:  # computed first: no file in --out on failure
+            doc = _numerically("the arm's stability analysis", given,
+                               lambda: stability_report(params, stage))  # fmt: skip
         print(json.dumps({k: doc[k] for k in ("inertia_bounds", "coupled_linear")}, indent=1))
         return 0
-    report = run_stability(overrides, out)
+    built = _numerically(
+        "the stability analysis", given, lambda: build_report(params_from_overrides(overrides))
+    )
+    with _staged(out, args.overwrite) as stage:
+        report = _numerically("the stability plots", given,
+                              lambda: write_stability(built, overrides, stage))  # fmt: skip
     print(f"wrote {out / 'stability.json'} and the Popov plots")
     for label in ("result", "H_min", "H_max"):
         r = report[label]
@@ -451,6 +512,68 @@ def _cmd_stability(args: argparse.Namespace) -> int:
     return 0
 
 
+def _numerically(what: str, given: str, compute):
+    """``compute()``, with numerical failures (overflow, a singular matrix, numpy warnings) as
+    one-line bad input naming the ``--set`` values."""
+    import numpy as np
+
+    from flexbed.errors import InvalidParameterError
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)
+            return compute()
+    except FlexbedError:
+        raise
+    except (ArithmeticError, ValueError, np.linalg.LinAlgError, RuntimeWarning) as exc:
+        if isinstance(exc, InvalidParameterError):
+            raise
+        raise InvalidParameterError(
+            f"{what} cannot be computed with {given} ({type(exc).__name__}: {exc}); choose "
+            "values of a physical magnitude (see flexbed params)"
+        ) from None
+
+
+class _staged:
+    """Write a command's files into a private directory, then move them into ``out`` once
+    everything is written: ``out`` follows the run-directory rule (claimed, refused when it
+    holds files unless ``overwrite``), and a failure part-way leaves no file in it."""
+
+    def __init__(self, out, overwrite: bool) -> None:
+        self.out, self.overwrite = out, overwrite
+
+    def __enter__(self):
+        import tempfile
+        from pathlib import Path
+
+        from flexbed.traces.rundir import claim_output_dir, files_named
+
+        self.held, self.created = claim_output_dir(
+            self.out, self.overwrite, "stability", files_named("stability.json",
+            "arm_stability.json", patterns=("*.png", "joint_*"))
+        )  # fmt: skip
+        self._tmp = tempfile.TemporaryDirectory(prefix="flexbed-stage-")
+        return Path(self._tmp.name)
+
+    def __exit__(self, kind, exc, tb) -> None:
+        import shutil
+        from pathlib import Path
+
+        from flexbed.traces.rundir import remove_if_empty
+
+        try:
+            if kind is None:
+                with signals.deferred():
+                    for item in sorted(Path(self._tmp.name).iterdir()):
+                        shutil.move(str(item), str(self.out / item.name))
+                signals.note_saved(f"the analysis had finished: {self.out} holds it")
+        finally:
+            self._tmp.cleanup()
+            if kind is not None and self.created:
+                remove_if_empty(self.out)
+            self.held.release()
+
+
 def _cmd_campaign(args: argparse.Namespace) -> int:
     from flexbed.studies.campaign import CampaignSpec, parse_runtime_env, run_campaign
 
@@ -458,10 +581,16 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     spec = CampaignSpec(
         args.name, args.samples, args.seed, args.corners, tuple(overrides.items()), args.duration
     )
+    from flexbed.resolve import duration_note_for
+
+    note = duration_note_for(args.name, overrides, args.duration)
+    if note:
+        print(note)
     try:
         result = run_campaign(
             spec, args.out, workers=args.workers, backend=args.backend, address=args.address,
             runtime_env=parse_runtime_env(args.runtime_env), progress=True,
+            overwrite=args.overwrite,
         )  # fmt: skip
     except KeyboardInterrupt as exc:
         from pathlib import Path
@@ -474,7 +603,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     s = result.summary
     counts = ", ".join(f"{n} {k}" for k, n in s["status_counts"].items())
     print(
-        f"wrote {result.out_dir} (results.csv, results.jsonl, summary.json; when complete: "
+        f"wrote {result.out} (results.csv, results.jsonl, summary.json; when complete: "
         "report.md, histograms.png, sensitivity.png)"
     )
     print(f"  {s['samples_done']} samples ({s['corners']} corners, {s['random']} random): {counts}")
@@ -487,13 +616,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     with signals.handling(), warnings.catch_warnings():
         warnings.simplefilter("ignore")  # a library's warning is never printed (see runner)
         try:
-            args = _parser().parse_args(argv)
+            try:
+                args = _parser().parse_args(argv)
+            except SystemExit as exc:  # --help: argparse's own exit
+                if exc.code not in (0, None):
+                    raise
+                return 0
             signals.check()  # a signal whose exception an import swallowed
             code = _dispatch(args)
             signals.check()
             return code
-        except SystemExit:
-            raise
         except BrokenPipeError:  # the reader of stdout went away (e.g. `| head`): say nothing
             import os
 

@@ -26,7 +26,7 @@ the scenario's ``duration`` (then ``truncated``).
   and the reward ``−n_links · max_error²``).
 * **Reset** – the scenario's initial state; with ``init_noise > 0`` each motor angle and its
   link move together by ``U(−init_noise, init_noise)`` rad from the seeded ``np_random``.
-* **Recording** – ``record_dir=`` writes one Rerun trace per episode
+* **Recording** – ``out=`` (``record_dir=``, deprecated) writes one Rerun trace per episode
   (``episode-000000/trace.rrd``: all sensors, the commands and ``env/reward``).
 
 The plant is the scenario's, with its hysteresis and gravity; ``--set``-style ``overrides``
@@ -46,8 +46,10 @@ import numpy as np
 
 from controllers import Controller, ControlStep
 from flexbed import scenarios
-from flexbed.errors import DivergenceError, InvalidParameterError
+from flexbed.deprecation import deprecated_alias
+from flexbed.errors import InvalidParameterError, SimulationError
 from flexbed.overrides import apply_overrides
+from flexbed.sim.mjwarnings import raise_on_warnings
 from flexbed.sim.sensing import nonideal_keys
 from flexbed.sim.simulation import ClosedLoop, LoopState
 from flexbed.traces.recording import Recorder
@@ -104,6 +106,7 @@ class FlexbedEnv(gym.Env):
     """A flexbed scenario's plant driven by an agent's motor torques (see module doc)."""
 
     metadata = {"render_modes": []}  # noqa: RUF012 (gymnasium's convention)
+    record_dir = deprecated_alias("out", "record_dir")
 
     def __init__(
         self,
@@ -113,8 +116,20 @@ class FlexbedEnv(gym.Env):
         max_torque: float = 1e4,
         max_error: float = math.pi,
         init_noise: float = 0.0,
+        out: str | Path | None = None,
         record_dir: str | Path | None = None,
     ) -> None:
+        if record_dir is not None:
+            import warnings
+
+            if out is not None:
+                raise TypeError("FlexbedEnv() got both record_dir= (deprecated) and out=")
+            warnings.warn(
+                "FlexbedEnv(record_dir=...) is deprecated; use out=...",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+            out = record_dir
         if scenario not in TASKS:
             raise InvalidParameterError(
                 f"no Gymnasium task for scenario '{scenario}'; tasks: {', '.join(TASKS)}"
@@ -159,7 +174,7 @@ class FlexbedEnv(gym.Env):
         self.observe = observe
         self.max_error = max_error
         self.init_noise = init_noise
-        self.record_dir = None if record_dir is None else Path(record_dir)
+        self.out = None if out is None else Path(out)
         self._motor_qpos = [
             int(m.jnt_qposadr[j])
             for j in range(m.njnt)
@@ -179,9 +194,9 @@ class FlexbedEnv(gym.Env):
         from flexbed.traces.trace import TraceWriter
 
         self._close_trace()
-        if self.record_dir is None:
+        if self.out is None:
             return
-        out = self.record_dir / f"episode-{self._episode:06d}"
+        out = self.out / f"episode-{self._episode:06d}"
         out.mkdir(parents=True, exist_ok=True)
         groups = {
             "plant/sensors": self.loop.channel_groups()["plant/sensors"],
@@ -219,6 +234,9 @@ class FlexbedEnv(gym.Env):
         self._episode += 1
         with self.loop.callback_installed():
             self.plant.restore(self._initial)
+            for w in self.plant.data.warning:  # a new episode starts with no warning counted
+                w.number = 0
+            self.plant.warnings.clear()
             if self.init_noise > 0:
                 d = self.plant.data
                 for adr in self._motor_qpos:
@@ -231,19 +249,31 @@ class FlexbedEnv(gym.Env):
         return self._observation(), {}
 
     def step(self, action):
-        u = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), self.action_space.low,
-                    self.action_space.high)  # fmt: skip
-        state = self.loop.loop_state()
-        self.loop.set_loop_state(LoopState(u.copy(), state.command, state.internals, state.step))
+        """One control period. A non-finite action, a MuJoCo warning (e.g. MuJoCo zeroing a
+        control) or a diverged state ends the episode: ``terminated`` with ``info["error"]``
+        saying why, as ``flexbed run`` fails such a run (docs/errors.md)."""
+        raw = np.asarray(action, dtype=np.float64).reshape(-1)
         info: dict[str, Any] = {}
         obs_before = self._observation()
+        penalty = -float(self.max_error**2 * len(self._links))
+        if not np.all(np.isfinite(raw)):
+            info["error"] = (
+                f"the action {raw.tolist()} is not finite: MuJoCo would zero every control "
+                "(mjWARN_BADCTRL) and carry on, so the episode ends here"
+            )
+            self._close_trace()
+            return obs_before, penalty, True, False, info
+        u = np.clip(raw, self.action_space.low, self.action_space.high)
+        state = self.loop.loop_state()
+        self.loop.set_loop_state(LoopState(u.copy(), state.command, state.internals, state.step))
         try:
             with self.loop.callback_installed():
                 self.loop.run(self.every)
-        except DivergenceError as exc:
+            raise_on_warnings(self.plant.model, self.plant.data, self.plant.warnings)
+        except SimulationError as exc:  # diverged, or a MuJoCo warning
             info["error"] = str(exc)
             self._close_trace()
-            return obs_before, -float(self.max_error**2 * len(self._links)), True, False, info
+            return obs_before, penalty, True, False, info
         self._k += 1
         err = self.plant.data.sensordata[self._links] - self.reference
         reward = -float(np.sum(err**2))

@@ -18,6 +18,7 @@ Failure paths (see docs/errors.md): the work is bounded before anything runs
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import math
@@ -35,39 +36,54 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from flexbed import __version__, scenarios, signals
+from flexbed import __version__, signals
+from flexbed.deprecation import deprecated_alias, renamed
 from flexbed.errors import (
     DivergenceError,
     Interrupted,
-    InvalidParameterError,
     ModelCompileError,
-    OverrideError,
     SimulationError,
+    exit_request,
     one_line,
 )
-from flexbed.limits import MAX_STEPS, MAX_TRACE_BYTES, check_work
-from flexbed.overrides import apply_overrides
-from flexbed.plugins import split_plugin, with_plugin
+from flexbed.limits import (
+    MAX_STEPS,
+    MAX_TRACE_BYTES,
+    check_derived,
+    check_inertia,
+    check_seed,
+    check_work,
+    duration_note,
+)
+from flexbed.plugins import with_plugin
+from flexbed.resolve import resolve, split_backend, split_plugin
 from flexbed.scenarios import Metrics
-from flexbed.sim.backends import BACKENDS, DEFAULT_BACKEND, select_loop
+from flexbed.sim.backends import select_loop
 from flexbed.sim.mjwarnings import raise_on_warnings
 from flexbed.sim.sensing import check_backend
 from flexbed.traces.recording import Trajectory
+from flexbed.traces.rundir import (
+    claim_run_dir,
+    make_dir,
+    remove_if_empty,
+    write_atomic,
+    write_json_atomic,
+)
 
 __all__ = ["Evaluation", "RunResult", "evaluate", "resolve", "run_scenario", "versions"]
 
 
-from flexbed.traces.rundir import claim_run_dir, make_dir, remove_if_empty
-
-
 @dataclass(frozen=True)
 class RunResult:
-    out_dir: Path
+    out: Path
     status: str
     metrics: Metrics | None
     trajectory: Trajectory
     error: str | None = None
     viewer_error: str | None = None
+    note: str | None = None  # e.g. the duration rounded to whole steps
+
+    out_dir = deprecated_alias("out", "out_dir")
 
 
 def versions() -> dict[str, str]:
@@ -96,30 +112,9 @@ def versions() -> dict[str, str]:
     return out
 
 
-def split_backend(overrides: Mapping[str, str] | None) -> tuple[str, dict[str, str]]:
-    """``backend=auto|python|hybrid|compiled`` is a run option, not a scenario parameter
-    (:mod:`flexbed.sim.backends`)."""
-    rest = dict(overrides or {})
-    backend = rest.pop("backend", DEFAULT_BACKEND)
-    if backend not in BACKENDS:
-        raise OverrideError(f"bad value backend={backend!r}; choose one of {', '.join(BACKENDS)}")
-    return backend, rest
-
-
 def active_loop(loop, backend: str):
     """The loop to run under ``backend`` (see :func:`flexbed.sim.backends.select_loop`)."""
     return select_loop(loop, backend)[0]
-
-
-def resolve(name: str, overrides: Mapping[str, str] | None = None, duration: float | None = None):
-    """The scenario and its validated parameters after overrides (and ``--duration``)."""
-    scenario = scenarios.get(name)
-    _, overrides = split_backend(overrides)
-    _, overrides = split_plugin(overrides)
-    params = apply_overrides(scenario.defaults, dict(overrides or {}))
-    if duration is not None:
-        params = dataclasses.replace(params, duration=duration)
-    return scenario, params
 
 
 def prepare_out_dir(out_dir: Path) -> None:
@@ -137,16 +132,18 @@ def build(
     """``scenario.build(params, seed)``, with its failures as one-line bad input
     (:class:`ModelCompileError`): MuJoCo's compile errors and warnings, and arithmetic errors
     or numpy warnings while deriving the model and controller from the parameters."""
-    if seed < 0:
-        raise InvalidParameterError(f"need --seed >= 0 (a numpy seed), got {seed}")
+    check_seed(seed)
     if hasattr(params, "duration") and hasattr(params, "dt"):  # building may tabulate the run
         check_work(float(params.duration), float(params.dt), max_steps=max_steps)
+        check_derived(params)
     given = ", ".join(f"{k}={v}" for k, v in (overrides or {}).items()) or "the defaults"
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error", RuntimeWarning)  # numpy overflow while deriving
             warnings.simplefilter("error", UserWarning)  # MuJoCo's compile-time warnings
-            return scenario.build(params, seed)
+            setup = scenario.build(params, seed)
+        check_inertia(setup.plant.model, scenario.name, given)
+        return setup
     except ValueError as exc:
         text = str(exc)
         if not text.startswith("Error"):
@@ -218,12 +215,20 @@ def _stopped(exc: BaseException) -> tuple[str, str]:
     if isinstance(exc, KeyboardInterrupt):
         name = exc.signame if isinstance(exc, Interrupted) else "SIGINT"
         return "interrupted", f"interrupted by {name}"
+    if isinstance(exc, SystemExit):
+        return "failed", exit_request(exc)
+    if isinstance(exc, OSError) and exc.filename:
+        return "failed", f"cannot write {exc.filename}: {exc.strerror or exc}"
     if isinstance(exc, (RuntimeWarning, ArithmeticError)):
         return "failed", (
             f"numerical error in the simulation ({type(exc).__name__}: {one_line(exc)}): "
             "reduce the gains or parameters, or dt"
         )
-    return "failed", f"{type(exc).__name__}: {one_line(exc)}"
+    text = f"{type(exc).__name__}: {one_line(exc)}"
+    if isinstance(exc, TypeError) and "NoneType" in str(exc):
+        text += " (does a controller's step return None? it must return ControlStep(u, state, "
+        text += "internals))"
+    return "failed", text
 
 
 def _json_number(v: Any) -> Any:
@@ -232,12 +237,13 @@ def _json_number(v: Any) -> Any:
     return v
 
 
+@renamed(name="scenario", out_dir="out")
 def run_scenario(
-    name: str,
+    scenario: str,
     overrides: Mapping[str, str] | None = None,
     *,
     seed: int = 0,
-    out_dir: str | Path | None = None,
+    out: str | Path | None = None,
     duration: float | None = None,
     progress: Callable[[float, float], None] | None = None,
     recording: Any = None,
@@ -249,7 +255,8 @@ def run_scenario(
     max_trace_bytes: int | None = MAX_TRACE_BYTES,
     live: Any = None,
 ) -> RunResult:
-    """Run ``name`` with ``overrides``; write ``out_dir`` (default ``runs/<name>-<time>``).
+    """Run ``scenario`` with ``overrides``; write the directory ``out`` (default
+    ``runs/<scenario>-<time>``; ``name=`` and ``out_dir=`` are deprecated aliases).
 
     ``live`` (a :class:`flexbed.live_viewer.LiveViewer`) shows the run in MuJoCo's viewer,
     paced to real time, and records the viewer's pushes in the trace.
@@ -267,6 +274,7 @@ def run_scenario(
     """
 
     signals.check()
+    name, out_dir = scenario, out
     backend, _ = split_backend(overrides)
     scenario, params = resolve(name, overrides, duration)
     out = Path(out_dir) if out_dir is not None else _default_out(name)
@@ -289,14 +297,16 @@ def run_scenario(
         release()
         raise
     try:
-        return _run_in(release, out, name, scenario, plugin, params, seed, setup, active,
-                       backend, n_steps, width, progress, recording, chunk_size, viewer,
-                       spill_bytes, live)  # fmt: skip
+        result = _run_in(release, out, name, scenario, plugin, params, seed, setup, active,
+                         backend, n_steps, width, progress, recording, chunk_size, viewer,
+                         spill_bytes, live)  # fmt: skip
+        signals.note_saved(f"the run had finished: {out} holds it complete (run.json ok)")
+        return result
     except BaseException as exc:
         if not (out / "run.json").exists():
             if created:
                 remove_if_empty(out)
-            exc.saved = "nothing was written yet"
+            exc.saved = getattr(exc, "saved", None) or "nothing was written yet"
         raise
     finally:
         held.release()
@@ -341,22 +351,45 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
     tick = _checked_tick(plant, progress, n_steps)
     files: list[str] = ["trace.rrd", "run.json"]
 
-    def finish(traj: Trajectory) -> None:
-        writer.log_loops(traj)
+    def finish(traj: Trajectory) -> str | None:
+        """Close the trace and write ``run.json`` (atomically); returns why the run failed
+        while doing so (a plot of the trace, a full disk), recorded in ``run.json`` too."""
+        nonlocal status, error
+        late = None
+        try:
+            writer.log_loops(traj)
+        except Exception as exc:
+            why = f"{type(exc).__name__}: {one_line(exc)}"
+            late = f"drawing the loops into trace.rrd failed ({why})"
+        if late is not None and status == "ok":
+            status, error = "failed", late
         info["status"] = status
         info["steps_done"] = int(traj.step[-1] - traj.step[0]) if len(traj) else 0
         if error is not None:
             info["error"] = error
             info["stopped_at_time"] = float(traj.time[-1]) if len(traj) else 0.0
             info["stopped_at_step"] = int(traj.step[-1]) if len(traj) else 0
+        try:
+            writer.log_static("run/status", json.dumps({"status": status, "error": error}))
+            writer.close()
+        except Exception as exc:
+            why = f"closing {out / 'trace.rrd'} failed ({type(exc).__name__}: {one_line(exc)})"
+            late = late or why
+            if status == "ok":
+                status, error = "failed", why
+                info.update(status=status, error=error, stopped_at_time=float(traj.time[-1])
+                            if len(traj) else 0.0,
+                            stopped_at_step=int(traj.step[-1]) if len(traj) else 0)  # fmt: skip
+        if status != "ok":
+            (out / "metrics.json").unlink(missing_ok=True)  # a failed run has no metrics
+            files[:] = [f for f in files if f != "metrics.json"]
         info["files"] = files
-        writer.log_static("run/status", json.dumps({"status": status, "error": error}))
-        writer.close()
         if writer.live_errors:
             info["viewer_error"] = writer.live_errors[0]
-        (out / "run.json").write_text(json.dumps(info, indent=2, default=str) + "\n")
+        _write_run_json(out, info)
         if spill is not None:  # the mapped arrays stay readable until released
             shutil.rmtree(spill, ignore_errors=True)
+        return late
 
     session = nullcontext(tick) if live is None else live.session(active, writer, tick, plant)
     try:
@@ -375,7 +408,7 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
             files.append(Path(path).name)
             writer.log_image(f"figures/{Path(path).stem}", Path(path))
         files.append("metrics.json")
-        (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+        write_atomic(out / "metrics.json", (json.dumps(metrics, indent=2) + "\n").encode())
     except BaseException as exc:
         status, error = _stopped(exc)
         (out / "metrics.json").unlink(missing_ok=True)  # a failed run has no metrics
@@ -384,14 +417,54 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
             traj = recorder.trajectory()
             finish(traj)
         exc.summary = error
-        exc.saved = (
-            f"stopped at step {info['stopped_at_step']}, t={info['stopped_at_time']:.6g} s; "
-            f"trace.rrd and run.json ({status}) saved in {out}"
-        )
+        exc.saved = _saved(info, status, out)
+        if isinstance(exc, (SystemExit, OSError)):  # a plug-in's exit, a full disk: the run
+            # failed (exit 1, run.json says where); flexbed, not a plug-in, chooses the status
+            failure = SimulationError(error, info["stopped_at_time"], info["stopped_at_step"])
+            failure.saved = exc.saved
+            raise failure from exc
         raise
     with signals.deferred():
-        finish(traj)
-    return RunResult(out, status, metrics, traj, error, info.get("viewer_error"))
+        late = finish(traj)
+    if late is not None:
+        failure = SimulationError(error or late, info["stopped_at_time"], info["stopped_at_step"])
+        failure.saved = _saved(info, status, out)
+        raise failure
+    note = duration_note(info["parameters"].get("duration"), n_steps, dt)
+    return RunResult(out, status, metrics, traj, error, info.get("viewer_error"), note)
+
+
+def _saved(info: dict[str, Any], status: str, out: Path) -> str:
+    return (
+        f"stopped at step {info['stopped_at_step']}, t={info['stopped_at_time']:.6g} s; "
+        f"trace.rrd and run.json ({status}) saved in {out}"
+    )
+
+
+def _write_run_json(out: Path, info: dict[str, Any]) -> None:
+    """``run.json``, atomically; if even that fails (a full disk) a short one saying so is
+    tried, and the ``OSError`` naming the file is raised."""
+    try:
+        write_json_atomic(out / "run.json", info, default=str)
+    except OSError as exc:
+        short = {
+            "scenario": info.get("scenario"),
+            "status": "failed",
+            "error": f"cannot write {exc.filename}: {exc.strerror or exc}",
+            "stopped_at_step": info.get("stopped_at_step", 0),
+            "stopped_at_time": info.get("stopped_at_time", 0.0),
+            "steps_done": info.get("steps_done", 0),
+            "dt": info.get("dt"),
+        }
+        with contextlib.suppress(OSError):
+            write_json_atomic(out / "run.json", short, default=str)
+        (out / "metrics.json").unlink(missing_ok=True)
+        raise SimulationError(
+            f"cannot write {exc.filename}: {exc.strerror or exc}; the run directory {out} is "
+            "incomplete (no metrics.json): free space or choose another --out",
+            float(info.get("stopped_at_time", 0.0)),
+            int(info.get("stopped_at_step", 0)),
+        ) from None
 
 
 @dataclass(frozen=True)
@@ -405,19 +478,22 @@ class Evaluation:
     trajectory: Trajectory | None = None
 
 
+@renamed(name="scenario")
 def evaluate(
-    name: str,
+    scenario: str,
     overrides: Mapping[str, str] | None = None,
     *,
     seed: int = 0,
     duration: float | None = None,
     max_steps: int | None = MAX_STEPS,
 ) -> Evaluation:
-    """Run ``name`` in memory (no trace, no files) and score it; for campaigns.
+    """Run ``scenario`` in memory (no trace, no files) and score it; for campaigns
+    (``name=`` is a deprecated alias).
 
     Bad input raises as in :func:`run_scenario`; a simulation that diverges or raises inside
     the loop is reported in the result instead, with the metrics of the part that ran.
     """
+    name = scenario
     backend, _ = split_backend(overrides)
     scenario, params = resolve(name, overrides, duration)
     scenario, _ = with_plugin(scenario, split_plugin(overrides)[0])
@@ -436,7 +512,7 @@ def evaluate(
                 active.run(n_steps, recorder, _checked_tick(plant, None, n_steps))
                 raise_on_warnings(plant.model, plant.data, plant.warnings)
             require_finite(recorder.trajectory())
-        except Exception as exc:
+        except (Exception, SystemExit) as exc:  # a plug-in's sys.exit fails the run too
             status, error = _stopped(exc)
         traj = recorder.trajectory()
         try:

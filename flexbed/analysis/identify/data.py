@@ -66,9 +66,18 @@ class Series:
 
 def _columns_from_trace(path: Path) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], np.ndarray]:
     """``{entity/channel: (step, values)}`` and the ``(step, t)`` time table of a trace."""
-    from flexbed.traces.trace import TIME_ENTITY, read_trace
+    from flexbed.traces.trace import TIME_ENTITY, TraceReadError, read_trace
 
-    _, groups = read_trace(path)
+    try:
+        _, groups = read_trace(path)
+    except TraceReadError:
+        raise
+    except (ValueError, AttributeError, TypeError, KeyError, IndexError) as exc:
+        raise IdentifyInputError(
+            f"{path} has corrupt flexbed metadata ({type(exc).__name__}: {exc}); re-record it"
+        ) from None
+    if not groups:
+        raise IdentifyInputError(f"{path} holds no recorded channels")
     out: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for entity, (names, _, step, values) in groups.items():
         if entity == TIME_ENTITY:
@@ -84,10 +93,22 @@ def _columns_from_trace(path: Path) -> tuple[dict[str, tuple[np.ndarray, np.ndar
     return out, time
 
 
+def _numeric_or_raw(values: np.ndarray) -> np.ndarray:
+    """A column as floats, or as stored if it does not hold numbers (refused by :func:`pick`
+    if it is chosen, naming it)."""
+    try:
+        return np.asarray(values, dtype=float).ravel()
+    except (TypeError, ValueError):
+        return np.asarray(values).ravel()
+
+
 def _columns_from_file(path: Path) -> dict[str, np.ndarray]:
     if path.suffix.lower() == ".npz":
-        with np.load(path) as data:
-            return {k: np.asarray(data[k], dtype=float).ravel() for k in data.files}
+        try:
+            with np.load(path) as data:
+                return {k: _numeric_or_raw(data[k]) for k in data.files}
+        except (OSError, ValueError, EOFError) as exc:  # not an .npz, or pickled objects
+            raise IdentifyInputError(f"{path}: not a readable .npz file ({exc})") from None
     with path.open(newline="") as fh:
         rows = list(csv.reader(line for line in fh if not line.lstrip().startswith("#")))
     if len(rows) < 2:
@@ -132,7 +153,7 @@ def load_table(path: str | Path) -> tuple[np.ndarray | None, dict[str, np.ndarra
     if len(lengths) != 1:
         raise IdentifyInputError(f"{path}: the columns have different lengths {sorted(lengths)}")
     tname = next((n for n in TIME_NAMES if n in table), None)
-    return (table[tname] if tname else None), table
+    return (pick(table, "time", tname) if tname else None), table
 
 
 def pick(table: dict[str, np.ndarray], kind: str, name: str) -> np.ndarray:
@@ -141,10 +162,27 @@ def pick(table: dict[str, np.ndarray], kind: str, name: str) -> np.ndarray:
         raise IdentifyInputError(
             f"unknown {kind} channel '{name}'; available: {', '.join(sorted(table))}"
         )
-    values = np.asarray(table[name], dtype=float)
+    try:
+        values = np.asarray(table[name], dtype=float)
+    except (TypeError, ValueError):
+        raise IdentifyInputError(
+            f"the {kind} channel '{name}' holds values that are not numbers; give a numeric column"
+        ) from None
     if not np.all(np.isfinite(values)):
         raise IdentifyInputError(f"the {kind} channel '{name}' has non-finite samples")
+    scale = float(np.max(np.abs(values), initial=0.0))
+    if scale and not (MIN_SCALE <= scale <= MAX_SCALE):
+        raise IdentifyInputError(
+            f"the {kind} channel '{name}' has magnitude {scale:.3g}: the fit works in float64 on "
+            f"values between {MIN_SCALE:g} and {MAX_SCALE:g} in size; rescale the data (e.g. "
+            "to SI units)"
+        )
     return values
+
+
+#: The magnitudes of data a fit accepts: squares and products of the values (residuals, the
+#: Jacobian's columns) stay far from float64's under- and overflow (1e-308 … 1e308).
+MIN_SCALE, MAX_SCALE = 1e-100, 1e100
 
 
 def align(
@@ -160,6 +198,13 @@ def align(
     ``initial_input`` (the input at rest, from which the memory starts virgin)."""
     if delay < 0:
         raise IdentifyInputError(f"need --delay >= 0, got {delay}")
+    if delay >= len(u):
+        raise IdentifyInputError(
+            f"--delay {delay} is not shorter than the record ({len(u)} rows): no output row "
+            "would be paired with a recorded input; give a delay in rows below that"
+        )
+    if not np.isfinite(initial_input):
+        raise IdentifyInputError(f"need a finite --initial-input, got {initial_input}")
     if delay:
         pad = np.full(min(delay, len(u)), float(initial_input))
         u = np.concatenate([pad, u[: len(u) - delay]])

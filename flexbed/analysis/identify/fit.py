@@ -176,6 +176,17 @@ def _perturbed(
     return out
 
 
+def _progress(starts: list[np.ndarray], law: str):
+    """The multistart loop with a progress bar on a terminal (after a second; quiet when
+    stderr is not a TTY)."""
+    import sys
+
+    from tqdm import tqdm
+
+    return tqdm(starts, desc=f"fitting {law}", unit="start", delay=1.0, leave=False,
+                disable=not sys.stderr.isatty())  # fmt: skip
+
+
 def _nonlinear_fit(
     pb: Problem, s: Series, starts: int, deadline: float | None = None
 ) -> tuple[np.ndarray, str, int, float, bool]:
@@ -208,7 +219,7 @@ def _nonlinear_fit(
     # the guesses first, then their neighbourhoods in turn
     candidates = firsts + [pools[j % len(pools)][j // len(pools)] for j in range(rest)]
     best, tried, limited = None, 0, False
-    for start in candidates:
+    for start in _progress(candidates, pb.law.name):
         try:
             if np.any(residual(start) == penalty):  # outside the law's validity
                 continue
