@@ -9,8 +9,14 @@ viscous coefficient ``B`` and the regularisation velocity ``v_ε`` of the sign f
 plant integrates f as a smooth force; see docs/sensing.md for the stability bound on v_ε).
 ``f_s = 0`` means "no Stribeck peak" (f_s = f_c).
 
-The same function is the plant's friction (applied on the motor hinge) and, with its own
-parameters, the observer's model f(θ̇) (VTS paper, eq. 10), so the two can differ.
+The levels may differ by direction: ``fc_neg``, ``fs_neg``, ``B_neg`` apply for v < 0 (None:
+the same as for v > 0).
+
+The same levels are the plant's friction (applied on the motor hinge) and, with its own
+parameters, the observer's model f(θ̇) (VTS paper, eq. 10), so the two can differ. The plant's
+default is the **exact stick** (:func:`stick_force`, :func:`slip_force`): at rest the friction
+carries any drive within the break-away levels ``[−f_s⁻, f_s⁺]`` and the motor does not move;
+sliding it is the Stribeck level without the tanh (flexbed.sim.motor_stick).
 """
 
 from __future__ import annotations
@@ -22,7 +28,7 @@ from hysteresis import require
 
 from .vts import VTSObserver
 
-__all__ = ["FrictionObserver", "StribeckFriction"]
+__all__ = ["FrictionObserver", "StribeckFriction", "slip_force", "stick_force"]
 
 
 @dataclass(frozen=True)
@@ -34,35 +40,71 @@ class StribeckFriction:
     vs: float = 0.01
     B: float = 0.0
     v_eps: float = 1e-3
+    fc_neg: float | None = None
+    fs_neg: float | None = None
+    B_neg: float | None = None
 
     def __post_init__(self) -> None:
-        for key in ("fc", "fs", "B"):
+        for key in ("fc", "fs", "B", "fc_neg", "fs_neg", "B_neg"):
             value = getattr(self, key)
+            if value is None:
+                continue
             require(math.isfinite(value) and value >= 0, f"need friction {key} >= 0, got {value}")
-        require(
-            self.fs == 0.0 or self.fs >= self.fc,
-            f"need static friction fs >= Coulomb fc (or fs = 0: no peak), got fs={self.fs}, "
-            f"fc={self.fc}",
-        )
+        fc_n = self.fc if self.fc_neg is None else self.fc_neg
+        fs_n = self.fs if self.fs_neg is None else self.fs_neg
+        for fs, fc, tail in ((self.fs, self.fc, ""), (fs_n, fc_n, "_neg")):
+            require(
+                fs == 0.0 or fs >= fc,
+                f"need static friction fs{tail} >= Coulomb fc{tail} (or fs{tail} = 0: no peak), "
+                f"got fs{tail}={fs}, fc{tail}={fc}",
+            )
         require(math.isfinite(self.vs) and self.vs > 0, f"need Stribeck vs > 0, got {self.vs}")
         require(
             math.isfinite(self.v_eps) and self.v_eps > 0,
             f"need friction regularisation v_eps > 0, got {self.v_eps}",
         )
 
+    def levels(self, direction: float) -> tuple[float, float, float]:
+        """``(f_c, f_s, B)`` for motion in ``direction`` (> 0 or < 0); f_s = f_c if no peak."""
+        if direction >= 0.0:
+            fc, fs, B = self.fc, self.fs, self.B
+        else:
+            fc = self.fc if self.fc_neg is None else self.fc_neg
+            fs = self.fs if self.fs_neg is None else self.fs_neg
+            B = self.B if self.B_neg is None else self.B_neg
+        return fc, (fs if fs > 0.0 else fc), B
+
     @property
     def static_level(self) -> float:
-        """The break-away torque f_s (f_c when no Stribeck peak is set)."""
-        return self.fs if self.fs > 0.0 else self.fc
+        """The larger break-away torque f_s of the two directions (f_c if no Stribeck peak)."""
+        return max(self.levels(1.0)[1], self.levels(-1.0)[1])
 
     @property
     def has_dry_friction(self) -> bool:
-        return self.fc > 0.0 or self.fs > 0.0
+        return self.static_level > 0.0
+
+    def dry_level(self, v: float) -> float:
+        """Sliding dry level ``f_c + (f_s − f_c) e^{−(v/v_s)²}`` of the direction of ``v``."""
+        fc, fs, _ = self.levels(v)
+        return fc + (fs - fc) * math.exp(-((v / self.vs) ** 2))
 
     def torque(self, v: float) -> float:
-        """The friction torque f(v) opposing the velocity v."""
-        level = self.fc + (self.static_level - self.fc) * math.exp(-((v / self.vs) ** 2))
-        return level * math.tanh(v / self.v_eps) + self.B * v
+        """The regularised friction torque f(v) = level(v) tanh(v/v_ε) + B± v."""
+        return self.dry_level(v) * math.tanh(v / self.v_eps) + self.levels(v)[2] * v
+
+
+def stick_force(friction: StribeckFriction, drive: float) -> float:
+    """Friction of a sticking body under the net ``drive`` (all other torques): ``−drive``
+    clipped to the break-away levels, ``−clip(drive, −f_s⁻, f_s⁺)``; it holds the body still
+    while ``drive`` lies within them."""
+    return -min(max(drive, -friction.levels(-1.0)[1]), friction.levels(1.0)[1])
+
+
+def slip_force(friction: StribeckFriction, v: float, sigma: float) -> float:
+    """Dry friction of a body sliding in direction ``sigma`` (±1) at velocity ``v``:
+    ``−σ [f_c + (f_s − f_c) e^{−(v/v_s)²}]`` with the levels of direction σ (no tanh)."""
+    fc, fs, _ = friction.levels(sigma)
+    return -sigma * (fc + (fs - fc) * math.exp(-((v / friction.vs) ** 2)))
 
 
 @dataclass(frozen=True)

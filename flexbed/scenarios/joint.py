@@ -16,7 +16,7 @@ import numpy as np
 from controllers import MotorPD, SineTorque
 from flexbed.scenarios.base import Metrics, Scenario, Setup
 from flexbed.scenarios.metrics import time_to_band
-from flexbed.sim.friction_load import FrictionLoadParams, apply_load, friction_forces
+from flexbed.sim.friction_load import FrictionLoadParams, apply_load, motor_friction_plant
 from flexbed.sim.models import (
     FlexibleJointParams,
     Integrator,
@@ -98,14 +98,7 @@ def make_plant(params: JointPlantParams) -> Plant:
         spec = flexible_joint_spec(physical)
         apply_load(spec, params.load, params.g, params.H)
         model = spec.compile()
-    joints = [CompliantJoint("torsion", make_law(params))]
-    forces = friction_forces(params)
-    if forces:
-        from flexbed.scenarios.smc import ForcedPlant
-
-        plant: Plant = ForcedPlant(model, joints, (), forces)
-    else:
-        plant = Plant(model, joints)
+    plant = motor_friction_plant(params, model, [CompliantJoint("torsion", make_law(params))])
     plant.reset(qpos=np.array([params.theta0, 0.0]))
     return plant
 

@@ -1,12 +1,21 @@
 """Motor friction and link load of the single flexible-joint plant (see docs/sensing.md).
 
 **Motor friction** on the motor hinge: viscous ``B θ̇`` is MuJoCo's native joint damping (as
-before); the dry part ``[f_c + (f_s − f_c) e^{−(θ̇/v_s)²}] tanh(θ̇/v_ε)``
-(:class:`controllers.friction.StribeckFriction` with B = 0) is a generalized force added in the
-passive callback, evaluated at every integrator stage. Its slope at rest is f_s/v_ε, an
-explicit stiffness: the plant requires ``f_s dt / (J v_ε) ≤ 1`` (RK4's real-axis limit is 2.79).
-The observer's own friction model is chosen by ``observer_friction``: ``plant`` (the same
-f, matched), ``viscous`` (B θ̇ only) or ``none``.
+before; ``B_neg`` ≥ 0 sets another coefficient for θ̇ < 0). The dry part has two models,
+``friction``:
+
+* ``stick`` (default): exact stick–slip (:class:`flexbed.sim.motor_stick.StickingMotorPlant`):
+  at rest the motor does not move while the drive lies within the break-away levels
+  ``[−f_s⁻, f_s⁺]``; sliding, the level is ``f_c + (f_s − f_c) e^{−(θ̇/v_s)²}``.
+* ``tanh``: ``[f_c + (f_s − f_c) e^{−(θ̇/v_s)²}] tanh(θ̇/v_ε)``, a generalized force added in the
+  passive callback, evaluated at every integrator stage. Its slope at rest is f_s/v_ε, an
+  explicit stiffness: the plant requires ``f_s dt / (J v_ε) ≤ 1`` (RK4's real-axis limit is
+  2.79). Below break-away the motor creeps at ``v_ε atanh(u/f_s)``.
+
+``fc_neg``, ``fs_neg`` (< 0: the same as ``fc``, ``fs``) are the levels for θ̇ < 0
+(:class:`controllers.friction.StribeckFriction`). The observer's own friction model is chosen by
+``observer_friction``: ``plant`` (the same levels, matched, in the tanh form), ``viscous``
+(B θ̇ only) or ``none``.
 
 **Link load** ``load``: ``constant`` is the paper's ``H q̈ = τ − g``; ``pendulum`` is
 ``H q̈ = τ − g cos q`` (a mass m at lever l with m·G·l = g; q = 0 is the arm horizontal, where
@@ -25,9 +34,17 @@ import mujoco
 from controllers.friction import StribeckFriction
 from hysteresis import require
 
-__all__ = ["GRAVITY", "FrictionLoadParams", "apply_load", "dry_friction", "friction_forces"]
+__all__ = [
+    "GRAVITY",
+    "FrictionLoadParams",
+    "apply_load",
+    "dry_friction",
+    "friction_forces",
+    "motor_friction_plant",
+]
 
 ObserverFriction = Literal["plant", "viscous", "none"]
+FrictionModel = Literal["stick", "tanh"]
 Load = Literal["constant", "pendulum"]
 GRAVITY = 9.81
 
@@ -35,42 +52,71 @@ GRAVITY = 9.81
 @dataclass(frozen=True, kw_only=True)
 class FrictionLoadParams:
     """fc, fs [N m], vs, v_eps [rad/s]: the motor's dry friction (fc = fs = 0: none);
-    observer_friction: the observer's model; load: constant | pendulum (``g`` is its size)."""
+    fc_neg, fs_neg [N m], B_neg [N m s/rad]: the levels for θ̇ < 0 (< 0: as for θ̇ > 0);
+    friction: stick (exact, default) | tanh; observer_friction: the observer's model;
+    load: constant | pendulum (``g`` is its size)."""
 
     fc: float = 0.0
     fs: float = 0.0
     vs: float = 0.01
     v_eps: float = 1e-3
+    fc_neg: float = -1.0
+    fs_neg: float = -1.0
+    B_neg: float = -1.0
+    friction: FrictionModel = "stick"
     observer_friction: ObserverFriction = "plant"
     load: Load = "constant"
 
     def validate_friction_load(self, J: float, dt: float) -> None:
+        require(self.friction in ("stick", "tanh"), f"unknown friction {self.friction!r}")
         f = dry_friction(self)
         ratio = f.static_level * dt / (J * self.v_eps)
         require(
-            ratio <= 1.0,
+            self.friction == "stick" or ratio <= 1.0,
             f"friction too stiff for dt: fs·dt/(J·v_eps) = {ratio:.3g} > 1; raise v_eps to "
-            f">= {f.static_level * dt / J:.3g} or lower dt",
+            f">= {f.static_level * dt / J:.3g} or lower dt (or use friction=stick)",
         )
         require(self.load in ("constant", "pendulum"), f"unknown load {self.load!r}")
 
     def plant_keys(self) -> tuple[str, ...]:
         """Non-ideal plant keys that only backend=python models."""
-        return ("fc/fs",) if dry_friction(self).has_dry_friction else ()
+        f = dry_friction(self)
+        return ("fc/fs",) if f.has_dry_friction or f.B_neg is not None else ()
 
 
 def dry_friction(params: FrictionLoadParams, B: float = 0.0) -> StribeckFriction:
-    return StribeckFriction(params.fc, params.fs, params.vs, B, params.v_eps)
+    """The friction levels of ``params`` with viscous ``B`` (``B_neg`` for θ̇ < 0 if set)."""
+
+    def neg(value: float) -> float | None:
+        return None if value < 0.0 else value
+
+    b_neg = neg(params.B_neg)
+    return StribeckFriction(
+        params.fc, params.fs, params.vs, B, params.v_eps, neg(params.fc_neg), neg(params.fs_neg),
+        None if b_neg is None else b_neg - getattr(params, "B", 0.0) + B,
+    )
 
 
 def friction_forces(params: FrictionLoadParams) -> list:
-    """The motor hinge's dry friction as a generalized force (empty when there is none)."""
-    from flexbed.scenarios.smc import GeneralizedForce
+    """The ``tanh`` model's dry (and asymmetric viscous) part as a generalized force on the
+    motor hinge (empty when there is none); the symmetric B θ̇ stays native damping."""
+    from flexbed.sim.plant import GeneralizedForce
 
     f = dry_friction(params)
-    if not f.has_dry_friction:
+    if not f.has_dry_friction and f.B_neg is None:
         return []
     return [GeneralizedForce("motor", -1.0, lambda q, qd, torque=f.torque: torque(qd))]
+
+
+def motor_friction_plant(params: FrictionLoadParams, model: mujoco.MjModel, joints: list):
+    """The flexible-joint plant of ``model`` with the motor friction of ``params``."""
+    from flexbed.sim.motor_stick import StickingMotorPlant
+    from flexbed.sim.plant import Plant
+
+    f = dry_friction(params, getattr(params, "B", 0.0))
+    if params.friction == "stick" and f.has_dry_friction:
+        return StickingMotorPlant(model, joints, f)
+    return Plant(model, joints, (), friction_forces(params))
 
 
 def apply_load(spec: mujoco.MjSpec, load: Load, g: float, H: float) -> None:

@@ -1,0 +1,174 @@
+"""Exact stick–slip dry friction on the motor hinge of the flexible joint (the default).
+
+The rotor's equation, in the physical (parallel) form of the serial model (θ, x = θ − q)::
+
+    J θ̈ = d + f,     d = u − B± θ̇ − τ(x, ẋ, m)     (the drive: every torque but the friction)
+
+with the friction ``f`` in one of three modes, kept in ``userdata`` after the laws' memory
+(so snapshots, restores and copies carry it):
+
+* **stick** (σ = 0): ``f = −clip(d, −f_s⁻, f_s⁺)`` (:func:`controllers.friction.stick_force`).
+  While the drive stays within the break-away levels the net torque is zero at every integrator
+  stage and the rotor does not move; after each accepted step the rotor is put back exactly at
+  its stick angle with θ̇ = 0 (the link keeps its angle and velocity), so the angle is constant
+  to the last bit, not merely small.
+* **slip** (σ = ±1): ``f = −σ [f_c + (f_s − f_c) e^{−(θ̇/v_s)²}]`` with the levels of direction
+  σ (:func:`controllers.friction.slip_force`), smooth within a step, so RK4 keeps its order.
+* **switching**, once per accepted step (after the laws' memory is committed): stick → slip
+  when the drive leaves ``[−f_s⁻, f_s⁺]`` (σ = sign d); slip → stick when θ̇ has reached or
+  crossed zero and the drive at θ̇ = 0 lies within the break-away levels (θ̇ is then set to 0,
+  the stick angle is the current θ); otherwise slip in direction sign d.
+
+This is the event-driven (Karnopp-type) stick of the joint's rigid-stick reference
+(``tests/stick_slip_reference.py``) with the event located to one time step. It has no
+stiffness, so unlike the ``tanh`` regularisation (or a stop element of pre-sliding stiffness
+k_s, whose stiffness bounds ``dt`` by ``√(J/k_s)``) it imposes no condition on ``dt`` and
+suits the small rotor inertias of real motors. The viscous part ``B`` is MuJoCo's native
+damping; an asymmetric ``B_neg`` adds ``−(B_neg − B) θ̇`` for θ̇ < 0.
+
+Only the Python loop models it (the plant declares ``has_kernel = False``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import mujoco
+import numpy as np
+
+from controllers.friction import StribeckFriction, slip_force, stick_force
+from flexbed.errors import InvalidParameterError
+from flexbed.sim.plant import CompliantJoint, GeneralizedForce, Plant
+
+__all__ = ["STICK_SLOTS", "StickingMotorPlant"]
+
+#: userdata slots the friction adds after the laws' memory: mode σ and stick angle.
+STICK_SLOTS = 2
+
+
+class StickingMotorPlant(Plant):
+    """A :class:`Plant` of the flexible joint with exact stick–slip friction on ``motor``.
+
+    ``motor``: the rotor hinge (to the world); ``actuator``: the motor-torque actuator on it
+    (a ``motor`` actuator, force = gear · ctrl); the first compliant joint is the torsion
+    hinge, a child of the rotor, whose coordinate is x = θ − q.
+    """
+
+    has_kernel = False
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        joints: Sequence[CompliantJoint],
+        friction: StribeckFriction,
+        forces: Sequence[GeneralizedForce] = (),
+        motor: str = "motor",
+        actuator: str = "motor",
+    ) -> None:
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, motor)
+        aid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, actuator)
+        if jid < 0 or aid < 0 or not joints:
+            raise InvalidParameterError(
+                f"motor stick friction needs the hinge '{motor}', the actuator '{actuator}' and a "
+                "compliant torsion joint in the model"
+            )
+        self.friction = friction
+        self._slot = sum(cj.law.state_size for cj in joints)
+        self._mq = int(model.jnt_qposadr[jid])
+        self._md = int(model.jnt_dofadr[jid])
+        self._aid = aid
+        self._gear = float(model.actuator_gear[aid, 0] * model.actuator_gainprm[aid, 0])
+        self._B = float(model.dof_damping[self._md])
+        self._fc_pos, self._fs_pos, _ = friction.levels(1.0)
+        self._fs_neg = friction.levels(-1.0)[1]
+        _, _, b_neg = friction.levels(-1.0)
+        self._extra_neg = b_neg - self._B  # asymmetric viscous part for θ̇ < 0
+        if self._slot + STICK_SLOTS > model.nuserdata:
+            raise InvalidParameterError(
+                f"motor stick friction needs {self._slot + STICK_SLOTS} userdata slots, the "
+                f"model has nuserdata={model.nuserdata}; raise <size nuserdata> in the MJCF"
+            )
+        super().__init__(model, joints, (), forces)
+        b = self._bound[0]
+        self._tq, self._td = b.qadr, b.dadr
+        self._tau = (self._userdata[b.mem], b.law.torque)
+        self.reset()
+
+    # -- the drive and the friction ------------------------------------------------------------
+    def drive(self) -> float:
+        """Every torque on the rotor but the dry friction, at the current state (pure)."""
+        qpos, qvel = self._qpos, self._qvel
+        memory, torque = self._tau
+        v = qvel[self._md]
+        viscous = self._B * v + (self._extra_neg * v if v < 0.0 else 0.0)
+        return self._gear * self._ctrl[self._aid] - viscous - torque(
+            qpos[self._tq], qvel[self._td], memory
+        )
+
+    def friction_torque(self) -> float:
+        """The dry friction f of the committed mode at the current (trial) state (pure)."""
+        sigma = self._userdata[self._slot]
+        if sigma == 0.0:
+            return stick_force(self.friction, self.drive())
+        return slip_force(self.friction, self._qvel[self._md], sigma)
+
+    def passive(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
+        super().passive(m, d)
+        v = self._qvel[self._md]
+        extra = -self._extra_neg * v if v < 0.0 else 0.0
+        self._qfrc[self._md] += self.friction_torque() + extra
+
+    # -- switching -----------------------------------------------------------------------------
+    def _within_breakaway(self, drive: float) -> bool:
+        return -self._fs_neg <= drive <= self._fs_pos
+
+    def _hold(self, angle: float) -> None:
+        """Rotor exactly at ``angle`` with θ̇ = 0; the link keeps q and q̇ (x = θ − q)."""
+        qpos, qvel = self._qpos, self._qvel
+        qpos[self._tq] += angle - qpos[self._mq]
+        qpos[self._mq] = angle
+        qvel[self._td] -= qvel[self._md]
+        qvel[self._md] = 0.0
+
+    def commit(self) -> None:
+        super().commit()
+        mem, slot = self._userdata, self._slot
+        sigma, v = mem[slot], self._qvel[self._md]
+        if sigma == 0.0:
+            d = self.drive_at_rest()
+            if self._within_breakaway(d):
+                self._hold(mem[slot + 1])
+            else:
+                mem[slot] = 1.0 if d > 0.0 else -1.0
+            return
+        if sigma * v > 0.0:
+            return
+        d = self.drive_at_rest()
+        if self._within_breakaway(d):
+            mem[slot], mem[slot + 1] = 0.0, self._qpos[self._mq]
+            self._hold(mem[slot + 1])
+        else:
+            mem[slot] = 1.0 if d > 0.0 else -1.0
+
+    def drive_at_rest(self) -> float:
+        """The drive with θ̇ = 0 (the link's q̇ kept): the torque a stick would have to hold."""
+        qvel = self._qvel
+        saved = (qvel[self._md], qvel[self._td])
+        qvel[self._td] -= qvel[self._md]
+        qvel[self._md] = 0.0
+        try:
+            return self.drive()
+        finally:
+            qvel[self._md], qvel[self._td] = saved
+
+    def reset(self, keyframe: str | None = None, qpos: np.ndarray | None = None) -> None:
+        super().reset(keyframe, qpos)
+        if not hasattr(self, "_tau"):
+            return  # the base constructor's reset, before the friction is bound
+        v = float(self._qvel[self._md])
+        self._userdata[self._slot] = 0.0 if v == 0.0 else float(np.sign(v))
+        self._userdata[self._slot + 1] = self._qpos[self._mq]
+
+    def mode(self) -> float:
+        """The committed friction mode: 0 stick, ±1 slip."""
+        return float(self._userdata[self._slot])
