@@ -9,7 +9,7 @@ viscous coefficient ``B`` and the regularisation velocity ``v_ε`` of the sign f
 plant integrates f as a smooth force; see docs/sensing.md for the stability bound on v_ε).
 ``f_s = 0`` means "no Stribeck peak" (f_s = f_c).
 
-The levels may differ by direction: ``fc_neg``, ``fs_neg``, ``B_neg`` apply for v < 0 (None:
+The levels may differ by direction: ``fc_neg``, ``fs_neg``, ``B_neg`` apply for v < 0 (< 0:
 the same as for v > 0).
 
 The same levels are the plant's friction (applied on the motor hinge) and, with its own
@@ -40,18 +40,18 @@ class StribeckFriction:
     vs: float = 0.01
     B: float = 0.0
     v_eps: float = 1e-3
-    fc_neg: float | None = None
-    fs_neg: float | None = None
-    B_neg: float | None = None
+    fc_neg: float = -1.0
+    fs_neg: float = -1.0
+    B_neg: float = -1.0
 
     def __post_init__(self) -> None:
         for key in ("fc", "fs", "B", "fc_neg", "fs_neg", "B_neg"):
             value = getattr(self, key)
-            if value is None:
-                continue
+            if key.endswith("_neg") and value < 0.0:
+                continue  # the same as for v > 0
             require(math.isfinite(value) and value >= 0, f"need friction {key} >= 0, got {value}")
-        fc_n = self.fc if self.fc_neg is None else self.fc_neg
-        fs_n = self.fs if self.fs_neg is None else self.fs_neg
+        fc_n, fs_n, _ = self.levels(-1.0)
+        fs_n = self.fs if self.fs_neg < 0.0 else self.fs_neg
         for fs, fc, tail in ((self.fs, self.fc, ""), (fs_n, fc_n, "_neg")):
             require(
                 fs == 0.0 or fs >= fc,
@@ -69,9 +69,9 @@ class StribeckFriction:
         if direction >= 0.0:
             fc, fs, B = self.fc, self.fs, self.B
         else:
-            fc = self.fc if self.fc_neg is None else self.fc_neg
-            fs = self.fs if self.fs_neg is None else self.fs_neg
-            B = self.B if self.B_neg is None else self.B_neg
+            fc = self.fc if self.fc_neg < 0.0 else self.fc_neg
+            fs = self.fs if self.fs_neg < 0.0 else self.fs_neg
+            B = self.B if self.B_neg < 0.0 else self.B_neg
         return fc, (fs if fs > 0.0 else fc), B
 
     @property

@@ -81,19 +81,14 @@ class FrictionLoadParams:
     def plant_keys(self) -> tuple[str, ...]:
         """Non-ideal plant keys that only backend=python models."""
         f = dry_friction(self)
-        return ("fc/fs",) if f.has_dry_friction or f.B_neg is not None else ()
+        return ("fc/fs",) if f.has_dry_friction or f.B_neg >= 0.0 else ()
 
 
 def dry_friction(params: FrictionLoadParams, B: float = 0.0) -> StribeckFriction:
     """The friction levels of ``params`` with viscous ``B`` (``B_neg`` for θ̇ < 0 if set)."""
-
-    def neg(value: float) -> float | None:
-        return None if value < 0.0 else value
-
-    b_neg = neg(params.B_neg)
     return StribeckFriction(
-        params.fc, params.fs, params.vs, B, params.v_eps, neg(params.fc_neg), neg(params.fs_neg),
-        None if b_neg is None else b_neg - getattr(params, "B", 0.0) + B,
+        params.fc, params.fs, params.vs, B, params.v_eps, params.fc_neg, params.fs_neg,
+        params.B_neg,
     )
 
 
@@ -102,10 +97,16 @@ def friction_forces(params: FrictionLoadParams) -> list:
     motor hinge (empty when there is none); the symmetric B θ̇ stays native damping."""
     from flexbed.sim.plant import GeneralizedForce
 
-    f = dry_friction(params)
-    if not f.has_dry_friction and f.B_neg is None:
+    B = getattr(params, "B", 0.0)
+    f = dry_friction(params, B)
+    if not f.has_dry_friction and f.B_neg < 0.0:
         return []
-    return [GeneralizedForce("motor", -1.0, lambda q, qd, torque=f.torque: torque(qd))]
+    extra = f.levels(-1.0)[2] - B  # viscous beyond the native B for θ̇ < 0
+
+    def torque(q: float, qd: float) -> float:
+        return f.dry_level(qd) * math.tanh(qd / f.v_eps) + (extra * qd if qd < 0.0 else 0.0)
+
+    return [GeneralizedForce("motor", -1.0, torque)]
 
 
 def motor_friction_plant(params: FrictionLoadParams, model: mujoco.MjModel, joints: list):
