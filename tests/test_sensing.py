@@ -192,7 +192,8 @@ def test_compiled_backend_refuses_a_non_ideal_layer_before_running(tmp_path):
 @pytest.mark.parametrize(
     "sets",
     [{"counts_motor": "-1"}, {"delay": "-2"}, {"u_lag": "-1e-3"}, {"velocity": "spline"},
-     {"velocity_cutoff": "0"}, {"fs": "1", "fc": "2"}, {"fs": "100", "v_eps": "1e-6", "friction": "tanh"}],
+     {"velocity_cutoff": "0"}, {"fs": "1", "fc": "2"},
+     {"fs": "100", "v_eps": "1e-6", "friction": "tanh"}],
 )  # fmt: skip
 def test_bad_layer_parameters_are_refused_with_one_line(tmp_path, sets):
     with pytest.raises((FlexbedError, InvalidParameterError)) as info:
