@@ -101,3 +101,130 @@ def sample(phases: list[Phase], times: np.ndarray) -> np.ndarray:
         ph = next((p for p in phases if p.t0 <= t <= p.t1), phases[-1])
         out[i] = ph.sol(t)
     return out
+
+
+@dataclass(frozen=True)
+class MotorCoulombJoint(MotorJoint):
+    """:class:`MotorJoint` whose joint torque is ``k x + p x³ + F + D ẋ`` with a rigid
+    Coulomb element F of limit ``c`` (stick: ẋ ≡ 0 while the torque it must carry is within
+    ±c; slip: F = σ c)."""
+
+    p: float = 0.0
+    c: float = 0.0
+
+
+@dataclass(frozen=True)
+class Phase2:
+    t0: float
+    t1: float
+    motor: int  # 0 stick, ±1 slip
+    joint: int
+    sol: object
+
+
+def simulate_two(P: MotorCoulombJoint, u: Callable[[float], float], duration: float):
+    """Phases of motor and joint stick–slip from rest (both stuck) up to ``duration``.
+
+    Modes (m, j): slipping elements follow their friction laws; a stuck motor has θ̇ ≡ 0; a
+    stuck joint makes rotor and link one body, (J + H) θ̈ = u − B θ̇ + f_m − g, and carries
+    ``F_req = g + H θ̈ − k x − p x³``; both stuck, everything is still (F_req = g − k x − p x³,
+    the motor holds u − g). Every event (a velocity reaching zero, a held torque reaching its
+    limit) re-derives a consistent mode pair from the state.
+    """
+
+    def spring(s):
+        x = s[0] - s[2]
+        return P.k * x + P.p * x**3
+
+    def motor_friction(w, m):
+        fc, fs, B = (P.fc, P.fs, P.B) if m > 0 else (P.fc_neg, P.fs_neg, P.B_neg)
+        return -m * (fc + (fs - fc) * math.exp(-((w / P.vs) ** 2))) - B * w
+
+    def joint_torque(s, j):
+        return spring(s) + j * P.c + P.D * (s[1] - s[3])
+
+    def f_req(t, s, m):
+        if m == 0:
+            return P.g - spring(s)
+        acc = (u(t) + motor_friction(s[1], m) - P.g) / (P.J + P.H)
+        return P.g + P.H * acc - spring(s)
+
+    def motor_drive(t, s, j):
+        return u(t) - (P.g if j == 0 else joint_torque(s, j))
+
+    def rhs(m, j):
+        def f(t, s):
+            if m == 0 and j == 0:
+                return [0.0, 0.0, 0.0, 0.0]
+            if j == 0:
+                acc = (u(t) + motor_friction(s[1], m) - P.g) / (P.J + P.H)
+                return [s[1], acc, s[3], acc]
+            tau = joint_torque(s, j)
+            link = [s[3], (tau - P.g) / P.H]
+            if m == 0:
+                return [0.0, 0.0, *link]
+            return [s[1], (u(t) + motor_friction(s[1], m) - tau) / P.J, *link]
+
+        return f
+
+    def consistent(t, s, m, j):
+        for _ in range(4):
+            if j == 0:
+                F = f_req(t, s, m)
+                if abs(F) > P.c:
+                    j = 1 if F > 0 else -1
+                    continue
+            if m == 0:
+                d = motor_drive(t, s, j)
+                if not -P.fs_neg <= d <= P.fs:
+                    m = 1 if d > 0 else -1
+                    continue
+            break
+        return m, j
+
+    def events(m, j):
+        evs = []
+        if m != 0:
+            e = lambda t, s: s[1]  # noqa: E731
+            e.direction = -m
+            evs.append(("motor_stop", e))
+        else:
+            evs.append(("motor_break", lambda t, s: motor_drive(t, s, j) - P.fs))
+            evs.append(("motor_break", lambda t, s: motor_drive(t, s, j) + P.fs_neg))
+        if j != 0:
+            e = lambda t, s: s[1] - s[3]  # noqa: E731
+            e.direction = -j
+            evs.append(("joint_stop", e))
+        else:
+            evs.append(("joint_break", lambda t, s: f_req(t, s, m) - P.c))
+            evs.append(("joint_break", lambda t, s: f_req(t, s, m) + P.c))
+        for _, e in evs:
+            e.terminal = True
+        return evs
+
+    phases: list[Phase2] = []
+    t, s, (m, j) = 0.0, np.zeros(4), (0, 0)
+    m, j = consistent(t, s, m, j)
+    opts = {"method": "DOP853", "rtol": 1e-11, "atol": 1e-13, "dense_output": True,
+            "max_step": 1e-3}  # fmt: skip
+    while t < duration - 1e-12:
+        evs = events(m, j)
+        r = solve_ivp(rhs(m, j), (t, duration), s, events=[e for _, e in evs], **opts)
+        phases.append(Phase2(t, float(r.t[-1]), m, j, r.sol))
+        t, s = float(r.t[-1]), r.y[:, -1].copy()
+        if r.status != 1:
+            break
+        fired = next(name for (name, _), te in zip(evs, r.t_events, strict=True) if len(te))
+        if fired == "motor_stop":
+            m, s[1] = 0, 0.0
+            if j == 0:
+                s[3] = 0.0
+        elif fired == "joint_stop":
+            j = 0
+            s[3] = s[1]
+        elif fired == "motor_break":
+            m = 1 if motor_drive(t, s, j) > 0 else -1
+        else:
+            j = 1 if f_req(t, s, m) > 0 else -1
+        m, j = consistent(t, s, m, j)
+    return phases

@@ -4,6 +4,7 @@ independent event-driven integration (tests/motor_stick_reference.py)."""
 from __future__ import annotations
 
 import math
+from itertools import pairwise
 
 import numpy as np
 import pytest
@@ -104,3 +105,40 @@ def test_bad_friction_values_fail_with_one_line():
         resolve("joint.pd", {"fc": "5", "fc_neg": "3", "fs_neg": "2"})
     with pytest.raises(OverrideError, match="choose one of stick, tanh"):
         resolve("joint.pd", {"friction": "lugre"})
+
+
+def test_motor_and_joint_stick_slip_match_the_two_element_reference(tmp_path):
+    """Motor stick (exact) and the joint's hysteretic law (stop element, k_stick = 1e7) under
+    u = 300 sin(4π t), against the rigid two-element event-driven reference: 20 phases with
+    all four mode pairs. The joint's existing tolerance (tests/test_stick_convergence.py:
+    final q within 2.5e-4 rad at k_stick = 1e7) holds (measured 1.6e-4); over the whole run
+    q within 6e-4 rad (4.6e-4 of a 2.8 rad swing), x within 5.6e-5 (4.3e-5 of 0.013: the
+    pre-sliding band 2c/k_stick = 2e-5 and its ringing); every motor stick onset within 2 dt,
+    every reference switching of the joint within 1 ms of a switching of the stop element
+    (|F| reaching c, F = τ − k x − p x³ − D ẋ from the trace)."""
+    from motor_stick_reference import MotorCoulombJoint, simulate_two
+
+    c = 100.0
+    sets = {**SINE, "law": "hysteretic", "p": 1e4, "c": c, "k_stick": 1e7, "amplitude": 300.0}
+    tr = _trace(tmp_path, "joint.sine", sets)
+    P = MotorCoulombJoint(**{**REF.__dict__, "p": 1e4, "c": c})
+    phases = simulate_two(P, lambda t: 300.0 * math.sin(4.0 * math.pi * t), 1.0)
+    assert {(p.motor, p.joint) for p in phases} >= {(0, 0), (1, 0), (1, 1), (0, 1), (-1, -1)}
+    t = tr.time
+    ref = np.array([next((p for p in phases if p.t0 <= s <= p.t1), phases[-1]).sol(s) for s in t])
+    q, x = tr.channel(SENS, "link_angle"), tr.channel(SENS, "torsion")
+    assert abs(q[-1] - ref[-1, 2]) <= 2.5e-4
+    assert np.max(np.abs(q - ref[:, 2])) <= 6e-4
+    assert np.max(np.abs(x - (ref[:, 0] - ref[:, 2]))) <= 5.6e-5
+    stuck = tr.channel(SENS, "motor_velocity") == 0.0
+    to_stick = t[1:][np.diff(stuck.astype(int)) == 1]
+    ref_stick = [b.t0 for a, b in pairwise(phases) if a.motor != 0 and b.motor == 0]
+    assert len(to_stick) == len(ref_stick) >= 1
+    assert np.max(np.abs(to_stick - ref_stick)) <= 2e-4
+    xd = tr.channel(SENS, "torsion_velocity")
+    F = tr.channel("plant/joint_torque", "torsion") - 1e4 * x - 1e4 * x**3 - 5.0 * xd
+    slipping = np.abs(np.abs(F) - c) < 1e-6 * c
+    flex_joint = t[1:][np.diff(slipping.astype(int)) != 0]
+    ref_joint = [b.t0 for a, b in pairwise(phases) if (a.joint == 0) != (b.joint == 0)]
+    assert len(ref_joint) >= 10
+    assert max(np.min(np.abs(flex_joint - s)) for s in ref_joint) <= 1e-3
