@@ -95,15 +95,17 @@ class StickingMotorPlant(Plant):
         self.reset()
 
     # -- the drive and the friction ------------------------------------------------------------
+    def motor_torque(self) -> float:
+        """The actuator's torque on the rotor at the current state (here gear · ctrl)."""
+        return self._gear * self._ctrl[self._aid]
+
     def drive(self) -> float:
         """Every torque on the rotor but the dry friction, at the current state (pure)."""
         qpos, qvel = self._qpos, self._qvel
         memory, torque = self._tau
         v = qvel[self._md]
         viscous = self._B * v + (self._extra_neg * v if v < 0.0 else 0.0)
-        return self._gear * self._ctrl[self._aid] - viscous - torque(
-            qpos[self._tq], qvel[self._td], memory
-        )
+        return self.motor_torque() - viscous - torque(qpos[self._tq], qvel[self._td], memory)
 
     def friction_torque(self) -> float:
         """The dry friction f of the committed mode at the current (trial) state (pure)."""
@@ -130,8 +132,13 @@ class StickingMotorPlant(Plant):
         qvel[self._td] -= qvel[self._md]
         qvel[self._md] = 0.0
 
+    def advance_drive(self) -> None:
+        """Advance any state of the drive itself (none here) once per accepted step, after
+        the laws' memory and before the friction's switching."""
+
     def commit(self) -> None:
         super().commit()
+        self.advance_drive()
         mem, slot = self._userdata, self._slot
         sigma, v = mem[slot], self._qvel[self._md]
         if sigma == 0.0:

@@ -1,0 +1,365 @@
+"""Actuators as they are built: motor electrics → rotor → compliant gearbox → torsion bar → link.
+
+An actuator file (``actuators/*.toml``, format in docs/actuators.md) gives the motor (rotor
+inertia, k_t, R, L, current loop, limits, friction, ripple, cogging), the gear (ratio N, output
+inertia, its compliance law) and an optional linear torsion bar. The plant is simulated in
+**link-side coordinates**: the rotor angle θ = θ_m/N, so every rotor quantity is reflected
+once, here::
+
+    J = N² J_m,   B = N² b_m,   f_c,s = N f_c,s(m),   v_s = v_s(m)/N,   τ = N τ_m,   ω_m = N θ̇
+
+Each compliance is its own degree of freedom (``mjcf/actuator_chain``: hinges ``gearbox`` and
+``torsion`` = the bar; without a bar, ``mjcf/flexible_joint`` whose ``torsion`` hinge is the
+gearbox). The gear output inertia is its own body; the bar's inertia is added to the link.
+The motor's dry friction is the exact stick of :mod:`flexbed.sim.motor_stick` acting on the
+rotor; the gear's output-side friction in the file is reported (datasheet) but not simulated.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from actuators import actuator_path
+from controllers.friction import StribeckFriction
+from flexbed.errors import InvalidParameterError
+from flexbed.sim.electrics import MotorElectrics
+from flexbed.sim.models import INTEGRATORS
+from flexbed.sim.motor_stick import STICK_SLOTS, StickingMotorPlant
+from flexbed.sim.plant import CompliantJoint
+from hysteresis import BoucWen, Dahl, JointTorqueLaw, MaxwellSlip, PrandtlIshlinskii, require
+from mjcf import model_path
+
+__all__ = [
+    "ActuatorPlant",
+    "ActuatorSpec",
+    "GearSpec",
+    "MotorSpec",
+    "TorsionBarSpec",
+    "build_actuator_plant",
+    "load_actuator",
+]
+
+#: Operator laws a gearbox may name (``[gear] law = "dahl"`` with ``[gear.params]``); the joint
+#: laws ``linear``, ``cubic``, ``hysteretic`` take ``stiffness``, ``cubic``, ``coulomb_limit``.
+OPERATOR_LAWS = {
+    "dahl": Dahl,
+    "bouc_wen": BoucWen,
+    "maxwell_slip": MaxwellSlip,
+    "prandtl_ishlinskii": PrandtlIshlinskii,
+}
+
+
+@dataclass(frozen=True)
+class MotorSpec:
+    """The motor, rotor side (SI). ``*_neg`` < 0: as for positive speed; 0 limits: none."""
+
+    inertia: float
+    torque_constant: float
+    resistance: float
+    inductance: float
+    pole_pairs: int = 0
+    bus_voltage: float = 0.0
+    peak_current: float = 0.0
+    continuous_current: float = 0.0
+    current_bandwidth: float = 0.0
+    viscous: float = 0.0
+    viscous_neg: float = -1.0
+    coulomb: float = 0.0
+    coulomb_neg: float = -1.0
+    static_friction: float = 0.0
+    static_friction_neg: float = -1.0
+    stribeck_velocity: float = 0.01
+    ripple: tuple[tuple[float, float, float], ...] = ()
+    cogging: tuple[tuple[float, float, float], ...] = ()
+
+    def __post_init__(self) -> None:
+        require(
+            math.isfinite(self.inertia) and self.inertia > 0,
+            f"[motor] inertia must be > 0 kg m², got {self.inertia}",
+        )
+        self.electrics()  # validates k_t, R, L, limits, harmonics
+
+    def electrics(self) -> MotorElectrics:
+        return MotorElectrics(
+            self.torque_constant, self.resistance, self.inductance, self.current_bandwidth,
+            self.bus_voltage, self.peak_current, self.ripple, self.cogging,
+        )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class GearSpec:
+    """Ratio N (θ_m = N θ), output inertia [kg m²], compliance ``law`` and its parameters."""
+
+    ratio: float
+    inertia: float = 0.0
+    law: str = "linear"
+    stiffness: float = 0.0
+    cubic: float = 0.0
+    coulomb_limit: float = 0.0
+    k_stick: float = 0.0
+    damping: float = 0.0
+    viscous: float = 0.0
+    coulomb: float = 0.0
+    params: dict[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        require(
+            math.isfinite(self.ratio) and self.ratio > 0,
+            f"[gear] ratio must be > 0, got {self.ratio}",
+        )
+        require(self.inertia >= 0, f"[gear] inertia must be >= 0, got {self.inertia}")
+        self.torque_law()
+
+    def torque_law(self) -> JointTorqueLaw:
+        """The gearbox's torsion–torque law ``τ = h[x] + D ẋ`` (output side)."""
+        D = self.damping
+        if self.law in OPERATOR_LAWS:
+            return JointTorqueLaw(OPERATOR_LAWS[self.law](**self.params), D)
+        require(
+            self.stiffness > 0,
+            f"[gear] law {self.law!r} needs stiffness > 0 N m/rad, got {self.stiffness}",
+        )
+        if self.law == "linear":
+            return JointTorqueLaw.linear(self.stiffness, D)
+        if self.law == "cubic":
+            return JointTorqueLaw.cubic(self.stiffness, self.cubic, D)
+        if self.law == "hysteretic":
+            ks = self.k_stick if self.k_stick > 0 else None
+            return JointTorqueLaw.hysteretic(self.stiffness, self.cubic, self.coulomb_limit, D, ks)
+        known = ", ".join(["linear", "cubic", "hysteretic", *OPERATOR_LAWS])
+        raise InvalidParameterError(f"[gear] unknown law {self.law!r}; choose one of {known}")
+
+    @property
+    def linear_stiffness(self) -> float:
+        """Small-deflection stiffness of the law (for the linearised datasheet)."""
+        if self.law in OPERATOR_LAWS:
+            return float(self.params.get("k", self.params.get("sigma", 0.0)))
+        return self.stiffness
+
+
+@dataclass(frozen=True)
+class TorsionBarSpec:
+    stiffness: float
+    damping: float = 0.0
+    inertia: float = 0.0
+
+    def __post_init__(self) -> None:
+        require(self.stiffness > 0, f"[torsion_bar] stiffness must be > 0, got {self.stiffness}")
+        require(self.damping >= 0 and self.inertia >= 0, "[torsion_bar] damping, inertia >= 0")
+
+
+@dataclass(frozen=True)
+class ActuatorSpec:
+    """One actuator file."""
+
+    name: str
+    source: str
+    assumed: tuple[str, ...]
+    motor: MotorSpec
+    gear: GearSpec
+    torsion_bar: TorsionBarSpec | None = None
+    max_output_speed: float = 0.0
+    path: str = ""
+
+    # -- reflected (link-side) quantities: the one place the ratio is applied --------------------
+    @property
+    def reflected_inertia(self) -> float:
+        """reflected inertia = inertia × ratio² [kg m²] (rotor, seen at the output)."""
+        return self.motor.inertia * self.gear.ratio**2
+
+    def reflected_friction(self) -> StribeckFriction:
+        m, N = self.motor, self.gear.ratio
+
+        def neg(v: float, scale: float) -> float:
+            return v if v < 0 else v * scale
+
+        return StribeckFriction(
+            fc=m.coulomb * N, fs=m.static_friction * N, vs=m.stribeck_velocity / N,
+            B=m.viscous * N**2, fc_neg=neg(m.coulomb_neg, N), fs_neg=neg(m.static_friction_neg, N),
+            B_neg=neg(m.viscous_neg, N**2),
+        )  # fmt: skip
+
+    @property
+    def peak_torque(self) -> float:
+        """Output torque at the peak current, N k_t i_peak [N m] (0: no limit given)."""
+        return self.gear.ratio * self.motor.torque_constant * self.motor.peak_current
+
+    @property
+    def continuous_torque(self) -> float:
+        return self.gear.ratio * self.motor.torque_constant * self.motor.continuous_current
+
+    @property
+    def no_load_speed(self) -> float:
+        """Output speed at the bus voltage with no load and no friction, V/(k_t N) [rad/s]."""
+        return self.motor.bus_voltage / (self.motor.torque_constant * self.gear.ratio)
+
+    @property
+    def stall_torque(self) -> float:
+        """Output torque at zero speed and the bus voltage, N k_t V/R [N m]."""
+        m = self.motor
+        return self.gear.ratio * m.torque_constant * m.bus_voltage / m.resistance
+
+
+def _tuple_harmonics(rows: Any, where: str) -> tuple[tuple[float, float, float], ...]:
+    try:
+        return tuple((float(a), float(b), float(c)) for a, b, c in rows)
+    except (TypeError, ValueError):
+        raise InvalidParameterError(
+            f"{where} must be a list of [order, amplitude, phase] triples, got {rows!r}"
+        ) from None
+
+
+def _section(cls, table: dict[str, Any], where: str):
+    known = {f.name for f in fields(cls)}
+    unknown = sorted(set(table) - known)
+    require(
+        not unknown,
+        f"{where}: unknown key(s) {', '.join(unknown)}; known: {', '.join(sorted(known))}",
+    )
+    try:
+        return cls(**table)
+    except TypeError as exc:
+        raise InvalidParameterError(f"{where}: {exc}") from None
+
+
+def load_actuator(name: str | Path) -> ActuatorSpec:
+    """Read and validate an actuator file (a shipped name or a path)."""
+    try:
+        path = actuator_path(str(name))
+    except FileNotFoundError as exc:
+        raise InvalidParameterError(str(exc)) from None
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise InvalidParameterError(f"{path}: not valid TOML ({exc})") from None
+    for key in ("source", "motor", "gear"):
+        require(key in data, f"{path}: missing the required entry {key!r} (docs/actuators.md)")
+    where = str(path)
+    motor = dict(data["motor"])
+    for h in ("ripple", "cogging"):
+        motor[h] = _tuple_harmonics(motor.get(h, []), f"{where} [motor] {h}")
+    bar = data.get("torsion_bar")
+    return ActuatorSpec(
+        name=str(data.get("name", path.stem)),
+        source=str(data["source"]),
+        assumed=tuple(str(a) for a in data.get("assumed", ())),
+        motor=_section(MotorSpec, motor, f"{where} [motor]"),
+        gear=_section(GearSpec, dict(data["gear"]), f"{where} [gear]"),
+        torsion_bar=None
+        if bar is None
+        else _section(TorsionBarSpec, dict(bar), f"{where} [torsion_bar]"),
+        max_output_speed=float(data.get("limits", {}).get("max_output_speed", 0.0)),
+        path=str(path),
+    )
+
+
+# -- the plant --------------------------------------------------------------------------------
+ELECTRIC_SLOTS = 2
+
+
+class ActuatorPlant(StickingMotorPlant):
+    """The chain of :class:`ActuatorSpec` with electrics: ``ctrl[motor]`` is the current
+    reference [A] (or the voltage [V] with ``current_bandwidth = 0``); the actuator delivers
+    ``N τ_m(i, θ_m)`` through its user bias (the ``motor_torque`` sensor reports it)."""
+
+    def __init__(self, model: mujoco.MjModel, joints, spec: ActuatorSpec) -> None:
+        self.spec = spec
+        self.electrics = spec.motor.electrics()
+        self._N = spec.gear.ratio
+        self._eslot = sum(cj.law.state_size for cj in joints) + STICK_SLOTS
+        self._speed0 = 0.0
+        if self._eslot + ELECTRIC_SLOTS > model.nuserdata:
+            raise InvalidParameterError("the actuator model needs more userdata; raise nuserdata")
+        super().__init__(model, joints, spec.reflected_friction())
+
+    def current(self) -> float:
+        """The committed armature current i [A]."""
+        return float(self._userdata[self._eslot])
+
+    def motor_torque(self) -> float:
+        """``N τ_m(i, θ_m = N θ)`` at the current (trial) state."""
+        N = self._N
+        return N * self.electrics.torque(self._userdata[self._eslot], N * self._qpos[self._mq])
+
+    def actuator_bias(self, m: mujoco.MjModel, d: mujoco.MjData, aid: int) -> float:
+        return self.motor_torque() if aid == self._aid else 0.0
+
+    def callback_installed(self):
+        from contextlib import ExitStack, contextmanager
+
+        from flexbed.sim.callbacks import installed_act_bias
+
+        base = super().callback_installed
+
+        @contextmanager
+        def both():
+            with ExitStack() as stack:
+                stack.enter_context(base())
+                stack.enter_context(installed_act_bias(self.model, self.actuator_bias))
+                yield
+
+        return both()
+
+    def step(self) -> None:
+        self._speed0 = float(self._qvel[self._md])
+        super().step()
+
+    def advance_drive(self) -> None:
+        e, mem = self._eslot, self._userdata
+        mem[e : e + 2] = self.electrics.advance(
+            float(self._ctrl[self._aid]), self._N * self._speed0, mem[e : e + 2],
+            float(self.model.opt.timestep),
+        )  # fmt: skip
+
+    def reset(self, keyframe: str | None = None, qpos: np.ndarray | None = None) -> None:
+        super().reset(keyframe, qpos)
+        if hasattr(self, "electrics"):
+            self._userdata[self._eslot : self._eslot + 2] = self.electrics.initial_state()
+
+
+def build_actuator_plant(
+    spec: ActuatorSpec, H: float, g: float = 0.0, dt: float = 1e-4, integrator: str = "rk4",
+    theta0: float = 0.0,
+) -> ActuatorPlant:  # fmt: skip
+    """The compiled chain of ``spec`` driving a link of inertia ``H`` [kg m²] against the
+    constant load ``g`` [N m], at rest with every angle ``theta0`` (zero deflections)."""
+    bar = spec.torsion_bar
+    if bar is None:
+        mj = mujoco.MjSpec.from_file(str(model_path("flexible_joint")))
+        act = mj.actuator("motor")
+        act.gainprm[0] = 0.0
+        act.biastype = mujoco.mjtBias.mjBIAS_USER
+        mj.nuserdata = 32
+    else:
+        mj = mujoco.MjSpec.from_file(str(model_path("actuator_chain")))
+        require(
+            spec.gear.inertia > 0,
+            f"{spec.path}: [gear] inertia must be > 0 kg m² with a torsion bar (the gear output "
+            "is a body between two compliances)",
+        )
+        mj.body("gear").inertia = [spec.gear.inertia] * 3
+        mj.joint("torsion").damping[0] = 0.0
+    mj.body("motor").inertia = [spec.reflected_inertia] * 3
+    mj.body("link").inertia = [
+        H + (bar.inertia if bar else 0.0) + (0.0 if bar else spec.gear.inertia)
+    ] * 3
+    mj.joint("motor").damping[0] = spec.reflected_friction().B
+    mj.actuator("link_load").biasprm[0] = -g
+    mj.option.timestep = dt
+    mj.option.integrator = INTEGRATORS[integrator]
+    model = mj.compile()
+    joints = [CompliantJoint("gearbox" if bar else "torsion", spec.gear.torque_law())]
+    if bar is not None:
+        joints.append(CompliantJoint("torsion", JointTorqueLaw.linear(bar.stiffness, bar.damping)))
+    plant = ActuatorPlant(model, joints, spec)
+    qpos = np.zeros(model.nq)
+    qpos[0] = theta0
+    plant.reset(qpos=qpos)
+    return plant
