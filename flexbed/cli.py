@@ -211,6 +211,9 @@ def _parser() -> argparse.ArgumentParser:
 
     add_identify_parser(sub)
     sweep.add_parser(sub)
+    from flexbed.analysis import actuator_datasheet
+
+    actuator_datasheet.add_parser(sub)
     return parser
 
 
@@ -525,6 +528,10 @@ def _dispatch(args: argparse.Namespace) -> int:
         return run_identify(args)
     if args.command == "sweep":
         return sweep.command(args)
+    if args.command == "actuator":
+        from flexbed.analysis import actuator_datasheet
+
+        return actuator_datasheet.run(args)
     return _cmd_run(args)
 
 
