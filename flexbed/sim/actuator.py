@@ -262,6 +262,9 @@ def load_actuator(name: str | Path) -> ActuatorSpec:
 
 # -- the plant --------------------------------------------------------------------------------
 ELECTRIC_SLOTS = 2
+#: What ``ctrl[motor]`` means: the current reference [A] (voltage [V] without a current loop),
+#: or the output torque wanted [N m] (a drive in torque mode: i* = τ*/(N k_t)).
+COMMANDS = ("current", "torque")
 
 
 class ActuatorPlant(StickingMotorPlant):
@@ -269,10 +272,15 @@ class ActuatorPlant(StickingMotorPlant):
     reference [A] (or the voltage [V] with ``current_bandwidth = 0``); the actuator delivers
     ``N τ_m(i, θ_m)`` through its user bias (the ``motor_torque`` sensor reports it)."""
 
-    def __init__(self, model: mujoco.MjModel, joints, spec: ActuatorSpec) -> None:
+    def __init__(
+        self, model: mujoco.MjModel, joints, spec: ActuatorSpec, command: str = "current"
+    ) -> None:
+        require(command in COMMANDS, f"unknown actuator command {command!r}; choose {COMMANDS}")
         self.spec = spec
         self.electrics = spec.motor.electrics()
         self._N = spec.gear.ratio
+        # torque: ctrl is the output torque wanted, the drive's reference i* = ctrl/(N k_t).
+        self._scale = 1.0 / (self._N * spec.motor.torque_constant) if command == "torque" else 1.0
         self._eslot = sum(cj.law.state_size for cj in joints) + STICK_SLOTS
         self._speed0 = 0.0
         if self._eslot + ELECTRIC_SLOTS > model.nuserdata:
@@ -314,7 +322,7 @@ class ActuatorPlant(StickingMotorPlant):
     def advance_drive(self) -> None:
         e, mem = self._eslot, self._userdata
         mem[e : e + 2] = self.electrics.advance(
-            float(self._ctrl[self._aid]), self._N * self._speed0, mem[e : e + 2],
+            float(self._ctrl[self._aid]) * self._scale, self._N * self._speed0, mem[e : e + 2],
             float(self.model.opt.timestep),
         )  # fmt: skip
 
@@ -327,6 +335,7 @@ class ActuatorPlant(StickingMotorPlant):
 def build_actuator_plant(
     spec: ActuatorSpec, H: float, g: float = 0.0, dt: float = 1e-4, integrator: str = "rk4",
     theta0: float = 0.0,
+    command: str = "current",
 ) -> ActuatorPlant:  # fmt: skip
     """The compiled chain of ``spec`` driving a link of inertia ``H`` [kg m²] against the
     constant load ``g`` [N m], at rest with every angle ``theta0`` (zero deflections)."""
@@ -358,7 +367,7 @@ def build_actuator_plant(
     joints = [CompliantJoint("gearbox" if bar else "torsion", spec.gear.torque_law())]
     if bar is not None:
         joints.append(CompliantJoint("torsion", JointTorqueLaw.linear(bar.stiffness, bar.damping)))
-    plant = ActuatorPlant(model, joints, spec)
+    plant = ActuatorPlant(model, joints, spec, command)
     qpos = np.zeros(model.nq)
     qpos[0] = theta0
     plant.reset(qpos=qpos)
