@@ -95,6 +95,7 @@ _P: dict[str, Term] = {
     "v_eps": T("rad/s", "> 0", "regularisation velocity of the dry friction, tanh(v/v_eps)"),
     "observer_friction": T("", "", "friction model f(θ̇) the observer assumes"),
     "friction": T("", "", "motor dry friction model: stick (exact stick–slip) or tanh"),
+    "actuator": T("", "file", "actuator file (actuators/*.toml or a path); empty: none"),
     "fc_neg": T("N·m", ">= 0 (< 0: = fc)", "Coulomb level of the motor hinge for θ̇ < 0"),
     "fs_neg": T("N·m", ">= 0 (< 0: = fs)", "static friction level of the motor hinge for θ̇ < 0"),
     "B_neg": T("N·m·s/rad", ">= 0 (< 0: = B)", "motor viscous friction for θ̇ < 0"),

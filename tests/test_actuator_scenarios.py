@@ -40,3 +40,42 @@ def test_actuator_with_scenario_friction_is_refused():
         resolve("vts.hyst_nograv", {"actuator": "tree_lemon_50", "fc": "3"})
     with pytest.raises(InvalidParameterError, match="no actuator file"):
         resolve("vts.hyst_nograv", {"actuator": "nothing_here"})
+
+
+ARM_FILES = {"actuator_1": "tree_pomegranate_160", "actuator_2": "tree_orange_80"}
+
+
+def test_arm_runs_with_an_actuator_file_per_joint(tmp_path):
+    """Pomegranate on joint 1, Orange on joint 2: regulation runs (ok) and ends within 1 cm at
+    the tip after 1 s (measured 5.7 mm); the command is clamped at each file's peak torque
+    (ctrlrange) and the delivered torque stays within 6 % of it."""
+    res = run_scenario("arm.regulate", {**ARM_FILES, "duration": "1"}, out_dir=tmp_path)
+    assert res.status == "ok"
+    assert res.metrics["ee_error_final"] < 0.01
+    tr = res.trajectory
+    for j, name in ((1, "tree_pomegranate_160"), (2, "tree_orange_80")):
+        peak = load_actuator(name).peak_torque
+        assert abs(tr.channel(SENS, f"motor_torque_{j}")).max() <= peak * 1.06
+
+
+def test_arm_drives_start_holding_the_static_equilibrium(tmp_path):
+    """Target = start: the drives begin in the steady state that delivers g(q_start), so the
+    links stay within 1e-4 rad for 50 ms (without it the arm would sag until the current
+    loop caught up)."""
+    sets = {**ARM_FILES, "q1_target": "-0.3", "q2_target": "0.8", "duration": "0.05"}
+    res = run_scenario("arm.regulate", sets, out_dir=tmp_path)
+    assert res.status == "ok"
+    for j in (1, 2):
+        q = res.trajectory.channel(SENS, f"link_angle_{j}")
+        assert abs(q - q[0]).max() < 1e-4
+
+
+def test_arm_refuses_a_gearbox_it_cannot_lump(tmp_path):
+    bad = tmp_path / "hd.toml"
+    bad.write_text(
+        'source = "test"\n[motor]\ninertia = 1e-5\ntorque_constant = 0.05\nresistance = 0.3\n'
+        'inductance = 1e-4\n[gear]\nratio = 100\ninertia = 0.01\nlaw = "hysteretic"\n'
+        "stiffness = 1e4\ncoulomb_limit = 2.0\n[torsion_bar]\nstiffness = 5e3\n"
+    )
+    with pytest.raises(InvalidParameterError, match="cannot be lumped"):
+        resolve("arm.regulate", {"actuator_1": str(bad)})

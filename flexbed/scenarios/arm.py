@@ -116,6 +116,9 @@ class ArmParams(Arm2Params):
     deflection_ff: bool = False
     feedforward: bool = True
     control_every: int = 10
+    #: Actuator files per joint (docs/actuators.md; "" = the arm's own motor and joint law).
+    actuator_1: str = ""
+    actuator_2: str = ""
     q1_start: float = -0.3
     q2_start: float = 0.8
     q1_target: float = 0.2
@@ -143,6 +146,8 @@ class ArmParams(Arm2Params):
             require(math.isfinite(v) and v > 0, f"need {name} > 0, got {name}={v}")
         for name in ("q1_start", "q2_start", "q1_target", "q2_target"):
             require(math.isfinite(getattr(self, name)), f"need a finite {name}")
+        if self.actuator_1 or self.actuator_2:
+            actuator_values(self)  # the files exist, parse and fit the arm's joint laws
 
     @property
     def arm(self) -> Arm2Params:
@@ -383,8 +388,75 @@ def _bounds_metrics(params: ArmParams) -> dict[str, float]:
     return out
 
 
+def with_actuators(params: ArmParams) -> ArmParams:
+    """``params`` with each joint's ``actuator_j`` file written into the arm's own parameters:
+    rotor inertia, gear ratio, reflected viscous friction, the output torque limit (the peak
+    torque) and the joint law (gearbox and torsion bar lumped, :func:`lumped_law`)."""
+    return replace(params, **actuator_values(params))
+
+
+def actuator_values(params: ArmParams) -> dict[str, float | str]:
+    """The arm parameters that the ``actuator_j`` files set (see :func:`with_actuators`)."""
+    from flexbed.sim.actuator import load_actuator, lumped_law
+
+    out = {}
+    for j in JOINTS:
+        name = getattr(params, f"actuator_{j}")
+        if not name:
+            continue
+        spec = load_actuator(name)
+        law = lumped_law(spec)
+        hm = law.torsion_map
+        parts = hm.parts if hasattr(hm, "parts") else (hm,)
+        poly = parts[0]
+        require(
+            isinstance(poly, Polynomial) and len(parts) <= 2,
+            f"actuator_{j}: the arm takes linear, cubic or hysteretic gearbox laws",
+        )
+        out |= {f"rotor_inertia_{j}": spec.motor.inertia, f"gear_ratio_{j}": spec.gear.ratio,
+                f"B_{j}": spec.reflected_friction().B, f"k_{j}": poly.k, f"p_{j}": poly.p,
+                f"D_{j}": law.damping}  # fmt: skip
+        out[f"law_{j}"] = "linear" if len(parts) == 1 and poly.p == 0 else "cubic"
+        if len(parts) == 2:
+            out |= {f"law_{j}": "hysteretic", f"c_{j}": parts[1].limit,
+                    f"k_stick_{j}": parts[1].stiffness}  # fmt: skip
+        if spec.peak_torque > 0:
+            out[f"u_max_{j}"] = spec.peak_torque
+    return out
+
+
+def make_driven_arm_plant(params: ArmParams):
+    """:func:`make_arm_plant` with the motors of the joints that name an actuator file driven
+    by its electrics (torque mode), the electrics in the steady state that holds g(q_start)."""
+    import mujoco
+
+    from flexbed.sim.actuator import DrivenPlant, ElectricDrive, load_actuator
+    from flexbed.sim.arm_dynamics import arm2_spec
+
+    base, g0 = make_arm_plant(params)
+    spec = arm2_spec(params.arm)
+    drives, held = [], []
+    for j in JOINTS:
+        name = getattr(params, f"actuator_{j}")
+        if name:
+            act = spec.actuator(f"motor_{j}")
+            act.gainprm[0] = 0.0
+            act.biastype = mujoco.mjtBias.mjBIAS_USER
+            drives.append(ElectricDrive(f"motor_{j}", load_actuator(name)))
+            held.append(g0[j - 1])
+    spec.nuserdata = max(spec.nuserdata, base.memory_size + 2 * len(drives))
+    plant = DrivenPlant(spec.compile(), base.joints, drives)
+    plant.reset(qpos=base.data.qpos.copy())
+    plant.hold(held)
+    return plant, g0
+
+
 def build_arm_setup(params: ArmParams, kind: str) -> Setup:
-    plant, g0 = make_arm_plant(params)
+    if params.actuator_1 or params.actuator_2:
+        params = with_actuators(params)
+        plant, g0 = make_driven_arm_plant(params)
+    else:
+        plant, g0 = make_arm_plant(params)
     ctl = make_controller(params, kind, g0)
     bounds = _bounds_metrics(params)
     return Setup(

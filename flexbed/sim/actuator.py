@@ -32,18 +32,21 @@ from flexbed.errors import InvalidParameterError
 from flexbed.sim.electrics import MotorElectrics
 from flexbed.sim.models import INTEGRATORS
 from flexbed.sim.motor_stick import STICK_SLOTS, StickingMotorPlant
-from flexbed.sim.plant import CompliantJoint
+from flexbed.sim.plant import CompliantJoint, Plant
 from hysteresis import BoucWen, Dahl, JointTorqueLaw, MaxwellSlip, PrandtlIshlinskii, require
 from mjcf import model_path
 
 __all__ = [
     "ActuatorPlant",
     "ActuatorSpec",
+    "DrivenPlant",
+    "ElectricDrive",
     "GearSpec",
     "MotorSpec",
     "TorsionBarSpec",
     "build_actuator_plant",
     "load_actuator",
+    "lumped_law",
 ]
 
 #: Operator laws a gearbox may name (``[gear] law = "dahl"`` with ``[gear.params]``); the joint
@@ -372,3 +375,116 @@ def build_actuator_plant(
     qpos[0] = theta0
     plant.reset(qpos=qpos)
     return plant
+
+
+# -- several electric drives in one model (the arm; a robot per joint) -------------------------
+def lumped_law(spec: ActuatorSpec) -> JointTorqueLaw:
+    """Gearbox and torsion bar lumped into one compliance, for models with one torsion hinge
+    per joint: linear springs in series ``k = k_g k_b/(k_g + k_b)``; damping
+    ``D = d_g (k_b/(k_g + k_b))² + d_b (k_g/(k_g + k_b))²`` (the two Kelvin–Voigt elements'
+    series form to first order in frequency); the gear output's inertia is left out. Without a
+    bar it is the gearbox law itself. A non-linear gearbox with a bar cannot be lumped."""
+    bar, g = spec.torsion_bar, spec.gear
+    if bar is None:
+        return g.torque_law()
+    require(
+        g.law == "linear",
+        f"{spec.path}: a {g.law} gearbox and a torsion bar cannot be lumped into one torsion "
+        "hinge; use a single-joint scenario (each compliance its own hinge) or a linear gearbox",
+    )
+    kg, kb = g.stiffness, bar.stiffness
+    D = g.damping * (kb / (kg + kb)) ** 2 + bar.damping * (kg / (kg + kb)) ** 2
+    return JointTorqueLaw.linear(kg * kb / (kg + kb), D)
+
+
+@dataclass(frozen=True)
+class ElectricDrive:
+    """The actuator ``actuator`` (on a hinge, gainprm 0, biastype user) driven by ``spec``'s
+    electrics; ``ctrl`` is the output torque wanted (torque mode: i* = ctrl/(N k_t)), or the
+    current reference with ``command = "current"``."""
+
+    actuator: str
+    spec: ActuatorSpec
+    command: str = "torque"
+
+
+class DrivenPlant(Plant):
+    """A :class:`Plant` whose motor actuators are :class:`ElectricDrive` s (no motor dry
+    friction: the exact stick of :class:`ActuatorPlant` needs the single-joint topology).
+    Electric state ``[i, ∫e]`` per drive in ``userdata`` after the laws' memory."""
+
+    has_kernel = False
+
+    def __init__(self, model: mujoco.MjModel, joints, drives) -> None:
+        start = sum(cj.law.state_size for cj in joints)
+        bound = []
+        for k, dr in enumerate(drives):
+            aid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, dr.actuator)
+            require(aid >= 0, f"electric drive on '{dr.actuator}': no such actuator")
+            require(
+                model.actuator_biastype[aid] == mujoco.mjtBias.mjBIAS_USER
+                and not np.any(model.actuator_gainprm[aid]),
+                f"electric drive on '{dr.actuator}' needs gainprm 0 and biastype user",
+            )
+            jid = int(model.actuator_trnid[aid, 0])
+            N, kt = dr.spec.gear.ratio, dr.spec.motor.torque_constant
+            scale = 1.0 / (N * kt) if dr.command == "torque" else 1.0
+            slot = start + ELECTRIC_SLOTS * k
+            bound.append((aid, int(model.jnt_qposadr[jid]), int(model.jnt_dofadr[jid]), slot,
+                          N, scale, dr.spec.motor.electrics()))  # fmt: skip
+        require(
+            start + ELECTRIC_SLOTS * len(drives) <= model.nuserdata,
+            f"the drives need {start + ELECTRIC_SLOTS * len(drives)} userdata slots, the model "
+            f"has {model.nuserdata}",
+        )
+        self.drives = tuple(drives)
+        self._drives = tuple(bound)
+        self._by_aid = {b[0]: b for b in bound}
+        self._speed0 = np.zeros(len(bound))
+        super().__init__(model, joints)
+
+    def actuator_bias(self, m: mujoco.MjModel, d: mujoco.MjData, aid: int) -> float:
+        _, qadr, _, slot, N, _, e = self._by_aid[aid]
+        return N * e.torque(self._userdata[slot], N * self._qpos[qadr])
+
+    def callback_installed(self):
+        from contextlib import ExitStack, contextmanager
+
+        from flexbed.sim.callbacks import installed_act_bias
+
+        base = super().callback_installed
+
+        @contextmanager
+        def both():
+            with ExitStack() as stack:
+                stack.enter_context(base())
+                stack.enter_context(installed_act_bias(self.model, self.actuator_bias))
+                yield
+
+        return both()
+
+    def step(self) -> None:
+        for k, b in enumerate(self._drives):
+            self._speed0[k] = self._qvel[b[2]]
+        super().step()
+
+    def commit(self) -> None:
+        super().commit()
+        mem, h = self._userdata, float(self.model.opt.timestep)
+        for k, (aid, _, _, slot, N, scale, e) in enumerate(self._drives):
+            mem[slot : slot + 2] = e.advance(
+                float(self._ctrl[aid]) * scale, N * self._speed0[k], mem[slot : slot + 2], h
+            )
+
+    def hold(self, torques) -> None:
+        """Electric state in the steady state that delivers output ``torques`` at rest
+        (i = τ/(N k_t); the PI integral at the voltage R i)."""
+        for (_, _, _, slot, N, _, e), tau in zip(self._drives, torques, strict=True):
+            i = float(tau) / (N * e.torque_constant)
+            ki = e.gains[1]
+            self._userdata[slot : slot + 2] = (i, e.resistance * i / ki if ki > 0 else 0.0)
+
+    def reset(self, keyframe: str | None = None, qpos: np.ndarray | None = None) -> None:
+        super().reset(keyframe, qpos)
+        for b in getattr(self, "_drives", ()):
+            self._userdata[b[3] : b[3] + 2] = 0.0
