@@ -79,3 +79,32 @@ def test_arm_refuses_a_gearbox_it_cannot_lump(tmp_path):
     )
     with pytest.raises(InvalidParameterError, match="cannot be lumped"):
         resolve("arm.regulate", {"actuator_1": str(bad)})
+
+
+def test_identify_fits_the_hysteretic_gearbox_law_from_an_actuator_trace(tmp_path):
+    """joint.sine through the Orange chain with a hysteretic gearbox (k = 16000, c = 3 N m,
+    k_stick = 1.6e6, D = 100): `flexbed identify` on the trace's gearbox deflection and torque
+    recovers k, c, D and k_stick to 1e-9 relative (the data are the law's own output)."""
+    import json
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_actuator_electrics import spec_with
+
+    from flexbed.cli import main
+
+    gear = {"law": "hysteretic", "stiffness": 16000.0, "cubic": 0.0, "coulomb_limit": 3.0,
+            "k_stick": 1.6e6, "damping": 100.0}  # fmt: skip
+    spec_with(tmp_path, gear=gear)
+    sets = {"actuator": str(tmp_path / "actuator.toml"), "duration": "1", "amplitude": "150",
+            "frequency": "3", "H": "0.5"}  # fmt: skip
+    assert run_scenario("joint.sine", sets, out_dir=tmp_path / "run").status == "ok"
+    args = ["identify", str(tmp_path / "run" / "trace.rrd"), "--law", "hysteretic",
+            "--input", "plant/sensors/gearbox", "--output", "plant/joint_torque/gearbox",
+            "--velocity", "plant/sensors/gearbox_velocity", "--out", str(tmp_path / "id")]  # fmt: skip
+    code = main(args)
+    assert code == 0
+    got = json.loads((tmp_path / "id" / "identified.json").read_text())["parameters"]
+    for key, value in (("k", 16000.0), ("c", 3.0), ("D", 100.0), ("k_stick", 1.6e6)):
+        assert got[key]["value"] == pytest.approx(value, rel=1e-9)

@@ -61,6 +61,9 @@ class JointPlantParams(SensingParams, FrictionLoadParams):
     dt: float = 1e-4
     integrator: Integrator = "rk4"
     duration: float = 2.0
+    #: An actuator file (docs/actuators.md): the plant becomes its motor → gearbox → torsion
+    #: bar chain driving the link H, the command the output torque (a drive in torque mode).
+    actuator: str = ""
 
     def __post_init__(self) -> None:
         require(
@@ -77,6 +80,18 @@ class JointPlantParams(SensingParams, FrictionLoadParams):
         FlexibleJointParams(self.J, self.H, self.B, self.g, self.dt, self.integrator)
         self.validate_sensing()
         self.validate_friction_load(self.J, self.dt)
+        if self.actuator:
+            from flexbed.sim.actuator import load_actuator
+
+            load_actuator(self.actuator)
+            require(
+                self.fc == 0.0 and self.fs == 0.0 and self.load == "constant",
+                "with actuator=FILE the motor friction comes from the file and the load is "
+                "constant; drop fc/fs/load",
+            )
+
+    def plant_keys(self) -> tuple[str, ...]:
+        return super().plant_keys() + (("actuator",) if self.actuator else ())
 
 
 def make_law(params: JointPlantParams) -> JointTorqueLaw:
@@ -89,6 +104,13 @@ def make_law(params: JointPlantParams) -> JointTorqueLaw:
 
 def make_plant(params: JointPlantParams) -> Plant:
     """Compiled plant at rest with θ = q = ``theta0`` (zero torsion, virgin memory)."""
+    if params.actuator:
+        from flexbed.sim.actuator import build_actuator_plant, load_actuator
+
+        spec = load_actuator(params.actuator)
+        return build_actuator_plant(
+            spec, params.H, params.g, params.dt, params.integrator, params.theta0, "torque"
+        )
     physical = FlexibleJointParams(
         params.J, params.H, params.B, params.g, params.dt, params.integrator
     )

@@ -49,26 +49,11 @@ class VTSParams(JointPlantParams):
     gravity_ff: bool = True
     inverse: Literal["memoryless", "hysteretic"] = "memoryless"
     control_every: int = 1
-    #: An actuator file (docs/actuators.md): the plant becomes that motor → gearbox → torsion
-    #: bar chain driving the link H, commanded in torque mode; "" = the joint of Table I.
-    actuator: str = ""
 
     def __post_init__(self) -> None:
         super().__post_init__()
         require(self.L > 0, f"need observer gain L > 0, got L={self.L}")
         require(self.control_every >= 1, f"need control_every >= 1, got {self.control_every}")
-        if self.actuator:
-            from flexbed.sim.actuator import load_actuator
-
-            load_actuator(self.actuator)
-            require(
-                self.fc == 0.0 and self.fs == 0.0 and self.load == "constant",
-                "with actuator=FILE the motor friction comes from the file and the load is "
-                "constant; drop fc/fs/load",
-            )
-
-    def plant_keys(self) -> tuple[str, ...]:
-        return super().plant_keys() + (("actuator",) if self.actuator else ())
 
 
 def observer_for(params: VTSParams, T: float) -> VTSObserver:
@@ -124,25 +109,21 @@ def last_second_metrics(traj: Trajectory) -> Metrics:
     }
 
 
-def actuator_plant(params: VTSParams):
-    """The chain of ``params.actuator`` driving the link, and the parameters the controller
-    assumes (the rotor's reflected inertia and viscous friction as J, B)."""
-    from flexbed.sim.actuator import build_actuator_plant, load_actuator
+def controller_model(params: VTSParams) -> VTSParams:
+    """The parameters the controller assumes: with ``actuator=FILE`` the rotor's reflected
+    inertia and viscous friction as J, B (the file's chain is the plant)."""
+    if not params.actuator:
+        return params
+    from flexbed.sim.actuator import load_actuator
 
     spec = load_actuator(params.actuator)
-    plant = build_actuator_plant(
-        spec, params.H, params.g, params.dt, params.integrator, params.theta0, "torque"
-    )
     B = spec.reflected_friction().B
-    return plant, replace(params, J=spec.reflected_inertia, B=B, actuator="")
+    return replace(params, J=spec.reflected_inertia, B=B, actuator="")
 
 
 def build_vts(params: VTSParams, seed: int) -> Setup:
-    if params.actuator:
-        plant, model = actuator_plant(params)
-    else:
-        plant, model = make_plant(params), params
-    loop = joint_loop(params, plant, make_controller(model), seed)
+    plant = make_plant(params)
+    loop = joint_loop(params, plant, make_controller(controller_model(params)), seed)
     case = (
         f"{params.law} joint, g = {params.g:g}, torsion feedback {params.torsion_feedback}"
         f", {params.inverse} inverse, H = {params.H:g}"
