@@ -100,9 +100,10 @@ def test_identify_fits_the_hysteretic_gearbox_law_from_an_actuator_trace(tmp_pat
     sets = {"actuator": str(tmp_path / "actuator.toml"), "duration": "1", "amplitude": "150",
             "frequency": "3", "H": "0.5"}  # fmt: skip
     assert run_scenario("joint.sine", sets, out_dir=tmp_path / "run").status == "ok"
-    args = ["identify", str(tmp_path / "run" / "trace.rrd"), "--law", "hysteretic",
-            "--input", "plant/sensors/gearbox", "--output", "plant/joint_torque/gearbox",
-            "--velocity", "plant/sensors/gearbox_velocity", "--out", str(tmp_path / "id")]  # fmt: skip
+    trace, out = str(tmp_path / "run" / "trace.rrd"), str(tmp_path / "id")
+    args = ["identify", trace, "--law", "hysteretic", "--input", "plant/sensors/gearbox",
+            "--output", "plant/joint_torque/gearbox",
+            "--velocity", "plant/sensors/gearbox_velocity", "--out", out]  # fmt: skip
     code = main(args)
     assert code == 0
     got = json.loads((tmp_path / "id" / "identified.json").read_text())["parameters"]
