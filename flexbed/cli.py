@@ -223,6 +223,9 @@ def _parser() -> argparse.ArgumentParser:
     add_identify_parser(sub)
     sweep.add_parser(sub)
     benchmark_cli.add_parser(sub)
+    from flexbed.analysis import actuator_datasheet
+
+    actuator_datasheet.add_parser(sub)
     return parser
 
 
@@ -660,6 +663,10 @@ def _dispatch(args: argparse.Namespace) -> int:
         return sweep.command(args)
     if args.command == "benchmark":
         return benchmark_cli.command(args)
+    if args.command == "actuator":
+        from flexbed.analysis import actuator_datasheet
+
+        return actuator_datasheet.run(args)
     return _cmd_run(args)
 
 

@@ -109,9 +109,21 @@ def last_second_metrics(traj: Trajectory) -> Metrics:
     }
 
 
+def controller_model(params: VTSParams) -> VTSParams:
+    """The parameters the controller assumes: with ``actuator=FILE`` the rotor's reflected
+    inertia and viscous friction as J, B (the file's chain is the plant)."""
+    if not params.actuator:
+        return params
+    from flexbed.sim.actuator import load_actuator
+
+    spec = load_actuator(params.actuator)
+    B = spec.reflected_friction().B
+    return replace(params, J=spec.reflected_inertia, B=B, actuator="")
+
+
 def build_vts(params: VTSParams, seed: int) -> Setup:
     plant = make_plant(params)
-    loop = joint_loop(params, plant, make_controller(params), seed)
+    loop = joint_loop(params, plant, make_controller(controller_model(params)), seed)
     case = (
         f"{params.law} joint, g = {params.g:g}, torsion feedback {params.torsion_feedback}"
         f", {params.inverse} inverse, H = {params.H:g}"
