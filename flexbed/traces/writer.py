@@ -1,0 +1,204 @@
+"""The trace writer: a run's chunks, loops, figures and texts into an ``.rrd`` file.
+
+Entity paths are named after what is measured (see ``docs/trace-format.md``):
+
+* ``run/metadata`` – static text: scenario, resolved parameters, seed, versions;
+* ``<group>/<quantity>`` – the channels of each group of :class:`~flexbed.traces.recording.Recorder`
+  (``plant/sensors``, ``plant/qpos``, ``plant/joint_torque``, ``controller/command``, …),
+  split by physical quantity (:func:`flexbed.traces.channels.plan`: ``plant/sensors/angles``,
+  ``plant/sensors/torques``, …), each a ``Scalars`` column with static ``SeriesLines`` named
+  for what the channels are (``link angle q``);
+* ``run/channels`` – static JSON: which channels of which group each such entity holds, so
+  that :func:`flexbed.traces.reader.read_trace` returns the groups by their channel names.
+
+Every chunk is sent with ``send_columns`` on two timelines: ``sim_time`` (exact integer
+nanoseconds, rounded from the float time) and ``step`` (the physics step index).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from flexbed.traces.blueprint import (
+    BlueprintInputs,
+    blueprint_spec,
+    build_blueprint,
+    transient_end,
+)
+from flexbed.traces.channels import plan
+from flexbed.traces.colors import series_colors
+from flexbed.traces.geometry import camera, log_geometry, send_poses
+from flexbed.traces.loops import log_loops
+from flexbed.traces.recording import Chunk, Loop2D
+from flexbed.traces.rrd import (
+    APPLICATION_ID,
+    BLUEPRINT_ENTITY,
+    CHANNELS_ENTITY,
+    METADATA_ENTITY,
+    POSE_GROUP,
+    TIME_ENTITY,
+    rr,
+    time_indexes,
+)
+from flexbed.traces.viewer import Viewer, open_streams
+
+__all__ = ["TraceWriter"]
+
+
+class TraceWriter:
+    """Streams a run's chunks into an ``.rrd`` file (and optional live viewers).
+
+    Every channel group is displayed through the entities of :func:`flexbed.traces.channels.plan`
+    (one per group and physical quantity, named series); ``run/channels`` records that layout
+    so that :func:`~flexbed.traces.reader.read_trace` gives back the groups. The embedded
+    blueprint (:meth:`blueprint_spec`) opens on ``sim_time`` with every plot spanning the run.
+
+    Live viewers (``--spawn``, ``--connect``, ``--serve``) get their own recording stream with
+    the same recording id, so an unreachable viewer is reported in :attr:`live_errors` and
+    never affects the file.
+    """
+
+    def __init__(
+        self,
+        path: str | Path | None,
+        groups: dict[str, tuple[str, ...]],
+        metadata: dict[str, Any],
+        recording: rr.RecordingStream | None = None,
+        model: Any = None,
+        loops: tuple[Loop2D, ...] = (),
+        viewer: Viewer | None = None,
+    ) -> None:
+        primary = recording or rr.RecordingStream(APPLICATION_ID, send_properties=False)
+        self.groups = groups
+        self.loops = loops
+        self.scenario = str(metadata.get("scenario", ""))
+        self.layout = plan({g: n for g, n in groups.items() if g != POSE_GROUP})
+        self.figures: list[str] = []
+        self.extra_series: dict[str, tuple[str, ...]] = {}  # entity -> names (log_series)
+        self._loops_logged: list[str] = []
+        self._t_end: float | None = metadata.get("simulated_duration")
+        self._camera = camera(model) if model is not None else None
+        self._columns = {
+            path: (g, np.array([groups[g].index(n) for n in names], dtype=np.intp))
+            for path, (g, names, _) in self.layout.entities.items()
+        }
+        self._has_bodies = model is not None and POSE_GROUP in groups
+        self.rec = open_streams(primary, path, viewer, self.blueprint())
+        self.rec.log(
+            METADATA_ENTITY,
+            rr.TextDocument(
+                json.dumps(metadata, indent=2, sort_keys=True, default=str),
+                media_type="text/plain",
+            ),
+            static=True,
+        )
+        channels = {
+            path: {"group": g, "names": list(names)}
+            for path, (g, names, _) in self.layout.entities.items()
+        }
+        self.rec.log(
+            CHANNELS_ENTITY,
+            rr.TextDocument(json.dumps({"entities": channels, "groups": groups}, indent=1)),
+            static=True,
+        )
+        self.rec.log(TIME_ENTITY, rr.SeriesLines(names=["t"]), static=True)
+        colors = series_colors(self.layout)
+        for path, (_, _, labels) in self.layout.entities.items():
+            self.rec.log(
+                path, rr.SeriesLines(names=list(labels), colors=colors[path]), static=True
+            )
+        self._bodies: tuple[str, ...] = ()
+        if self._has_bodies:
+            self._bodies = log_geometry(self.rec, model)
+        self._closed = False
+
+    # -- the blueprint ---------------------------------------------------------------------------
+    def transient(self) -> float | None:
+        """End of the zoomed 'transient' tab [s]: the first second, or half a shorter run."""
+        return transient_end(self._t_end)
+
+    def _inputs(self) -> BlueprintInputs:
+        return BlueprintInputs(
+            layout=self.layout,
+            scenario=self.scenario,
+            loops=tuple(lp.name for lp in self.loops),
+            figures=tuple(self.figures),
+            extra_series=tuple(self.extra_series),
+            has_bodies=self._has_bodies,
+            t_end=self._t_end,
+        )
+
+    def blueprint_spec(self) -> dict[str, Any]:
+        """The layout as plain data (:func:`flexbed.traces.blueprint.blueprint_spec`)."""
+        return blueprint_spec(self._inputs())
+
+    def blueprint(self):
+        return build_blueprint(self.blueprint_spec(), self._camera)
+
+    # -- data ------------------------------------------------------------------------------------
+    def send(self, chunk: Chunk) -> None:
+        indexes = time_indexes(chunk.time, chunk.step)
+        # The float time itself, so that replay feeds controllers the exact t_k.
+        self.rec.send_columns(
+            TIME_ENTITY, indexes=indexes, columns=rr.Scalars.columns(scalars=chunk.time)
+        )
+        if len(chunk.time):
+            self._t_end = float(chunk.time[-1])
+        pose = chunk.values.get(POSE_GROUP)
+        if pose is not None and pose.shape[1] and self._bodies:
+            send_poses(self.rec, self._bodies, pose, indexes)
+        for path, (group, cols) in self._columns.items():
+            values = chunk.values.get(group)
+            if values is None or values.shape[1] == 0:
+                continue
+            self.rec.send_columns(
+                path,
+                indexes=indexes,
+                columns=rr.Scalars.columns(scalars=np.ascontiguousarray(values[:, cols])),
+            )
+
+    def log_loops(self, traj) -> None:
+        """Each :class:`Loop2D` as a static strip in a box with ticked, labelled axes (real
+        units), and its current point on the timelines (the time cursor moves it)."""
+        self._loops_logged += log_loops(self.rec, self.loops, traj)
+
+    def log_series(
+        self, entity: str, names: tuple[str, ...], time: float, step: int, values: np.ndarray
+    ) -> None:
+        """One row of a series recorded outside the loop's groups (e.g. a viewer's push);
+        its entity gets a plot of its own in the final blueprint."""
+        if entity not in self.extra_series:
+            self.extra_series[entity] = tuple(names)
+            self.rec.log(entity, rr.SeriesLines(names=list(names)), static=True)
+        self.rec.send_columns(
+            entity,
+            indexes=time_indexes(np.array([time]), np.array([step])),
+            columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float).reshape(1, -1)),
+        )
+
+    def log_static(self, entity: str, text: str) -> None:
+        self.rec.log(entity, rr.TextDocument(text, media_type="text/plain"), static=True)
+
+    def log_image(self, entity: str, png: Path) -> None:
+        """Embed a static PNG figure (shown in the blueprint's ``figures`` tab)."""
+        self.rec.log(entity, rr.EncodedImage(path=png), static=True)
+        if entity.startswith("figures/"):
+            self.figures.append(entity.split("/", 1)[1])
+
+    @property
+    def live_errors(self) -> list[str]:
+        return self.rec.live_errors
+
+    def close(self) -> None:
+        """Send the final blueprint (figures, actual end time), flush and finalise the file;
+        safe to call twice."""
+        if not self._closed:
+            self._closed = True
+            spec = self.blueprint_spec()
+            self.log_static(BLUEPRINT_ENTITY, json.dumps(spec, indent=1))
+            self.rec.send_blueprint(self.blueprint())
+            self.rec.close()
