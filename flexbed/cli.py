@@ -318,17 +318,16 @@ def _live_summary(live) -> str:
 def _print_settling(name: str, result) -> None:
     import json
 
-    from flexbed.analysis.diagnosis import not_settled
+    from flexbed.analysis.diagnosis import run_notes
 
     info = json.loads((result.out_dir / "run.json").read_text())
-    line = not_settled(
+    for line in run_notes(
         name,
         info["parameters"],
         result.metrics or {},
         info["simulated_duration"],
         scenarios.get(name).tags,
-    )
-    if line:
+    ):
         print(f"note: {line}")
 
 

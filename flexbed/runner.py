@@ -307,6 +307,7 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
             width, progress, recording, chunk_size, viewer, spill_bytes,
             live) -> RunResult:  # fmt: skip
     """The body of :func:`run_scenario` once ``out`` is locked and empty."""
+    from flexbed.analysis.diagnosis import run_outcome
     from flexbed.traces.trace import TraceWriter
 
     loop, plant = setup.loop, setup.plant
@@ -350,7 +351,8 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
             info["stopped_at_time"] = float(traj.time[-1]) if len(traj) else 0.0
             info["stopped_at_step"] = int(traj.step[-1]) if len(traj) else 0
         info["files"] = files
-        writer.log_static("run/status", json.dumps({"status": status, "error": error}))
+        outcome = run_outcome(scenario, params, setup, traj, info, metrics)
+        writer.log_outcome(outcome, traj, info)  # verdict, targets, limits, status
         writer.close()
         if writer.live_errors:
             info["viewer_error"] = writer.live_errors[0]
@@ -359,6 +361,7 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
             shutil.rmtree(spill, ignore_errors=True)
 
     session = nullcontext(tick) if live is None else live.session(active, writer, tick, plant)
+    metrics: Metrics | None = None
     try:
         release()  # signals were held since the directory was claimed: one raises here
         with warnings.catch_warnings():

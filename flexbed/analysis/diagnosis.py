@@ -1,4 +1,11 @@
-"""One line for a run that did not settle, with the likely reason when the scenario knows it.
+"""Note lines for a run that is ``ok`` but did not do what it is for.
+
+* :func:`not_settled` – a regulation run that did not settle, with the likely reason when the
+  scenario knows it;
+* :func:`saturated` – a run whose commands were clamped by the actuator's range or the
+  sensing layer's saturation for more than :data:`SATURATION_NOTE_FRACTION` of its steps;
+* :func:`run_notes` – every note of a run (printed by ``flexbed run``, shown in the trace's
+  verdict panel).
 
 A run can be numerically fine (status ``ok``) and still not do what a regulation scenario is
 for: reach its target and stay there. :func:`not_settled` reads the run's settling metrics
@@ -11,7 +18,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-__all__ = ["OPEN_LOOP_TAG", "not_settled"]
+__all__ = ["OPEN_LOOP_TAG", "SATURATION_NOTE_FRACTION", "not_settled", "run_notes", "saturated"]
 
 #: settling metric -> (what did not settle, final-value metric, band)
 SETTLING: dict[str, tuple[str, str, str]] = {
@@ -22,6 +29,9 @@ SETTLING: dict[str, tuple[str, str, str]] = {
 
 #: The scenario tag of runs without a target to settle at (open-loop excitation).
 OPEN_LOOP_TAG = "open-loop"
+
+#: A run whose commands are clamped for more than this fraction of its steps gets a note.
+SATURATION_NOTE_FRACTION = 0.01
 
 
 def _reason(scenario: str, params: Mapping[str, Any]) -> str | None:
@@ -67,3 +77,71 @@ def not_settled(
             reason = _reason(scenario, params)
             return line + (f"; likely reason: {reason}" if reason else "")
     return None
+
+
+def saturated(metrics: Mapping[str, Any]) -> str | None:
+    """The line for a run clamped for more than :data:`SATURATION_NOTE_FRACTION` of its
+    steps (metric ``saturated_fraction``), else None."""
+    f = metrics.get("saturated_fraction")
+    if not isinstance(f, float) or f <= SATURATION_NOTE_FRACTION:
+        return None
+    return (
+        f"the command was clamped at the actuator's limit (ctrlrange or u_max) for "
+        f"{100 * f:.3g} % of the run (saturated_fraction = {f:.3g}): the controller asked for "
+        "more than the actuator delivers; lower the gains or raise the limit"
+    )
+
+
+def run_notes(
+    scenario: str,
+    params: Mapping[str, Any],
+    metrics: Mapping[str, Any],
+    duration: float,
+    tags: tuple[str, ...] = (),
+) -> list[str]:
+    """Every note line of a run (none for a run that did what it is for)."""
+    lines = [not_settled(scenario, params, metrics, duration, tags), saturated(metrics)]
+    return [line for line in lines if line]
+
+
+def overrides_of(defaults: Any, params: Any) -> dict[str, tuple[Any, Any]]:
+    """``{key: (value, default)}`` for the parameters of ``params`` that differ from
+    ``defaults`` (both the scenario's parameter dataclass)."""
+    import dataclasses
+
+    if not (dataclasses.is_dataclass(defaults) and dataclasses.is_dataclass(params)):
+        return {}
+    now, base = dataclasses.asdict(params), dataclasses.asdict(defaults)
+    return {k: (v, base.get(k)) for k, v in now.items() if v != base.get(k)}
+
+
+def run_outcome(scenario, params: Any, setup, traj, info: Mapping[str, Any], metrics):
+    """The :class:`~flexbed.traces.verdict.Outcome` of a finished run (for the verdict panel):
+    status, metrics, notes, overrides, the scenario's targets and the actuator limits."""
+    from flexbed.scenarios.metrics import command_limits
+    from flexbed.traces.verdict import Outcome
+
+    duration = float(traj.time[-1] - traj.time[0]) if len(traj) else 0.0
+    notes = (
+        run_notes(scenario.name, info.get("parameters", {}), metrics, duration, scenario.tags)
+        if metrics
+        else []
+    )
+    targets = {}
+    if setup.targets is not None and len(traj):
+        try:
+            targets = dict(setup.targets(traj))
+        except KeyError:  # a target of a channel this run does not record
+            targets = {}
+    return Outcome(
+        scenario=scenario.name,
+        status=str(info.get("status", "ok")),
+        error=info.get("error"),
+        metrics=metrics,
+        notes=tuple(notes),
+        overrides=overrides_of(scenario.defaults, params),
+        targets=targets,
+        limits=command_limits(setup.plant.model, params),
+        open_loop=OPEN_LOOP_TAG in scenario.tags,
+        duration=duration,
+    )

@@ -34,7 +34,7 @@ import numpy as np
 from controllers.arm import ArmController, JointServo, ReferenceTable
 from controllers.vts import TorsionInverse, VTSObserver
 from flexbed.scenarios.base import Metrics, Scenario, Setup, Uncertainty
-from flexbed.scenarios.metrics import time_to_band
+from flexbed.scenarios.metrics import command_limits, saturated_fraction, time_to_band
 from flexbed.sim.arm_dynamics import (
     JOINTS,
     Arm2Params,
@@ -275,7 +275,11 @@ def _signals(traj: Trajectory) -> dict[str, np.ndarray]:
 
 
 def arm_metrics(
-    traj: Trajectory, params: ArmParams, kind: str, bounds: dict[str, float]
+    traj: Trajectory,
+    params: ArmParams,
+    kind: str,
+    bounds: dict[str, float],
+    limits: dict[str, tuple[float, float]] | None = None,
 ) -> Metrics:
     sig = _signals(traj)
     t = sig["t"]
@@ -298,7 +302,17 @@ def arm_metrics(
     out["ee_error_max"] = float(ee_err[window].max())
     out["ee_error_rms"] = float(np.sqrt(np.mean(ee_err[window] ** 2)))
     out["ee_settling_time"] = time_to_band(t, ee_err, 1e-3)
+    out["saturated_fraction"] = saturated_fraction(traj, limits or {})
     out.update(bounds)
+    return out
+
+
+def arm_targets(traj: Trajectory, params: ArmParams, kind: str):
+    """The link references q_r,j(t) [rad] and the end effector's p_r(t) [m] (``Setup.targets``)."""
+    q_ref, _, _ = reference(params, traj.time, kind)
+    ee_ref = end_effector_positions(build_rigid_arm2(params.arm), q_ref)
+    out = {("plant/sensors", f"link_angle_{j}"): q_ref[:, j - 1] for j in JOINTS}
+    out.update({("plant/sensors", f"end_effector[{i}]"): ee_ref[:, i] for i in range(3)})
     return out
 
 
@@ -387,12 +401,14 @@ def build_arm_setup(params: ArmParams, kind: str) -> Setup:
     plant, g0 = make_arm_plant(params)
     ctl = make_controller(params, kind, g0)
     bounds = _bounds_metrics(params)
+    limits = command_limits(plant.model, params)
     return Setup(
         ClosedLoop(plant, ctl, params.control_every),
         params.duration,
-        lambda tr: arm_metrics(tr, params, kind, bounds),
+        lambda tr: arm_metrics(tr, params, kind, bounds, limits),
         lambda tr, out: arm_figures(tr, out, params, kind),
         loops=ARM_LOOPS,
+        targets=lambda tr: arm_targets(tr, params, kind),
     )
 
 

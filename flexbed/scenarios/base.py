@@ -5,15 +5,19 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from flexbed.sim.plant import Plant
 from flexbed.sim.simulation import ClosedLoop
 from flexbed.traces.recording import Loop2D, Trajectory
 
-__all__ = ["Metrics", "Scenario", "Setup", "Uncertainty"]
+if TYPE_CHECKING:
+    import numpy as np
+
+__all__ = ["Metrics", "Scenario", "Setup", "Targets", "Uncertainty"]
 
 Metrics = dict[str, float | None]
+Targets = dict[tuple[str, str], "np.ndarray"]
 
 
 @dataclass(frozen=True)
@@ -23,6 +27,8 @@ class Setup:
     ``loops`` are drawn in the trace as 2D line strips (hysteresis loops, phase portraits).
     ``figures(trajectory, out_dir)`` (optional) writes PNG figures into the run directory and
     returns their paths; the runner also embeds them in the trace under ``figures/<stem>``.
+    ``targets(trajectory)`` (optional) gives what a recorded channel should follow,
+    ``{(group, name): reference per row}``: drawn in the channel's view, used by the verdict.
     """
 
     loop: ClosedLoop
@@ -30,6 +36,7 @@ class Setup:
     metrics: Callable[[Trajectory], Metrics]
     figures: Callable[[Trajectory, Path], list[Path]] | None = None
     loops: tuple[Loop2D, ...] = ()
+    targets: Callable[[Trajectory], Targets] | None = None
 
     @property
     def plant(self) -> Plant:

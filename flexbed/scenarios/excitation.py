@@ -18,9 +18,10 @@ from flexbed.scenarios.joint import (
     JOINT_LOOPS,
     JointPlantParams,
     joint_loop,
-    joint_metrics,
     make_plant,
+    open_loop_metrics,
 )
+from flexbed.scenarios.metrics import command_limits
 from hysteresis import require
 
 __all__ = ["SCENARIOS", "ExcitationParams"]
@@ -56,7 +57,8 @@ def make_controller(params: ExcitationParams) -> ChirpTorque:
 def build_excitation(params: ExcitationParams, seed: int) -> Setup:
     plant = make_plant(params)
     loop = joint_loop(params, plant, make_controller(params), seed)
-    return Setup(loop, params.duration, joint_metrics, loops=JOINT_LOOPS)
+    metrics = open_loop_metrics(command_limits(plant.model, params))
+    return Setup(loop, params.duration, metrics, loops=JOINT_LOOPS)
 
 
 SCENARIOS = (

@@ -15,7 +15,12 @@ import numpy as np
 
 from controllers import MotorPD, SineTorque
 from flexbed.scenarios.base import Metrics, Scenario, Setup
-from flexbed.scenarios.metrics import time_to_band
+from flexbed.scenarios.metrics import (
+    command_limits,
+    excitation_metrics,
+    saturated_fraction,
+    time_to_band,
+)
 from flexbed.sim.friction_load import FrictionLoadParams, apply_load, friction_forces
 from flexbed.sim.models import (
     FlexibleJointParams,
@@ -35,8 +40,10 @@ __all__ = [
     "SCENARIOS",
     "JointPlantParams",
     "joint_metrics",
+    "link_target",
     "make_law",
     "make_plant",
+    "open_loop_metrics",
 ]
 
 Law = Literal["linear", "cubic", "hysteretic"]
@@ -130,7 +137,12 @@ JOINT_LOOPS = (
 )
 
 
-def joint_metrics(traj: Trajectory, q_ref: float = 0.0) -> Metrics:
+def joint_metrics(
+    traj: Trajectory, q_ref: float = 0.0, limits: dict[str, tuple[float, float]] | None = None
+) -> Metrics:
+    """Regulation of the link to ``q_ref`` [rad]: final q, θ, x [rad], peak |x| [rad] and
+    |τ| [N·m], settling time into 1e-3 rad [s] (None: never), and the fraction of steps whose
+    command was clamped by ``limits`` (:func:`~flexbed.scenarios.metrics.command_limits`)."""
     q = traj.channel("plant/sensors", "link_angle")
     theta = traj.channel("plant/sensors", "motor_angle")
     x = traj.channel("plant/sensors", "torsion")
@@ -142,7 +154,29 @@ def joint_metrics(traj: Trajectory, q_ref: float = 0.0) -> Metrics:
         "peak_abs_x": float(np.max(np.abs(x))),
         "peak_abs_tau": float(np.max(np.abs(tau))),
         "settling_time_q": time_to_band(traj.time, q - q_ref, 1e-3),
+        "saturated_fraction": saturated_fraction(traj, limits or {}),
     }
+
+
+def link_target(q_ref: float):
+    """The target of a regulation to the link angle ``q_ref`` [rad] (``Setup.targets``)."""
+
+    def targets(traj: Trajectory):
+        return {("plant/sensors", "link_angle"): np.full(len(traj), float(q_ref))}
+
+    return targets
+
+
+def open_loop_metrics(limits: dict[str, tuple[float, float]]):
+    """The metrics of an open-loop excitation (no target to settle at): what it covered
+    (:func:`~flexbed.scenarios.metrics.excitation_metrics`) and how much was clamped."""
+
+    def metrics(traj: Trajectory) -> Metrics:
+        out = excitation_metrics(traj)
+        out["saturated_fraction"] = saturated_fraction(traj, limits)
+        return out
+
+    return metrics
 
 
 @dataclass(frozen=True)
@@ -158,7 +192,10 @@ def build_sine(params: SineParams, seed: int) -> Setup:
     plant = make_plant(params)
     ctl = SineTorque((params.amplitude,), (params.frequency,))
     return Setup(
-        joint_loop(params, plant, ctl, seed), params.duration, joint_metrics, loops=JOINT_LOOPS
+        joint_loop(params, plant, ctl, seed),
+        params.duration,
+        open_loop_metrics(command_limits(plant.model, params)),
+        loops=JOINT_LOOPS,
     )
 
 
@@ -176,11 +213,13 @@ class PDParams(JointPlantParams):
 def build_pd(params: PDParams, seed: int) -> Setup:
     plant = make_plant(params)
     ctl = MotorPD(params.kp, params.kd, params.theta_ref, params.u_ff)
+    limits = command_limits(plant.model, params)
     return Setup(
         joint_loop(params, plant, ctl, seed),
         params.duration,
-        lambda tr: joint_metrics(tr, params.theta_ref),
+        lambda tr: joint_metrics(tr, params.theta_ref, limits),
         loops=JOINT_LOOPS,
+        targets=link_target(params.theta_ref),
     )
 
 

@@ -49,7 +49,12 @@ from controllers.smc import (
     Theorem31SMC,
 )
 from flexbed.scenarios.base import Metrics, Scenario, Setup, Uncertainty
-from flexbed.scenarios.metrics import time_to_band
+from flexbed.scenarios.metrics import (
+    command_limits,
+    recorded,
+    saturated_fraction,
+    time_to_band,
+)
 from flexbed.sim.models import Integrator, build_one_link
 from flexbed.sim.plant import ForcedPlant, GeneralizedForce, HystereticActuator
 from flexbed.sim.sensing import SensingLayer, SensingParams, SensorRoles
@@ -299,42 +304,48 @@ def reached_segments(traj: Trajectory, actual: ExtendedHysteresis) -> np.ndarray
     return actual.segments(np.column_stack([mem[1:, iv], mem[1:, iu]]))
 
 
-def smc_metrics(traj: Trajectory, actual: ExtendedHysteresis) -> Metrics:
-    """Final state, band entry, chattering and where the actuator operated (see module doc)."""
+def smc_metrics(
+    traj: Trajectory,
+    actual: ExtendedHysteresis,
+    limits: dict[str, tuple[float, float]] | None = None,
+) -> Metrics:
+    """Final state, band entry, chattering and where the actuator operated (see module doc);
+    the metrics that read the built-in controller's internals (``s``, ``aim``, ``sigma``) are
+    None for a controller that does not record them."""
     t = traj.time
     x1 = traj.channel("plant/sensors", "angle")
     x2 = traj.channel("plant/sensors", "velocity")
     u = traj.channel("plant/sensors", "u")[1:]  # row k: applied over [t_{k-1}, t_k]
-    v = traj.channel("controller/command", "actuator")[:-1]  # applied commands
-    aim = traj.channel("controller/internals", "aim")[:-1].astype(int)
-    sigma = traj.channel("controller/internals", "sigma")[:-1]
-    s = traj.channel("controller/internals", "s")
-    reached = reached_segments(traj, actual)
-    n = len(v)
-    definite = (np.abs(sigma) >= 1.0) & (aim >= 0)
     last = t[1:] >= t[-1] - 1.0 - 1e-12
-    sv = np.sign(v)
-    return {
-        "x1_final": float(x1[-1]),
-        "x2_final": float(x2[-1]),
-        "s_final": float(s[-1]),
-        "time_to_band": time_to_band(t, x1, 1e-2),
-        "x1_abs_max_last_1s": float(np.max(np.abs(x1[1:][last]))),
-        "v_sign_changes_per_step": float(np.count_nonzero(sv[1:] != sv[:-1]) / max(1, n - 1)),
-        "v_reversals_per_step": float(
-            np.count_nonzero(np.diff(np.sign(np.diff(v))) != 0) / max(1, n - 2)
-        ),
-        "u_peak_to_peak_last_1s": float(np.ptp(u[last])),
-        "v_peak_to_peak_last_1s": float(np.ptp(v[last])),
-        "u_abs_max": float(np.max(np.abs(u))),
-        "fraction_interior": float(np.mean(reached == int(Segment.INTERIOR))),
-        "fraction_quad_edge": float(np.mean(np.isin(reached, EDGES))),
-        "fraction_outer": float(np.mean(np.isin(reached, OUTER))),
-        "fraction_in_layer": float(np.mean(np.abs(sigma) < 1.0)),
-        "fraction_target_hit": (
+    out: Metrics = {"x1_final": float(x1[-1]), "x2_final": float(x2[-1])}
+    with recorded(out, "s_final"):
+        out["s_final"] = float(traj.channel("controller/internals", "s")[-1])
+    out["time_to_band"] = time_to_band(t, x1, 1e-2)
+    out["x1_abs_max_last_1s"] = float(np.max(np.abs(x1[1:][last])))
+    keys = ("v_sign_changes_per_step", "v_reversals_per_step", "v_peak_to_peak_last_1s")
+    with recorded(out, *keys):
+        v = traj.channel("controller/command", "actuator")[:-1]  # applied commands
+        n = len(v)
+        sv = np.sign(v)
+        out[keys[0]] = float(np.count_nonzero(sv[1:] != sv[:-1]) / max(1, n - 1))
+        out[keys[1]] = float(np.count_nonzero(np.diff(np.sign(np.diff(v))) != 0) / max(1, n - 2))
+        out[keys[2]] = float(np.ptp(v[last]))
+    out["u_peak_to_peak_last_1s"] = float(np.ptp(u[last]))
+    out["u_abs_max"] = float(np.max(np.abs(u)))
+    reached = reached_segments(traj, actual)
+    out["fraction_interior"] = float(np.mean(reached == int(Segment.INTERIOR)))
+    out["fraction_quad_edge"] = float(np.mean(np.isin(reached, EDGES)))
+    out["fraction_outer"] = float(np.mean(np.isin(reached, OUTER)))
+    with recorded(out, "fraction_in_layer", "fraction_target_hit"):
+        aim = traj.channel("controller/internals", "aim")[:-1].astype(int)
+        sigma = traj.channel("controller/internals", "sigma")[:-1]
+        definite = (np.abs(sigma) >= 1.0) & (aim >= 0)
+        out["fraction_in_layer"] = float(np.mean(np.abs(sigma) < 1.0))
+        out["fraction_target_hit"] = (
             float(np.mean(reached[definite] == aim[definite])) if definite.any() else None
-        ),
-    }
+        )
+    out["saturated_fraction"] = saturated_fraction(traj, limits or {})
+    return out
 
 
 # ----------------------------------------------------------------------------- figures
@@ -390,8 +401,10 @@ def build_smc(params: SMCParams, seed: int) -> Setup:
     loop = ClosedLoop(plant, ctl, params.control_every, layer)
     a_actual = [f * a for f, a in zip(factors_a, params.nominal_a, strict=True)]
 
+    limits = command_limits(plant.model, params)
+
     def metrics(traj: Trajectory) -> Metrics:
-        out = smc_metrics(traj, actual)
+        out = smc_metrics(traj, actual, limits)
         for i, value in enumerate(a_actual, start=1):
             out[f"actual_a{i}"] = value
         for key in ("m_t", "m_b", "m_r", "m_l", "c_t", "c_b", "c_r", "c_l"):
@@ -410,6 +423,7 @@ def build_smc(params: SMCParams, seed: int) -> Setup:
         metrics,
         lambda tr, out: smc_figure(tr, out, actual, bounds.nominal, title),
         loops=SMC_LOOPS,
+        targets=lambda tr: {("plant/sensors", "angle"): np.zeros(len(tr))},
     )
 
 

@@ -21,8 +21,10 @@ from flexbed.scenarios.joint import (
     JointPlantParams,
     joint_loop,
     joint_metrics,
+    link_target,
     make_plant,
 )
+from flexbed.scenarios.metrics import command_limits, recorded
 from flexbed.sim.friction_load import dry_friction
 from flexbed.traces.figures import vts_figures
 from flexbed.traces.recording import Trajectory
@@ -88,10 +90,17 @@ def make_controller(params: VTSParams) -> VTSController:
     )
 
 
-def vts_metrics(traj: Trajectory) -> Metrics:
-    out = joint_metrics(traj, q_ref=0.0)
-    out["x_hat_final"] = float(traj.channel("controller/internals", "x_hat")[-1])
-    out["r_final"] = float(traj.channel("controller/internals", "r")[-1])
+#: The VTS regulation's link target [rad] (the paper's q_d = 0).
+Q_REF = 0.0
+
+
+def vts_metrics(traj: Trajectory, limits: dict[str, tuple[float, float]] | None = None) -> Metrics:
+    """:func:`joint_metrics` to q = 0, the observer's final x̃ [rad] and r [N·m] (None for a
+    controller without those internals) and :func:`last_second_metrics`."""
+    out = joint_metrics(traj, q_ref=Q_REF, limits=limits)
+    with recorded(out, "x_hat_final", "r_final"):
+        out["x_hat_final"] = float(traj.channel("controller/internals", "x_hat")[-1])
+        out["r_final"] = float(traj.channel("controller/internals", "r")[-1])
     out.update(last_second_metrics(traj))
     return out
 
@@ -101,12 +110,14 @@ def last_second_metrics(traj: Trajectory) -> Metrics:
     command, RMS of u − mean(u) (docs/studies/vts-observer-gain.md)."""
     last = traj.time >= traj.time[-1] - 1.0 - 1e-12
     q = traj.channel("plant/sensors", "link_angle")[last]
-    u = traj.channel("controller/command", "motor")[last]
-    return {
+    out: Metrics = {
         "q_abs_max_last_1s": float(np.max(np.abs(q))),
         "q_rms_last_1s": float(np.sqrt(np.mean(q**2))),
-        "u_chatter_rms_last_1s": float(np.sqrt(np.mean((u - u.mean()) ** 2))),
     }
+    with recorded(out, "u_chatter_rms_last_1s"):
+        u = traj.channel("controller/command", "motor")[last]
+        out["u_chatter_rms_last_1s"] = float(np.sqrt(np.mean((u - u.mean()) ** 2)))
+    return out
 
 
 def build_vts(params: VTSParams, seed: int) -> Setup:
@@ -116,12 +127,14 @@ def build_vts(params: VTSParams, seed: int) -> Setup:
         f"{params.law} joint, g = {params.g:g}, torsion feedback {params.torsion_feedback}"
         f", {params.inverse} inverse, H = {params.H:g}"
     )
+    limits = command_limits(plant.model, params)
     return Setup(
         loop,
         params.duration,
-        vts_metrics,
+        lambda tr: vts_metrics(tr, limits),
         lambda tr, out: vts_figures(tr, out, case),
         loops=JOINT_LOOPS,
+        targets=link_target(Q_REF),
     )
 
 

@@ -8,21 +8,36 @@ that description into the ``rerun.blueprint`` objects embedded in the file.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 from flexbed.traces.channels import Layout, paper_views
 from flexbed.traces.loops import LOOP_BOUNDS
-from flexbed.traces.rrd import METADATA_ENTITY, STATUS_ENTITY, rr
+from flexbed.traces.rrd import (
+    METADATA_ENTITY,
+    STATUS_ENTITY,
+    SUMMARY_ENTITY,
+    VERDICT_ENTITY,
+    rr,
+)
 
-__all__ = ["BlueprintInputs", "blueprint_spec", "build_blueprint", "transient_end"]
+__all__ = [
+    "BlueprintInputs",
+    "blueprint_spec",
+    "build_blueprint",
+    "packed",
+    "rows_of",
+    "transient_end",
+]
 
 
 @dataclass(frozen=True)
 class BlueprintInputs:
     """What the layout depends on: the channel layout, the scenario (its paper figures),
     the loops and figures logged, extra series entities, whether there are bodies, the end
-    of the run [s] (None while unknown)."""
+    of the run [s] (None while unknown); ``overlays[entity]``: target and limit entities drawn
+    in every view of that entity; ``verdict``: whether the verdict panel is logged."""
 
     layout: Layout
     scenario: str = ""
@@ -31,6 +46,8 @@ class BlueprintInputs:
     extra_series: tuple[str, ...] = ()
     has_bodies: bool = False
     t_end: float | None = None
+    overlays: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    verdict: bool = False
 
 
 def transient_end(t_end: float | None) -> float | None:
@@ -45,7 +62,13 @@ def blueprint_spec(inp: BlueprintInputs) -> dict[str, Any]:
     state = [p for p in inp.layout.plots if p.tab == "state"]
 
     def series(title: str, entities, rng=None) -> dict[str, Any]:
-        return {"kind": "timeseries", "name": title, "entities": tuple(entities), "range": rng}
+        shown = list(entities)
+        for e in entities:
+            shown += [o for o in inp.overlays.get(e, ()) if o not in shown]
+        return {"kind": "timeseries", "name": title, "entities": tuple(shown), "range": rng}
+
+    def text(entity: str, title: str) -> dict[str, Any]:
+        return {"kind": "text", "name": title, "entities": (entity,), "range": None}
 
     def loop(name: str, title: str | None = None) -> dict[str, Any]:
         return {
@@ -61,6 +84,8 @@ def blueprint_spec(inp: BlueprintInputs) -> dict[str, Any]:
     if inp.has_bodies:
         left.append({"kind": "3d", "name": "bodies", "entities": ("world",), "range": None})
     overview = left + [loop(lp) for lp in inp.loops]
+    if inp.verdict:
+        overview.append(text(VERDICT_ENTITY, "verdict"))
     overview += [series(p.title, p.entities, whole) for p in plots]
     overview += [
         series(f"{e.rsplit('/', 1)[-1]}: external force [N], torque [N·m]", (e,), whole)
@@ -102,15 +127,10 @@ def blueprint_spec(inp: BlueprintInputs) -> dict[str, Any]:
         )
     if state:
         tabs.append(("MuJoCo state", [series(p.title, p.entities, whole) for p in state]))
-    tabs.append(
-        (
-            "run",
-            [
-                {"kind": "text", "name": e, "entities": (e,), "range": None}
-                for e in (METADATA_ENTITY, STATUS_ENTITY)
-            ],
-        )
-    )
+    if inp.verdict:
+        tabs.append(("run", [text(VERDICT_ENTITY, "verdict"), text(SUMMARY_ENTITY, "run")]))
+    else:  # a run still going (or a writer used without an outcome): the raw records
+        tabs.append(("run", [text(METADATA_ENTITY, "run"), text(STATUS_ENTITY, "status")]))
     return {"timeline": "sim_time", "tabs": tabs}
 
 
@@ -173,11 +193,13 @@ def build_blueprint(spec: dict[str, Any], camera=None):
         if title == "overview":
             side = [view(v) for v in views if v["kind"] in ("3d", "loop")]
             plots = [view(v) for v in views if v["kind"] == "timeseries"]
+            texts = [view(v) for v in views if v["kind"] == "text"]
             lefts = [side[0]] if side and views[0]["kind"] == "3d" else []
             loops = side[len(lefts) :]
             if loops:
                 lefts.append(rrb.Tabs(*loops))
-            body = rrb.Grid(*plots, grid_columns=3 if len(plots) > 4 else 2)
+            lefts += texts
+            body = packed(rrb, plots, 3 if len(plots) > 4 else 2)
             tabs.append(
                 rrb.Horizontal(rrb.Vertical(*lefts), body, column_shares=[2, 5], name=title)
                 if lefts
@@ -185,11 +207,30 @@ def build_blueprint(spec: dict[str, Any], camera=None):
             )
         else:
             built = [view(v) for v in views]
-            cols = 3 if len(built) > 4 else 2
-            tabs.append(rrb.Grid(*built, grid_columns=min(cols, len(built)), name=title))
+            # the transient's time axis needs width for its tick labels: at most 2 columns
+            cols = 2 if title.startswith("transient") else (3 if len(built) > 4 else 2)
+            tabs.append(rrb.Vertical(packed(rrb, built, cols), name=title))
     return rrb.Blueprint(
         rrb.Tabs(*tabs, active_tab=0),
         rrb.TimePanel(state="collapsed", timeline=spec["timeline"], play_state="following"),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
     )
+
+
+def rows_of(n: int, cols: int) -> list[int]:
+    """How many views each row holds: ``n`` views in rows of at most ``cols``, as even as
+    possible (5 in 3 columns: 3 + 2), so that no grid cell is left empty."""
+    if n <= 0:
+        return []
+    k = -(-n // max(1, cols))
+    return [n // k + (1 if i < n % k else 0) for i in range(k)]
+
+
+def packed(rrb, views: list, cols: int):
+    """``views`` in full rows (:func:`rows_of`): a Horizontal per row, stacked."""
+    rows, i = [], 0
+    for width in rows_of(len(views), cols):
+        rows.append(rrb.Horizontal(*views[i : i + width]) if width > 1 else views[i])
+        i += width
+    return rows[0] if len(rows) == 1 else rrb.Vertical(*rows)

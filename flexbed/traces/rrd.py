@@ -21,7 +21,9 @@ __all__ = [
     "METADATA_ENTITY",
     "POSE_GROUP",
     "STATUS_ENTITY",
+    "SUMMARY_ENTITY",
     "TIME_ENTITY",
+    "VERDICT_ENTITY",
     "rr",
     "sim_time_ns",
     "time_indexes",
@@ -32,6 +34,8 @@ POSE_GROUP = "plant/body_pose"
 TIME_ENTITY = "plant/time"
 METADATA_ENTITY = "run/metadata"
 STATUS_ENTITY = "run/status"
+VERDICT_ENTITY = "run/verdict"  # markdown: what was asked and whether it was achieved
+SUMMARY_ENTITY = "run/summary"  # markdown: the run's metadata as text
 CHANNELS_ENTITY = "run/channels"
 BLUEPRINT_ENTITY = "run/blueprint"  # the layout as JSON (blueprint_spec), for tools and tests
 

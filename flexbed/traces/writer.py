@@ -29,7 +29,7 @@ from flexbed.traces.blueprint import (
     build_blueprint,
     transient_end,
 )
-from flexbed.traces.channels import plan
+from flexbed.traces.channels import describe, plan
 from flexbed.traces.colors import series_colors
 from flexbed.traces.geometry import camera, log_geometry, send_poses
 from flexbed.traces.loops import log_loops
@@ -40,13 +40,36 @@ from flexbed.traces.rrd import (
     CHANNELS_ENTITY,
     METADATA_ENTITY,
     POSE_GROUP,
+    STATUS_ENTITY,
+    SUMMARY_ENTITY,
     TIME_ENTITY,
+    VERDICT_ENTITY,
     rr,
     time_indexes,
 )
+from flexbed.traces.verdict import Outcome, run_markdown, verdict_markdown
 from flexbed.traces.viewer import Viewer, open_streams
 
-__all__ = ["TraceWriter"]
+__all__ = ["LIMIT_COLOR", "TARGET_COLOR", "TraceWriter", "entity_leaf"]
+
+#: Colours of the lines drawn over the signals: a target (light grey), an actuator limit (red).
+TARGET_COLOR = (235, 235, 235)
+LIMIT_COLOR = (255, 70, 70)
+#: A target curve is logged with at most about this many points (it is smooth).
+TARGET_POINTS = 2000
+
+
+def entity_leaf(name: str) -> str:
+    """A channel name as one entity path part (``end_effector[0]`` → ``end_effector_0``)."""
+    return name.replace("[", "_").replace("]", "")
+
+
+def _thinned(ref: np.ndarray) -> np.ndarray:
+    """Rows of a target to log: both ends for a constant, else about TARGET_POINTS."""
+    n = len(ref)
+    if n < 3 or np.all(ref == ref[0]):
+        return np.unique([0, n - 1])
+    return np.unique(np.append(np.arange(0, n, max(1, n // TARGET_POINTS)), n - 1))
 
 
 class TraceWriter:
@@ -80,6 +103,8 @@ class TraceWriter:
         self.figures: list[str] = []
         self.extra_series: dict[str, tuple[str, ...]] = {}  # entity -> names (log_series)
         self._loops_logged: list[str] = []
+        self.overlays: dict[str, list[str]] = {}  # display entity -> target/limit entities
+        self._verdict = False
         self._t_end: float | None = metadata.get("simulated_duration")
         self._camera = camera(model) if model is not None else None
         self._columns = {
@@ -91,7 +116,7 @@ class TraceWriter:
         self.rec.log(
             METADATA_ENTITY,
             rr.TextDocument(
-                json.dumps(metadata, indent=2, sort_keys=True, default=str),
+                json.dumps(metadata, indent=2, sort_keys=True, default=str, ensure_ascii=False),
                 media_type="text/plain",
             ),
             static=True,
@@ -102,7 +127,9 @@ class TraceWriter:
         }
         self.rec.log(
             CHANNELS_ENTITY,
-            rr.TextDocument(json.dumps({"entities": channels, "groups": groups}, indent=1)),
+            rr.TextDocument(
+                json.dumps({"entities": channels, "groups": groups}, indent=1, ensure_ascii=False)
+            ),
             static=True,
         )
         self.rec.log(TIME_ENTITY, rr.SeriesLines(names=["t"]), static=True)
@@ -130,6 +157,8 @@ class TraceWriter:
             extra_series=tuple(self.extra_series),
             has_bodies=self._has_bodies,
             t_end=self._t_end,
+            overlays={e: tuple(v) for e, v in self.overlays.items()},
+            verdict=self._verdict,
         )
 
     def blueprint_spec(self) -> dict[str, Any]:
@@ -165,6 +194,68 @@ class TraceWriter:
         """Each :class:`Loop2D` as a static strip in a box with ticked, labelled axes (real
         units), and its current point on the timelines (the time cursor moves it)."""
         self._loops_logged += log_loops(self.rec, self.loops, traj)
+
+    def log_outcome(self, outcome: Outcome, traj, info: dict[str, Any]) -> None:
+        """The verdict panel (``run/verdict``), the run's text (``run/summary``), its status
+        (``run/status``), and the targets and actuator limits of ``outcome`` as lines in the
+        views of the channels they belong to."""
+        self.log_static(
+            STATUS_ENTITY, json.dumps({"status": outcome.status, "error": outcome.error})
+        )
+        self.log_markdown(VERDICT_ENTITY, verdict_markdown(outcome, traj))
+        self.log_markdown(SUMMARY_ENTITY, run_markdown(info))
+        self._verdict = True
+        if not len(traj):
+            return
+        t = np.asarray(traj.time)
+        step = np.asarray(traj.step)
+        for (group, name), ref in outcome.targets.items():
+            try:
+                shown = self.layout.entity_of(group, name)
+            except KeyError:
+                continue
+            entity = f"targets/{group}/{entity_leaf(name)}"
+            ref = np.asarray(ref, dtype=float)
+            rows = _thinned(ref)
+            label = f"target of {describe(group, name).label}"
+            self.rec.log(
+                entity,
+                rr.SeriesLines(names=[label], colors=[TARGET_COLOR], widths=[1.5]),
+                static=True,
+            )
+            self.rec.send_columns(
+                entity,
+                indexes=time_indexes(t[rows], step[rows]),
+                columns=rr.Scalars.columns(scalars=ref[rows].reshape(-1, 1)),
+            )
+            self.overlays.setdefault(shown, []).append(entity)
+        ends = np.array([0, len(t) - 1])
+        for actuator, (lo, hi) in outcome.limits.items():
+            try:
+                shown = self.layout.entity_of("controller/command", actuator)
+            except KeyError:
+                continue
+            sides = [(v, s) for v, s in ((hi, "max"), (lo, "min")) if np.isfinite(v)]
+            entity = f"limits/{entity_leaf(actuator)}"
+            self.rec.log(
+                entity,
+                rr.SeriesLines(
+                    names=[f"{actuator} limit ({s})" for _, s in sides],
+                    colors=[LIMIT_COLOR] * len(sides),
+                    widths=[1.5] * len(sides),
+                ),
+                static=True,
+            )
+            values = np.tile([v for v, _ in sides], (2, 1))
+            self.rec.send_columns(
+                entity,
+                indexes=time_indexes(t[ends], step[ends]),
+                columns=rr.Scalars.columns(scalars=values),
+            )
+            self.overlays.setdefault(shown, []).append(entity)
+
+    def log_markdown(self, entity: str, text: str) -> None:
+        self.rec.log(entity, rr.TextDocument(text, media_type="text/markdown"), static=True)
 
     def log_series(
         self, entity: str, names: tuple[str, ...], time: float, step: int, values: np.ndarray

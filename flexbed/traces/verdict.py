@@ -1,0 +1,186 @@
+"""What a run was asked and whether it achieved it, as text for the trace's verdict panel.
+
+:class:`Outcome` gathers what the verdict needs (status, metrics, notes, overrides, targets,
+actuator limits); :func:`verdict_markdown` renders it: status, settled or not and why, the
+steady-state error of every target, saturation, the overrides and the metrics with their
+units (:func:`metric_unit`). :func:`run_markdown` renders the run's metadata (scenario,
+parameters, versions) as readable text instead of JSON.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from flexbed.traces.channels import describe
+
+__all__ = ["Outcome", "metric_unit", "run_markdown", "verdict_markdown"]
+
+#: settling metric -> (what settles, final-value metric)
+SETTLING_KEYS = {
+    "settling_time_q": "link angle q",
+    "time_to_band": "link angle x1",
+    "ee_settling_time": "end effector",
+}
+
+# (pattern on the metric name, unit), first match wins
+_UNITS: tuple[tuple[str, str], ...] = (
+    (r"^fraction_|_fraction$", "fraction of steps"),
+    (r"_per_step$", "1/step"),
+    (r"_hz$", "Hz"),
+    (r"settling_time|^time_to_band$", "s"),
+    (r"^H_(min|max)_\d$", "kg·m²"),
+    (r"^actual_", "model value"),
+    (r"^ee_error", "m"),
+    (r"^(x2|s)_", "rad/s"),
+    (r"^(r|tau|u|v)_|_tau$|^peak_abs_tau", "N·m"),
+    (r"^(q|theta|x|x1|x_hat)_|_x(_\d)?$|^q_final_error|^x_final", "rad"),
+)
+
+
+def metric_unit(key: str) -> str:
+    """The unit of metric ``key`` ("" when it has none that flexbed knows)."""
+    for pattern, unit in _UNITS:
+        if re.search(pattern, key):
+            return unit
+    return ""
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """A finished run as the verdict panel tells it.
+
+    ``targets[(group, name)]``: what that channel should follow, per row of ``trajectory``;
+    ``limits[actuator] = (lo, hi)`` where its command is clamped; ``overrides``: the
+    parameters that differ from the scenario's defaults, ``{key: (value, default)}``.
+    """
+
+    scenario: str
+    status: str
+    error: str | None = None
+    metrics: Mapping[str, Any] | None = None
+    notes: tuple[str, ...] = ()
+    overrides: Mapping[str, tuple[Any, Any]] = field(default_factory=dict)
+    targets: Mapping[tuple[str, str], np.ndarray] = field(default_factory=dict)
+    limits: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    open_loop: bool = False
+    duration: float | None = None
+
+
+def _num(v: Any) -> str:
+    if isinstance(v, bool) or v is None:
+        return "—" if v is None else str(v)
+    if isinstance(v, float):
+        return f"{v:.4g}" if math.isfinite(v) else str(v)
+    return str(v)
+
+
+def _steady_state(outcome: Outcome, traj) -> list[str]:
+    lines = []
+    for (group, name), ref in outcome.targets.items():
+        try:
+            y = traj.channel(group, name)
+        except KeyError:
+            continue
+        if not len(y):
+            continue
+        ch = describe(group, name)
+        err = float(y[-1] - ref[len(y) - 1])
+        unit = f" {ch.unit}" if ch.unit else ""
+        lines.append(
+            f"- {ch.label} − target = **{err:.4g}{unit}** at t = {traj.time[-1]:.4g} s "
+            f"(target {float(ref[len(y) - 1]):.4g}{unit})"
+        )
+    return lines
+
+
+def _settled(outcome: Outcome) -> str:
+    if outcome.open_loop:
+        return "open-loop excitation: no target to settle at (excitation metrics below)"
+    metrics = outcome.metrics or {}
+    for key, what in SETTLING_KEYS.items():
+        if key in metrics:
+            t = metrics[key]
+            if t is None:
+                why = next((n for n in outcome.notes if "did not settle" in n), "")
+                return f"**no** — {why or what + ' did not settle'}"
+            return f"yes — {what} settled at t = {t:.4g} s (`{key}`)"
+    return "no settling criterion for this scenario"
+
+
+def verdict_markdown(outcome: Outcome, traj=None) -> str:
+    """The verdict panel's markdown (``traj``: the recorded run, for the final errors)."""
+    status = outcome.status
+    unsettled = any("did not settle" in n for n in outcome.notes)
+    mark = "✘" if status != "ok" else ("⚠" if outcome.notes or unsettled else "✔")
+    lines = [f"# {mark} {outcome.scenario}: {status}", ""]
+    if outcome.error:
+        lines += [f"**error**: {outcome.error}", ""]
+    if outcome.duration is not None:
+        lines += [f"**simulated**: {outcome.duration:.4g} s", ""]
+    lines += [f"**settled**: {_settled(outcome)}", ""]
+    if traj is not None and outcome.targets:
+        lines += ["**steady-state error**:", *_steady_state(outcome, traj), ""]
+    others = [n for n in outcome.notes if "did not settle" not in n]
+    for note in others:
+        lines += [f"**note**: {note}", ""]
+    if outcome.limits:
+        lim = ", ".join(f"{a} ∈ [{lo:.4g}, {hi:.4g}] N·m" for a, (lo, hi) in outcome.limits.items())
+        lines += [f"**actuator limits**: {lim}", ""]
+    else:
+        lines += ["**actuator limits**: none (unlimited commands)", ""]
+    if outcome.overrides:
+        lines += ["**overrides** (value, default):", ""]
+        for k, (v, d) in outcome.overrides.items():
+            lines.append(f"- `{k}` = {_num(v)} (default {_num(d)})")
+        lines.append("")
+    else:
+        lines += ["**overrides**: none (the scenario's defaults)", ""]
+    metrics = dict(outcome.metrics or {})
+    if metrics:
+        main = {k: v for k, v in metrics.items() if metric_unit(k) not in ("model value", "kg·m²")}
+        model = {k: v for k, v in metrics.items() if k not in main}
+        lines += ["## metrics", "", "| metric | value | unit |", "| --- | ---: | --- |"]
+        lines += [f"| `{k}` | {_num(v)} | {metric_unit(k)} |" for k, v in main.items()]
+        if model:
+            values = ", ".join(f"`{k}` = {_num(v)}" for k, v in model.items())
+            lines += ["", f"model values: {values}"]
+    elif status != "ok":
+        lines.append("no metrics: the run stopped before it could be scored")
+    return "\n".join(lines) + "\n"
+
+
+def run_markdown(info: Mapping[str, Any]) -> str:
+    """The run's metadata (``run.json``'s fields) as readable markdown."""
+    lines = [f"# {info.get('scenario', 'run')}", ""]
+    if info.get("description"):
+        lines += [str(info["description"]), ""]
+    rows = [
+        ("controller", info.get("controller")),
+        ("controller plug-in", (info.get("controller_plugin") or {}).get("spec")),
+        ("seed", info.get("seed")),
+        ("backend", info.get("backend")),
+        ("steps", info.get("steps")),
+        ("dt [s]", info.get("dt")),
+        ("simulated [s]", info.get("simulated_duration")),
+    ]
+    lines += ["| | |", "| --- | --- |"]
+    lines += [f"| {k} | {_num(v)} |" for k, v in rows if v is not None]
+    lines.append("")
+    for i, law in enumerate(info.get("laws") or [], start=1):
+        lines.append(f"**joint law {i}**: " + ", ".join(f"{k} = {_num(v)}" for k, v in law.items()))
+        lines.append("")
+    params = info.get("parameters") or {}
+    if params:
+        lines += ["## parameters", "", "| parameter | value |", "| --- | --- |"]
+        lines += [f"| `{k}` | {_num(v)} |" for k, v in params.items()]
+        lines.append("")
+    versions = info.get("versions") or {}
+    if versions:
+        lines.append("**versions**: " + ", ".join(f"{k} {v}" for k, v in versions.items()))
+    return "\n".join(lines) + "\n"
