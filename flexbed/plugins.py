@@ -8,10 +8,11 @@ controller. The loop wires it by name exactly like a built-in one: it sees only 
 it declares and writes only the actuators it declares.
 
 The plug-in replaces the scenario's controller; the plant, initial state, duration, control
-period, figures and metrics stay the scenario's. Metrics or figures that read the built-in
-controller's internals (e.g. ``x_hat`` of the VTS scenarios) work if the plug-in declares
-internals of the same names; otherwise the run reports :func:`plant_metrics` instead (named
-``<sensor>_final`` and ``peak_abs_<sensor>``) and skips the figures that need them.
+period, figures and metrics stay the scenario's. A metric that reads the built-in controller's
+internals (e.g. ``x_hat`` of the VTS scenarios) is ``None`` unless the plug-in declares
+internals of the same names (:func:`flexbed.scenarios.metrics.recorded`); a metrics function
+that still fails on a missing channel is replaced by :func:`plant_metrics` (named
+``<sensor>_final`` and ``peak_abs_<sensor>``); figures that need missing channels are skipped.
 
 Before anything runs (and before any file is written) the plug-in is checked: importable,
 factory present and callable, factory does not raise, returns a ``Controller``, declares only

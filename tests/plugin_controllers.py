@@ -106,3 +106,25 @@ def step_raises(params, plant):
 
 def wrong_internals(params, plant):
     return _Internals(1.0, 1.0)
+
+
+@dataclass(frozen=True)
+class StatePD(Controller):
+    """``v = −kp x1 − kd x2`` on the one-link SMC plant, with no internals."""
+
+    kp: float
+    kd: float
+    sensors = ("angle", "velocity")
+    actuators = ("actuator",)
+    internal_names = ()
+
+    def initial_state(self, y0):
+        return np.zeros(0)
+
+    def step(self, t, y, state):
+        return ControlStep(np.array([-self.kp * y[0] - self.kd * y[1]]), state, np.zeros(0))
+
+
+def smc_like(params, plant):
+    """A plain state feedback for the SMC scenarios (none of the SMC internals)."""
+    return StatePD(20.0, 5.0)

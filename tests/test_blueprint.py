@@ -15,8 +15,11 @@ from rerun.chunk import RrdReader
 
 from flexbed import scenarios
 from flexbed.runner import run_scenario
+from flexbed.traces.blueprint import rows_of
 from flexbed.traces.channels import MAX_SERIES, QUANTITIES, describe, plan
-from flexbed.traces.trace import POSE_GROUP
+from flexbed.traces.colors import series_colors
+from flexbed.traces.rrd import DISPLAY_ONLY
+from flexbed.traces.trace import POSE_GROUP, read_trace
 
 FAMILIES = {
     "joint.sine": {"overview": {"angles [rad]", "torsion [rad]", "torques [N·m]"}},
@@ -43,7 +46,9 @@ FAMILIES = {
 
 
 def _contents(path):
-    """``(spec, {entity: archetype columns}, number of series per Scalars entity)``."""
+    """``(spec, {entity: archetype columns}, number of series per Scalars entity)``; the
+    texts of TextDocuments and the series names land in ``columns`` under ``entity#text`` /
+    ``entity#names``."""
     reader = RrdReader(path)
     assert reader.blueprints(), "the file carries no blueprint"
     spec, columns, series = None, {}, {}
@@ -51,11 +56,22 @@ def _contents(path):
         entity = chunk.entity_path.lstrip("/")
         rb = chunk.to_record_batch()
         columns.setdefault(entity, set()).update(rb.schema.names)
-        if entity == "run/blueprint":
+        if "TextDocument:text" in rb.schema.names:
             text = rb.column("TextDocument:text")[0].as_py()
-            spec = json.loads(text[0] if isinstance(text, list) else text)
+            columns[f"{entity}#text"] = text[0] if isinstance(text, list) else text
+        if "TextDocument:media_type" in rb.schema.names:
+            media = rb.column("TextDocument:media_type")[0].as_py()
+            columns[f"{entity}#media"] = media[0] if isinstance(media, list) else media
+        if entity == "run/blueprint":
+            spec = json.loads(columns[f"{entity}#text"])
         if "SeriesLines:names" in rb.schema.names:
-            series[entity] = len(rb.column("SeriesLines:names")[0].as_py())
+            names = rb.column("SeriesLines:names")[0].as_py()
+            series[entity] = len(names)
+            columns[f"{entity}#names"] = names
+            if "SeriesLines:aggregation_policy" in rb.schema.names:
+                columns[f"{entity}#aggregation"] = rb.column("SeriesLines:aggregation_policy")[
+                    0
+                ].as_py()
     assert spec is not None, "no run/blueprint in the trace"
     return spec, columns, series
 
@@ -89,7 +105,8 @@ def test_opens_on_sim_time_with_every_view_populated(family):
                     assert any(e.startswith("world/") for e in columns), "no bodies"
             if view["kind"] == "timeseries":
                 assert "[" in view["name"] and view["name"].endswith("]"), view["name"]
-                assert sum(series[e] for e in view["entities"]) <= MAX_SERIES, view["name"]
+                data = [e for e in view["entities"] if not e.startswith(DISPLAY_ONLY)]
+                assert sum(series[e] for e in data) <= MAX_SERIES, view["name"]
                 lo, hi = view["range"]
                 assert lo == 0.0 and hi > 0
     for tab, expected in FAMILIES[name].items():
@@ -142,3 +159,138 @@ def test_new_group_lands_in_the_view_of_its_quantity():
     assert layout.entities["sensing/measured/angles"][2] == ("link angle q (measured)",)
     other = next(p for p in layout.plots if "sensing/measured/values" in p.entities)
     assert other.title == "sensing/measured"
+
+
+def _views(spec, tab):
+    return dict((title, views) for title, views in spec["tabs"])[tab]
+
+
+def test_overview_has_a_verdict_panel_with_status_settling_and_metrics(family):
+    name, result, (spec, columns, _) = family
+    overview = _views(spec, "overview")
+    texts = [v for v in overview if v["kind"] == "text"]
+    assert [v["entities"] for v in texts] == [["run/verdict"]]
+    verdict = columns["run/verdict#text"]
+    assert columns["run/verdict#media"] == "text/markdown"
+    assert f"{name}: {result.status}" in verdict
+    assert "**settled**" in verdict and "**overrides**" in verdict  # duration=0.02 overrides
+    assert "`duration` = 0.02" in verdict
+    for key in result.metrics:  # every metric, with its unit where known
+        assert f"`{key}`" in verdict
+    if name.startswith("vts."):
+        assert "| `q_final` |" in verdict and "| rad |" in verdict
+        assert "link angle q − target" in verdict  # the steady-state error
+    run_tab = _views(spec, "run")
+    assert {v["entities"][0] for v in run_tab} == {"run/verdict", "run/summary"}
+    summary = columns["run/summary#text"]
+    assert summary.startswith(f"# {name}") and "\\u" not in summary and "{" not in summary
+
+
+def test_targets_and_limits_are_drawn_in_the_views_of_their_channels(family):
+    name, _, (spec, columns, _) = family
+    overview = {v["name"]: v["entities"] for v in _views(spec, "overview")}
+    expected = {
+        "joint.sine": {},  # open loop: no target
+        "vts.hyst_grav": {"angles [rad]": "targets/plant/sensors/link_angle"},
+        "smc.fig3": {"angles [rad]": "targets/plant/sensors/angle"},
+        "arm.regulate": {
+            "angles [rad]": "targets/plant/sensors/link_angle_1",
+            "end-effector position [m]": "targets/plant/sensors/end_effector_0",
+            "torques, joint 1 [N·m]": "limits/motor_1",
+            "torques, joint 2 [N·m]": "limits/motor_2",
+        },
+    }[name]
+    for view, entity in expected.items():
+        assert entity in overview[view], (view, overview[view])
+        assert "Scalars:scalars" in columns[entity]
+    drawn = {e for ents in overview.values() for e in ents if e.startswith(("targets/", "limits/"))}
+    assert bool(drawn) == bool(expected)
+    if name == "arm.regulate":
+        assert columns["limits/motor_1#names"] == ["motor_1 limit (max)", "motor_1 limit (min)"]
+        assert "motor_1 ∈ [-300, 300] N·m" in columns["run/verdict#text"]
+    if name == "joint.sine":
+        assert "open-loop excitation" in columns["run/verdict#text"]
+
+
+def test_series_draw_true_peaks_and_labels_render(family):
+    """MinMax aggregation on every series; no combining dot (θ̇ renders as θ in the viewer);
+    the command and the delivered torque never share a label."""
+    _, _, (_, columns, series) = family
+    for entity in series:
+        if entity == "plant/time":
+            continue
+        assert columns.get(f"{entity}#aggregation") == [5], entity  # AggregationPolicy.MinMax
+        for label in columns[f"{entity}#names"]:
+            assert "\u0307" not in label, label
+    labels = [n for e in series for n in columns[f"{e}#names"]]
+    assert len(labels) == len(set(labels)), sorted(labels)
+
+
+def test_no_empty_grid_cells():
+    assert rows_of(5, 3) == [3, 2] and rows_of(4, 3) == [2, 2] and rows_of(7, 2) == [2, 2, 2, 1]
+    assert rows_of(3, 3) == [3] and rows_of(1, 2) == [1] and rows_of(0, 2) == []
+    for n in range(1, 13):
+        for cols in (2, 3):
+            rows = rows_of(n, cols)
+            assert sum(rows) == n and max(rows) - min(rows) <= 1 and max(rows) <= cols
+
+
+def test_memory_of_different_units_never_shares_an_axis():
+    layout = plan(
+        {"hysteresis/memory": ("torsion[0]", "torsion[1]", "actuator[0]", "actuator[1]")}
+    )
+    titles = {p.title: p.entities for p in layout.plots}
+    assert titles["hysteresis memory [N·m]"] == ("hysteresis/memory/memory_N_m",)
+    assert len(layout.entities["hysteresis/memory/memory_N_m"][1]) == 2  # v and u, both N·m
+    alone = [t for t in titles if "torsion[" in t]
+    assert len(alone) == 2  # unknown units: one plot each
+
+
+def test_channel_colours_do_not_depend_on_the_other_channels():
+    small = plan({"plant/sensors": ("motor_angle", "link_angle")})
+    large = plan({"plant/sensors": ("link_angle", "torsion", "motor_velocity")})
+    c_small = series_colors(small)["plant/sensors/angles"]
+    c_large = series_colors(large)
+    assert c_small[1] == c_large["plant/sensors/angles"][0]  # link angle q: one colour
+    assert len(set(map(tuple, c_small))) == 2
+
+
+@pytest.fixture(scope="module")
+def sensed(tmp_path_factory):
+    """vts.hyst_grav with 2^14-count encoders, 10 N·m torque noise and a delay."""
+    out = tmp_path_factory.mktemp("sensed")
+    overrides = {"counts_motor": "16384", "counts_link": "16384", "torque_noise": "10",
+                 "delay": "2"}  # fmt: skip
+    result = run_scenario("vts.hyst_grav", overrides, out_dir=out, duration=0.02)
+    return result, _contents(out / "trace.rrd")
+
+
+def test_a_sensing_layer_gets_measured_minus_true_views(sensed):
+    result, (spec, columns, _) = sensed
+    overview = {v["name"]: v["entities"] for v in _views(spec, "overview")}
+    assert overview["measured − true: angles [rad]"] == ["sensing/error/angles"]
+    assert overview["measured − true: torques [N·m]"] == ["sensing/error/torques"]
+    assert "actuation/applied/torques" in overview["torques [N·m]"]
+    assert columns["actuation/applied/torques#names"] == ["applied motor torque u_a"]
+    _, groups = read_trace(result.out_dir / "trace.rrd")
+    assert not any(g.startswith(DISPLAY_ONLY) for g in groups)  # display only, not recorded
+    # the error entity holds measured − true, row by row
+    from rerun.chunk import RrdReader
+
+    err = [c for c in RrdReader(result.out_dir / "trace.rrd").stream().to_chunks()
+           if c.entity_path == "/sensing/error/torques"]  # fmt: skip
+    import numpy as np
+
+    rb = err[0].to_record_batch()
+    step = rb.column("step").to_numpy()
+    values = rb.column("Scalars:scalars").flatten().to_numpy()
+    names, _, steps, measured = groups["controller/measured"]
+    true_names, _, _, true = groups["plant/sensors"]
+    k = np.searchsorted(steps, step)
+    expected = measured[k, names.index("motor_torque")] - true[k, true_names.index("motor_torque")]
+    assert np.array_equal(values, expected) and np.any(values != 0)
+
+
+def test_a_clean_run_has_no_error_views(family):
+    _, _, (spec, _, _) = family
+    assert not any(v["name"].startswith("measured − true") for v in _views(spec, "overview"))

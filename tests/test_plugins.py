@@ -126,8 +126,8 @@ def test_campaign_with_a_plugin_runs_it_in_workers_and_refuses_a_bad_one(tmp_pat
     assert main([*argv, "--controller", PD]) == 0
     rows = [json.loads(x) for x in (out / "results.jsonl").read_text().splitlines()]
     assert [r["status"] for r in rows] == ["ok", "ok"]
-    # the plug-in has no x_hat/r: plant metrics stand in for the VTS scenario's
-    assert "link_angle_final" in rows[0]["metrics"] and "x_hat_final" not in rows[0]["metrics"]
+    # the plug-in has no x_hat/r: scored on the VTS scenario's metrics, null where it lacks inputs
+    assert "q_final" in rows[0]["metrics"] and rows[0]["metrics"]["x_hat_final"] is None
     meta = json.loads((out / "campaign.json").read_text())
     assert meta["spec"]["overrides"]["controller_plugin"] == PD
     assert meta["controller_plugin"]["sha256"]

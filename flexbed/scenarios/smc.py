@@ -435,6 +435,7 @@ SMC_LOOPS = (
         "actuator_characteristic",
         ("hysteresis/memory", "actuator[0]"),
         ("hysteresis/memory", "actuator[1]"),
+        start=1,  # row 0: the virgin memory (0, 0), before the first command
     ),
     Loop2D("phase_portrait", ("plant/sensors", "angle"), ("plant/sensors", "velocity")),
 )

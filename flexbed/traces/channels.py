@@ -44,6 +44,9 @@ class Quantity:
     title: str
     unit: str
     tab: str = "signals"  # "signals" (overview) or "state" (MuJoCo's raw state)
+    #: channels of this quantity may have different units: one plot per unit (channels of
+    #: unknown unit get a plot each), never two scales on one axis
+    by_unit: bool = False
 
     @property
     def heading(self) -> str:
@@ -64,16 +67,16 @@ QUANTITIES: dict[str, Quantity] = {
     "segments": Quantity("characteristic segment", "code"),
     "qpos": Quantity("MuJoCo qpos", "rad", "state"),
     "qvel": Quantity("MuJoCo qvel", "rad/s", "state"),
-    "memory": Quantity("hysteresis memory", "law state", "state"),
+    "memory": Quantity("hysteresis memory", "law state", "state", by_unit=True),
 }
 
 # name -> (label template, quantity); ``{j}`` is the joint index ("" for a single joint).
 _BY_NAME: dict[str, tuple[str, str]] = {
     "motor_angle": ("motor angle θ{j}", "angles"),
-    "motor_velocity": ("motor velocity θ̇{j}", "velocities"),
+    "motor_velocity": ("motor velocity dθ{j}/dt", "velocities"),
     "motor_torque": ("delivered motor torque u{j}", "torques"),
     "link_angle": ("link angle q{j}", "angles"),
-    "link_velocity": ("link velocity q̇{j}", "velocities"),
+    "link_velocity": ("link velocity dq{j}/dt", "velocities"),
     "torsion": ("torsion x{j} = θ{j} − q{j}", "torsion"),
     "torsion_velocity": ("torsion velocity ẋ{j}", "velocities"),
     "end_effector": ("end effector {c}", "position"),
@@ -91,7 +94,7 @@ _BY_NAME: dict[str, tuple[str, str]] = {
     "f": ("margin f of the aimed line", "bounds"),
     "sigma": ("switching σ = sat(s/ε)", "gains"),
     "theta": ("gain Θ of the aimed line", "gains"),
-    "v": ("command v", "candidates"),
+    "v": ("selected command v (internals)", "candidates"),
     "v_rise": ("rising-side v (s < 0)", "candidates"),
     "v_fall": ("falling-side v (s > 0)", "candidates"),
     "v_e": ("equivalent control v_e", "candidates"),
@@ -103,8 +106,17 @@ _BY_NAME: dict[str, tuple[str, str]] = {
 # (group, name) -> (label template, quantity), where a name means something else in that group.
 _BY_GROUP: dict[tuple[str, str], tuple[str, str]] = {
     ("plant/joint_torque", "torsion"): ("joint torque τ{j}", "torques"),
-    ("controller/command", "motor"): ("motor command u{j}", "torques"),
+    ("controller/command", "motor"): ("motor command u_c{j}", "torques"),
     ("controller/command", "actuator"): ("command v", "actuator"),
+    # the sensing/actuation layer's output: the command after delay, saturation, rate, lag
+    ("actuation/applied", "motor"): ("applied motor torque u_a{j}", "torques"),
+    ("actuation/applied", "actuator"): ("applied command v_a", "actuator"),
+    # a torsion the controller computes from its encoders (e.g. the excitation's θ_m − q_m)
+    ("controller/internals", "torsion"): ("encoder torsion x_m{j} = θ_m{j} − q_m{j}", "torsion"),
+    ("controller/internals", "torsion_velocity"): (
+        "encoder torsion velocity dx_m{j}/dt",
+        "velocities",
+    ),
 }
 
 # groups whose channels are named after MuJoCo objects: (label prefix, quantity)
@@ -127,6 +139,7 @@ KNOWN_GROUPS = (
     "plant/joint_torque",
     "controller/command",
     "controller/internals",
+    "actuation/applied",
     *_RAW_GROUPS,
 )
 
@@ -236,7 +249,9 @@ def plan(groups: Mapping[str, tuple[str, ...]]) -> Layout:
         tab = q.tab if q is not None else "signals"
         leaf = quantity if q is not None else "values"
         joints = sorted({ch.joint for ch in chans if ch.joint is not None})
-        if len(chans) > MAX_SERIES and len(joints) > 1:
+        if q is not None and q.by_unit:
+            parts = _by_unit(q, chans)
+        elif len(chans) > MAX_SERIES and len(joints) > 1:
             parts = [
                 (
                     f"_{j}",
@@ -267,6 +282,23 @@ def plan(groups: Mapping[str, tuple[str, ...]]) -> Layout:
                 plots.append(Plot(quantity + tag, name, tuple(paths), tab))
     frozen = {p: (g, tuple(n), tuple(lab)) for p, (g, n, lab) in entities.items()}
     return Layout(frozen, tuple(plots))
+
+
+def _by_unit(q: Quantity, chans: list[Channel]) -> list[tuple[str, str, list[Channel]]]:
+    """Parts of a :attr:`Quantity.by_unit` quantity: the channels of each known unit
+    together, every channel of unknown unit alone (``(suffix, title, channels)``)."""
+    units: dict[str, list[Channel]] = {}
+    alone: list[Channel] = []
+    for ch in chans:
+        (units.setdefault(ch.own_unit, []) if ch.own_unit else alone).append(ch)
+    parts = [(f"_{unit_slug(u)}", f"{q.title} [{u}]", cs) for u, cs in units.items()]
+    parts += [(f"_{i}", f"{q.title}: {ch.label} [{q.unit}]", [ch]) for i, ch in enumerate(alone)]
+    return parts
+
+
+def unit_slug(unit: str) -> str:
+    """A unit as an entity path part (``N·m`` → ``N_m``)."""
+    return re.sub(r"[^A-Za-z0-9]+", "_", unit).strip("_") or "1"
 
 
 @dataclass(frozen=True)

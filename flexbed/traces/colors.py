@@ -1,8 +1,15 @@
-"""Series colours of the trace views."""
+"""Series colours of the trace views: the same channel has the same colour in every run.
+
+A channel's colour is picked from :data:`PALETTE` by a stable hash (CRC-32) of its group and
+name, so it does not depend on which other channels a run records; two channels of one plot
+that would share a colour are told apart by moving the later one to the next free colour.
+"""
 
 from __future__ import annotations
 
-__all__ = ["PALETTE", "series_colors"]
+import zlib
+
+__all__ = ["PALETTE", "channel_color_index", "series_colors"]
 
 #: Series colours (matplotlib's tab10, distinct on the viewer's dark background).
 PALETTE = (
@@ -11,15 +18,27 @@ PALETTE = (
 )  # fmt: skip
 
 
+def channel_color_index(group: str, name: str) -> int:
+    """The preferred palette index of channel ``name`` of ``group`` (stable across runs)."""
+    return zlib.crc32(f"{group}/{name}".encode()) % len(PALETTE)
+
+
 def series_colors(layout) -> dict[str, list[tuple[int, int, int]]]:
-    """Each display entity's series colours: one running palette index over the plots, so
-    that the series of one plot (at most ``MAX_SERIES`` < 10) and of neighbouring plots shown
-    together in a paper figure differ."""
+    """Each display entity's series colours (see the module doc); distinct within a plot
+    while it holds at most ``len(PALETTE)`` series."""
     out: dict[str, list[tuple[int, int, int]]] = {}
-    k = 0
     for plot in layout.plots:
+        used: set[int] = set()
         for path in plot.entities:
-            n = len(layout.entities[path][1])
-            out[path] = [PALETTE[(k + i) % len(PALETTE)] for i in range(n)]
-            k += n
+            group, names, _ = layout.entities[path]
+            colors = []
+            for name in names:
+                k = channel_color_index(group, name)
+                for _ in range(len(PALETTE)):
+                    if k not in used:
+                        break
+                    k = (k + 1) % len(PALETTE)
+                used.add(k)
+                colors.append(PALETTE[k])
+            out[path] = colors
     return out

@@ -78,11 +78,11 @@ def log_loops(rec, loops: tuple[Loop2D, ...], traj) -> list[str]:
     (real units), and its current point on the timelines; returns the names logged."""
     logged = []
     for lp in loops:
-        if len(traj) < 2:
+        if len(traj) < lp.start + 2:
             continue
         stride = max(1, len(traj) // 20_000)  # enough points for a loop on screen
-        x = np.asarray(traj.channel(*lp.x)[::stride])
-        y = np.asarray(traj.channel(*lp.y)[::stride])
+        x = np.asarray(traj.channel(*lp.x)[lp.start :: stride])
+        y = np.asarray(traj.channel(*lp.y)[lp.start :: stride])
         frame = LoopFrame.around(x, y)
         entity = f"loops/{lp.name}"
         rec.log(
@@ -92,7 +92,7 @@ def log_loops(rec, loops: tuple[Loop2D, ...], traj) -> list[str]:
         )
         _log_axes(rec, entity, frame, axis_label(*lp.x), axis_label(*lp.y))
         every = max(1, len(traj) // LOOP_CURSOR_POINTS)
-        rows = np.arange(0, len(traj), every)
+        rows = np.arange(lp.start, len(traj), every)
         cx = np.asarray(traj.channel(*lp.x))[rows]
         cy = np.asarray(traj.channel(*lp.y))[rows]
         rec.send_columns(

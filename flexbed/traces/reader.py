@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from flexbed.errors import FlexbedError
-from flexbed.traces.rrd import CHANNELS_ENTITY, METADATA_ENTITY
+from flexbed.traces.rrd import CHANNELS_ENTITY, DISPLAY_ONLY, METADATA_ENTITY
 
 __all__ = ["TraceReadError", "read_trace"]
 
@@ -46,6 +46,8 @@ def read_trace(
     parts: dict[str, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
     for chunk in chunks:
         entity = chunk.entity_path.lstrip("/")
+        if entity.startswith(DISPLAY_ONLY):  # targets, limits, errors: drawn, not recorded
+            continue
         rb = chunk.to_record_batch()
         cols = rb.schema.names
         if entity == METADATA_ENTITY and "TextDocument:text" in cols:

@@ -19,11 +19,14 @@ __all__ = ["Chunk", "Loop2D", "Recorder", "Trajectory"]
 
 @dataclass(frozen=True)
 class Loop2D:
-    """A loop or phase portrait: channel ``y`` against channel ``x``, each ``(group, name)``."""
+    """A loop or phase portrait: channel ``y`` against channel ``x``, each ``(group, name)``,
+    drawn from row ``start`` (1 for a state whose row 0 precedes the first command, e.g. an
+    actuator's virgin memory at (0, 0) before the first command moves it)."""
 
     name: str
     x: tuple[str, str]
     y: tuple[str, str]
+    start: int = 0
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,9 @@ __all__ = [
     "APPLICATION_ID",
     "BLUEPRINT_ENTITY",
     "CHANNELS_ENTITY",
+    "DISPLAY_ONLY",
+    "ERROR_GROUP",
+    "MEASURED_GROUP",
     "METADATA_ENTITY",
     "POSE_GROUP",
     "STATUS_ENTITY",
@@ -38,6 +41,10 @@ VERDICT_ENTITY = "run/verdict"  # markdown: what was asked and whether it was ac
 SUMMARY_ENTITY = "run/summary"  # markdown: the run's metadata as text
 CHANNELS_ENTITY = "run/channels"
 BLUEPRINT_ENTITY = "run/blueprint"  # the layout as JSON (blueprint_spec), for tools and tests
+MEASURED_GROUP = "controller/measured"  # what the controller saw through the sensing layer
+ERROR_GROUP = "sensing/error"  # measured − true, computed for display only
+#: Entities drawn for the viewer only (not recorded channels): read_trace leaves them out.
+DISPLAY_ONLY = (f"{ERROR_GROUP}/", "targets/", "limits/")
 
 
 def sim_time_ns(time_s: np.ndarray) -> np.ndarray:

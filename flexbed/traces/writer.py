@@ -17,6 +17,7 @@ nanoseconds, rounded from the float time) and ``step`` (the physics step index).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 from typing import Any
@@ -29,7 +30,7 @@ from flexbed.traces.blueprint import (
     build_blueprint,
     transient_end,
 )
-from flexbed.traces.channels import describe, plan
+from flexbed.traces.channels import Layout, describe, plan
 from flexbed.traces.colors import series_colors
 from flexbed.traces.geometry import camera, log_geometry, send_poses
 from flexbed.traces.loops import log_loops
@@ -38,6 +39,8 @@ from flexbed.traces.rrd import (
     APPLICATION_ID,
     BLUEPRINT_ENTITY,
     CHANNELS_ENTITY,
+    ERROR_GROUP,
+    MEASURED_GROUP,
     METADATA_ENTITY,
     POSE_GROUP,
     STATUS_ENTITY,
@@ -57,6 +60,21 @@ TARGET_COLOR = (235, 235, 235)
 LIMIT_COLOR = (255, 70, 70)
 #: A target curve is logged with at most about this many points (it is smooth).
 TARGET_POINTS = 2000
+
+
+#: Zoomed out, a plot pixel covers many samples: draw their min and max (true peaks), not
+#: their average (Rerun's default, which understates a short peak).
+AGGREGATION = "MinMax"
+SENSOR_GROUP = "plant/sensors"
+
+
+def _with_errors(layout: Layout, errors: Layout) -> Layout:
+    """``layout`` plus the measured − true plots of ``errors`` (titled so)."""
+    plots = tuple(
+        dataclasses.replace(p, key=f"error_{p.key}", title=f"measured − true: {p.title}")
+        for p in errors.plots
+    )
+    return Layout({**layout.entities, **errors.entities}, layout.plots + plots)
 
 
 def entity_leaf(name: str) -> str:
@@ -100,6 +118,15 @@ class TraceWriter:
         self.loops = loops
         self.scenario = str(metadata.get("scenario", ""))
         self.layout = plan({g: n for g, n in groups.items() if g != POSE_GROUP})
+        # measured − true of every sensor the controller sees through a sensing layer
+        seen, true = groups.get(MEASURED_GROUP, ()), groups.get(SENSOR_GROUP, ())
+        both = tuple(n for n in seen if n in true)
+        self._error_cols = (
+            np.array([seen.index(n) for n in both], dtype=np.intp),
+            np.array([true.index(n) for n in both], dtype=np.intp),
+        )
+        if both:
+            self.layout = _with_errors(self.layout, plan({ERROR_GROUP: both}))
         self.figures: list[str] = []
         self.extra_series: dict[str, tuple[str, ...]] = {}  # entity -> names (log_series)
         self._loops_logged: list[str] = []
@@ -107,8 +134,9 @@ class TraceWriter:
         self._verdict = False
         self._t_end: float | None = metadata.get("simulated_duration")
         self._camera = camera(model) if model is not None else None
+        columns_of = {**groups, ERROR_GROUP: both}
         self._columns = {
-            path: (g, np.array([groups[g].index(n) for n in names], dtype=np.intp))
+            path: (g, np.array([columns_of[g].index(n) for n in names], dtype=np.intp))
             for path, (g, names, _) in self.layout.entities.items()
         }
         self._has_bodies = model is not None and POSE_GROUP in groups
@@ -124,6 +152,7 @@ class TraceWriter:
         channels = {
             path: {"group": g, "names": list(names)}
             for path, (g, names, _) in self.layout.entities.items()
+            if g != ERROR_GROUP
         }
         self.rec.log(
             CHANNELS_ENTITY,
@@ -136,7 +165,11 @@ class TraceWriter:
         colors = series_colors(self.layout)
         for path, (_, _, labels) in self.layout.entities.items():
             self.rec.log(
-                path, rr.SeriesLines(names=list(labels), colors=colors[path]), static=True
+                path,
+                rr.SeriesLines(
+                    names=list(labels), colors=colors[path], aggregation_policy=AGGREGATION
+                ),
+                static=True,
             )
         self._bodies: tuple[str, ...] = ()
         if self._has_bodies:
@@ -180,8 +213,13 @@ class TraceWriter:
         pose = chunk.values.get(POSE_GROUP)
         if pose is not None and pose.shape[1] and self._bodies:
             send_poses(self.rec, self._bodies, pose, indexes)
+        groups = chunk.values
+        seen, true = chunk.values.get(MEASURED_GROUP), chunk.values.get(SENSOR_GROUP)
+        if len(self._error_cols[0]) and seen is not None and true is not None:
+            im, it = self._error_cols
+            groups = {**chunk.values, ERROR_GROUP: seen[:, im] - true[:, it]}
         for path, (group, cols) in self._columns.items():
-            values = chunk.values.get(group)
+            values = groups.get(group)
             if values is None or values.shape[1] == 0:
                 continue
             self.rec.send_columns(
@@ -220,7 +258,12 @@ class TraceWriter:
             label = f"target of {describe(group, name).label}"
             self.rec.log(
                 entity,
-                rr.SeriesLines(names=[label], colors=[TARGET_COLOR], widths=[1.5]),
+                rr.SeriesLines(
+                    names=[label],
+                    colors=[TARGET_COLOR],
+                    widths=[1.5],
+                    aggregation_policy=AGGREGATION,
+                ),
                 static=True,
             )
             self.rec.send_columns(
@@ -243,6 +286,7 @@ class TraceWriter:
                     names=[f"{actuator} limit ({s})" for _, s in sides],
                     colors=[LIMIT_COLOR] * len(sides),
                     widths=[1.5] * len(sides),
+                    aggregation_policy=AGGREGATION,
                 ),
                 static=True,
             )
@@ -264,7 +308,11 @@ class TraceWriter:
         its entity gets a plot of its own in the final blueprint."""
         if entity not in self.extra_series:
             self.extra_series[entity] = tuple(names)
-            self.rec.log(entity, rr.SeriesLines(names=list(names)), static=True)
+            self.rec.log(
+                entity,
+                rr.SeriesLines(names=list(names), aggregation_policy=AGGREGATION),
+                static=True,
+            )
         self.rec.send_columns(
             entity,
             indexes=time_indexes(np.array([time]), np.array([step])),
