@@ -205,6 +205,20 @@ METRICS: dict[str, Term] = {
     "actual_a3": T("1/s²", "", "drawn plant coefficient a3 (gravity)"),
     "actual_m": T("1", "", "drawn actuator slope"),
     "actual_c": T("N·m", "", "drawn actuator intercept"),
+    "saturated_fraction": T(
+        "1", "", "share of applied commands clamped by the actuator's ctrlrange or u_max"
+    ),
+    # open-loop excitation (joint.sine, joint.excite)
+    "u_range": T("N·m", "", "max − min of the motor command"),
+    "u_rms": T("N·m", "", "RMS of the motor command"),
+    "x_range": T("rad", "", "max − min of the torsion"),
+    "x_rms": T("rad", "", "RMS of the torsion"),
+    "tau_range": T("N·m", "", "max − min of the joint torque"),
+    "tau_rms": T("N·m", "", "RMS of the joint torque"),
+    "q_range": T("rad", "", "max − min of the link angle"),
+    "q_rms": T("rad", "", "RMS of the link angle"),
+    "u_band_f05_hz": T("Hz", "", "frequency below which 5 % of the command's power lies"),
+    "u_band_f95_hz": T("Hz", "", "frequency below which 95 % of the command's power lies"),
 }
 
 #: Metrics where a larger value is better (the worst case is the smallest).

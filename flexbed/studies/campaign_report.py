@@ -10,15 +10,16 @@ Columns of the result rows are split in two:
 Columns that are the same in every sample say nothing about this campaign and are left out.
 Writes ``histograms.png`` (one histogram per outcome over the random samples, its unit on the
 axis, the corners as numbered markers listed once in a legend), ``sensitivity.png`` (each
-outcome against each drawn input, the worst samples circled in red) and ``report.md`` (success
-rate, outcome table, the worst cases with the ``flexbed run`` command that reproduces each).
+outcome–input pair ranked by Spearman's rank correlation, the strongest first, and scatter
+panels of the strongest pairs with the worst samples circled in red) and ``report.md`` (success
+rate, outcome table, sensitivity ranking, the worst cases with the ``flexbed run`` command that
+reproduces each). Outcomes whose spread is floating-point round-off get no panel.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -28,7 +29,15 @@ import numpy as np
 from flexbed.glossary import HIGHER_IS_BETTER, metric, parameter
 from flexbed.traces.figures import figure
 
-__all__ = ["Columns", "split_columns", "worst_cases", "write_report"]
+__all__ = [
+    "Columns",
+    "rank_correlation",
+    "round_off",
+    "sensitivity_pairs",
+    "split_columns",
+    "worst_cases",
+    "write_report",
+]
 
 Row = dict[str, Any]
 DRAWN_METRIC_PREFIX = "actual_"
@@ -131,6 +140,27 @@ def worst_cases(rows: Sequence[Row], cols: Columns) -> list[tuple[Row, str]]:
     return out[:MAX_WORST]
 
 
+#: A spread below this fraction of the magnitude is floating-point round-off, not an outcome.
+ROUND_OFF = 1e-9
+#: Below this spread an outcome in flexbed's units (rad, N·m, s, of order 1e-3 … 1e4) is
+#: round-off of a zero (e.g. a chattering RMS of 1e-13 N·m); an assumed, not measured, floor.
+ROUND_OFF_ABS = 1e-10
+
+
+def round_off(col: Sequence[float | None]) -> bool:
+    """Whether the defined values of ``col`` differ only by round-off: max − min at most
+    :data:`ROUND_OFF` times max |value|, or at most :data:`ROUND_OFF_ABS`."""
+    v = np.array([x for x in col if x is not None], dtype=float)
+    if len(v) < 2:
+        return False
+    return float(np.ptp(v)) <= max(ROUND_OFF * float(np.max(np.abs(v))), ROUND_OFF_ABS)
+
+
+def shown_outcomes(cols: Columns) -> list[str]:
+    """The outcomes worth a panel: not ``success``, not constant up to round-off."""
+    return [n for n, c in cols.outcomes.items() if n != "success" and not round_off(c)]
+
+
 def _corner_markers(rows: Sequence[Row]) -> dict[str, tuple[str, str]]:
     markers = "v^<>sDph*P"
     names = [r["name"] for r in rows if r["kind"] == "corner"]
@@ -139,8 +169,9 @@ def _corner_markers(rows: Sequence[Row]) -> dict[str, tuple[str, str]]:
 
 
 def plot_outcomes(rows: Sequence[Row], cols: Columns, path: Path, title: str) -> Path | None:
-    """One histogram per outcome over the random samples; corners as markers on the axis."""
-    names = [n for n in cols.outcomes if n != "success"] or list(cols.outcomes)
+    """One histogram per outcome over the random samples (outcomes whose spread is round-off
+    left out); corners as markers on the axis."""
+    names = shown_outcomes(cols) or (["success"] if "success" in cols.outcomes else [])
     if not names:
         return None
     marks = _corner_markers(rows)
@@ -167,6 +198,8 @@ def plot_outcomes(rows: Sequence[Row], cols: Columns, path: Path, title: str) ->
                             label=r["name"])  # fmt: skip
             ax.set_xlabel(label(name))
             ax.set_ylabel("random samples")
+            ax.locator_params(axis="x", nbins=4)  # tick labels that never run together
+            ax.ticklabel_format(axis="x", style="sci", scilimits=(-3, 4), useOffset=True)
             if undefined:
                 ax.set_title(f"{undefined} undefined (e.g. never settled)", fontsize=9)
         for ax in list(axes.flat)[len(names) :]:
@@ -180,49 +213,95 @@ def plot_outcomes(rows: Sequence[Row], cols: Columns, path: Path, title: str) ->
     return path
 
 
+def rank_correlation(x: Sequence[float | None], y: Sequence[float | None]) -> float | None:
+    """Spearman's rank correlation of the pairs where both are defined (ties get their mean
+    rank); None with fewer than 3 pairs or a constant side."""
+    pairs = [(a, b) for a, b in zip(x, y, strict=True) if a is not None and b is not None]
+    if len(pairs) < 3:
+        return None
+
+    def ranks(v: np.ndarray) -> np.ndarray:
+        order = np.argsort(v, kind="stable")
+        r = np.empty(len(v))
+        r[order] = np.arange(len(v), dtype=float)
+        for value in np.unique(v):  # ties: mean rank
+            tie = v == value
+            r[tie] = r[tie].mean()
+        return r
+
+    a, b = (ranks(np.array(c, dtype=float)) for c in zip(*pairs, strict=True))
+    if np.ptp(a) == 0 or np.ptp(b) == 0:
+        return None
+    return float(np.corrcoef(a, b)[0, 1])
+
+
+def sensitivity_pairs(cols: Columns) -> list[tuple[str, str, float]]:
+    """``(input, outcome, ρ)`` for every drawn input and shown outcome, strongest |ρ| first
+    (Spearman's ρ over the samples where both are defined)."""
+    out = []
+    for outcome in shown_outcomes(cols):
+        for inp, x in cols.inputs.items():
+            rho = rank_correlation(x, cols.outcomes[outcome])
+            if rho is not None:
+                out.append((inp, outcome, rho))
+    return sorted(out, key=lambda t: (-abs(t[2]), t[0], t[1]))
+
+
+#: Sensitivity: bars for this many strongest pairs, scatter panels for the first few.
+MAX_BARS, MAX_SCATTER = 12, 6
+
+
 def plot_sensitivity(
     rows: Sequence[Row], cols: Columns, worst: Sequence[tuple[Row, str]], path: Path, title: str
 ) -> Path | None:
-    """Each outcome (rows of panels) against each drawn input (columns); worst cases circled."""
-    outs = [n for n in cols.outcomes if n != "success"]
-    ins = list(cols.inputs)
-    if not outs or not ins:
+    """The strongest input–outcome pairs first: a bar per pair (Spearman's ρ, the
+    :data:`MAX_BARS` strongest) and a scatter of the :data:`MAX_SCATTER` strongest, the
+    worst cases circled."""
+    pairs = sensitivity_pairs(cols)
+    if not pairs:
         return None
     worst_ids = {r["sample"] for r, _ in worst}
     ok = np.array([bool(r.get("success")) for r in rows])
-    width, height = 2.0 * len(ins) + 1.5, 1.5 * len(outs) + 1.2
-    with figure(path, (width, height), title, layout=None) as fig, _small_ticks():
-        # fixed margins (inches): room for the row labels, the column labels and the legend
-        fig.subplots_adjust(left=1.3 / width, right=1 - 0.15 / width, bottom=0.9 / height,
-                            top=1 - 0.55 / height, wspace=0.08, hspace=0.12)  # fmt: skip
-        axes = fig.subplots(len(outs), len(ins), squeeze=False, sharex="col", sharey="row")
-        for i, out in enumerate(outs):
-            for j, inp in enumerate(ins):
-                ax = axes[i, j]
-                x = np.array([np.nan if v is None else v for v in cols.inputs[inp]])
-                y = np.array([np.nan if v is None else v for v in cols.outcomes[out]])
-                ax.plot(x[ok], y[ok], ".", ms=4, color="tab:blue", label="success")
-                ax.plot(x[~ok], y[~ok], "x", ms=5, color="tab:orange", label="no success")
-                w = np.array([r["sample"] in worst_ids for r in rows])
-                ax.plot(x[w], y[w], "o", ms=9, mfc="none", mec="tab:red", mew=1.5,
-                        label="worst cases")  # fmt: skip
-                if i == len(outs) - 1:
-                    ax.set_xlabel(label(inp))
-                if j == 0:  # the unit on a line of its own: a row is 1.5 in high
-                    ax.set_ylabel(label(out).replace(" [", "\n["), fontsize=7)
-                ax.label_outer()  # one y scale per outcome row, one x scale per input column
-                ax.locator_params(nbins=3)  # panels of 2 in: three ticks read, ten cost seconds
-        h, lab = axes[0, 0].get_legend_handles_labels()
+    w = np.array([r["sample"] in worst_ids for r in rows])
+    bars, scatter = pairs[:MAX_BARS], pairs[:MAX_SCATTER]
+    ncols = min(3, len(scatter))
+    nrows = math.ceil(len(scatter) / ncols)
+    width = max(9.0, 3.6 * ncols)
+    bar_h = 0.32 * len(bars) + 1.0
+    height = bar_h + 2.9 * nrows + 1.2
+    with figure(path, (width, height), title, layout=None) as fig:
+        grid = fig.add_gridspec(
+            nrows + 1, ncols, height_ratios=[bar_h] + [2.9] * nrows,
+            left=0.28, right=0.97, bottom=0.9 / height, top=1 - 0.6 / height,
+            hspace=0.75, wspace=0.35,
+        )  # fmt: skip
+        ax = fig.add_subplot(grid[0, :])
+        names = [f"{o}  ←  {i}" for i, o, _ in bars]
+        rhos = [r for _, _, r in bars]
+        ax.barh(range(len(bars)), rhos, color=["tab:red" if r < 0 else "tab:blue" for r in rhos])
+        ax.set_yticks(range(len(bars)), names, fontsize=8)
+        ax.invert_yaxis()
+        ax.set_xlim(-1, 1)
+        ax.axvline(0, color="0.3", lw=0.8)
+        ax.set_xlabel("Spearman rank correlation ρ (outcome ← drawn input)")
+        ax.set_title(f"strongest of {len(pairs)} input–outcome pairs", fontsize=10)
+        for k, (inp, outcome, rho) in enumerate(scatter):
+            ax = fig.add_subplot(grid[1 + k // ncols, k % ncols])
+            x = np.array([np.nan if v is None else v for v in cols.inputs[inp]])
+            y = np.array([np.nan if v is None else v for v in cols.outcomes[outcome]])
+            ax.plot(x[ok], y[ok], ".", ms=4, color="tab:blue", label="success")
+            ax.plot(x[~ok], y[~ok], "x", ms=5, color="tab:orange", label="no success")
+            ax.plot(x[w], y[w], "o", ms=9, mfc="none", mec="tab:red", mew=1.5,
+                    label="worst cases")  # fmt: skip
+            ax.set_xlabel(label(inp), fontsize=8)
+            ax.set_ylabel(label(outcome), fontsize=8)
+            ax.set_title(f"ρ = {rho:+.2f}", fontsize=9)
+            ax.tick_params(labelsize=7)
+            ax.locator_params(nbins=4)
+            if k == 0:
+                h, lab = ax.get_legend_handles_labels()
         fig.legend(h, lab, loc="lower center", ncols=3)
     return path
-
-
-@contextmanager
-def _small_ticks() -> Iterator[None]:
-    import matplotlib.pyplot as plt
-
-    with plt.rc_context({"xtick.labelsize": 7, "ytick.labelsize": 7, "axes.labelsize": 8}):
-        yield
 
 
 def _table(header: Sequence[str], body: Sequence[Sequence[str]]) -> list[str]:
@@ -277,6 +356,16 @@ def write_report(
         body.append([f"`{name}`", unit_of(name), *(_fmt(x) for x in q),
                      str(sum(v is None for v in col))])  # fmt: skip
     md += _table(["outcome", "unit", "min", "median", "95 %", "max", "undefined"], body)
+    flat = [n for n, c in cols.outcomes.items() if n != "success" and round_off(c)]
+    if flat:
+        md += ["", "Constant up to round-off (no panel): " + ", ".join(f"`{n}`" for n in flat)]
+    pairs = sensitivity_pairs(cols)
+    if pairs:
+        md += ["", "## Sensitivity (strongest first)", ""]
+        md += _table(
+            ["outcome", "drawn input", "Spearman ρ"],
+            [[f"`{o}`", f"`{i}`", f"{r:+.2f}"] for i, o, r in pairs[:MAX_BARS]],
+        )
     md += ["", "## Drawn inputs", ""]
     md += _table(
         ["input", "unit", "min", "max"],

@@ -32,6 +32,7 @@ from flexbed.studies.campaign import (
     Sample,
     run_campaign,
 )
+from flexbed.studies.sweep_report import plot_sweep
 
 __all__ = ["SweepSpec", "parse_grid", "plot_sweep", "run_sweep"]
 
@@ -135,7 +136,7 @@ def run_sweep(
         runtime_env=runtime_env, progress=progress, plots=False,
     )  # fmt: skip
     if result.complete:
-        plot_sweep(spec, result.rows, Path(out_dir), metrics)
+        plot_sweep(spec, result.rows, Path(out_dir), _chosen(spec, result.rows, metrics))
         write_sweep_table(spec, result.rows, Path(out_dir) / "sweep_table.md", metrics)
     return result
 
@@ -176,80 +177,6 @@ def write_sweep_table(
         lines.append("| " + " | ".join(cells) + " |")
     path.write_text("\n".join(lines) + "\n")
     return path
-
-
-def _numbers(values: Sequence[str]) -> list[float] | None:
-    try:
-        return [float(v) for v in values]
-    except ValueError:
-        return None
-
-
-def plot_sweep(
-    spec: SweepSpec, rows: list[dict[str, Any]], out: Path, metrics: Sequence[str] = ()
-) -> list[Path]:
-    """``sweep_<key>.png`` per swept key (see module doc); returns the paths written."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    ok = [r for r in rows if r["status"] == "ok"]
-    names = _chosen(spec, rows, metrics)
-    grid = dict(spec.grid)
-    paths = []
-    for key, values in spec.grid:
-        xs_num = _numbers(values)
-        xs = xs_num if xs_num is not None else list(range(len(values)))
-        others = [k for k in grid if k != key]
-        combos = list(itertools.product(*(grid[k] for k in others)))
-        cols = min(3, len(names)) or 1
-        nrows = math.ceil(len(names) / cols) or 1
-        fig, axes = plt.subplots(
-            nrows, cols, figsize=(4.2 * cols, 3.0 * nrows), dpi=90, squeeze=False
-        )
-        for ax, metric in zip(axes.flat, names, strict=False):
-            for combo in combos:
-                fixed = dict(zip(others, combo, strict=True))
-                mean, lo, hi = [], [], []
-                for v in values:
-                    ys = [
-                        float(r["metrics"][metric])
-                        for r in ok
-                        if r["overrides"].get(key) == v
-                        and all(r["overrides"].get(k) == c for k, c in fixed.items())
-                        and isinstance(r["metrics"].get(metric), (int, float))
-                    ]
-                    ys = [y for y in ys if math.isfinite(y)]
-                    mean.append(float(np.mean(ys)) if ys else math.nan)
-                    lo.append(min(ys) if ys else math.nan)
-                    hi.append(max(ys) if ys else math.nan)
-                label = ", ".join(f"{k}={c}" for k, c in fixed.items()) or None
-                (line,) = ax.plot(xs, mean, marker="o", ms=3, lw=1, label=label)
-                if spec.seeds > 1:
-                    ax.fill_between(xs, lo, hi, color=line.get_color(), alpha=0.2, lw=0)
-            if xs_num is not None and min(xs_num) > 0 and max(xs_num) / min(xs_num) >= 30:
-                ax.set_xscale("log")
-            if xs_num is None:
-                ax.set_xticks(xs, values)
-            ax.set_title(metric, fontsize=8)
-            ax.set_xlabel(key, fontsize=8)
-            ax.tick_params(labelsize=7)
-            ax.grid(alpha=0.3)
-        for ax in list(axes.flat)[len(names) :]:
-            ax.set_visible(False)
-        handles, labels = axes.flat[0].get_legend_handles_labels()
-        if labels:
-            fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), fontsize=7)
-        band = f"; band: min–max over {spec.seeds} seeds" if spec.seeds > 1 else ""
-        fig.suptitle(f"{spec.scenario}: metrics against {key} (mean{band})", fontsize=9)
-        fig.tight_layout(rect=(0, 0.06 if labels else 0, 1, 1))
-        path = out / f"sweep_{key}.png"
-        fig.savefig(path)
-        plt.close(fig)
-        paths.append(path)
-    return paths
 
 
 # ----------------------------------------------------------------------------- command line

@@ -10,7 +10,6 @@ parameters, versions) as readable text instead of JSON.
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -21,34 +20,23 @@ from flexbed.traces.channels import describe
 
 __all__ = ["Outcome", "metric_unit", "run_markdown", "verdict_markdown"]
 
-#: settling metric -> (what settles, final-value metric)
+#: Metrics that describe the drawn model rather than the run (listed apart).
+MODEL_VALUES = ("actual_", "H_min", "H_max")
+
+#: settling metric -> what settles
 SETTLING_KEYS = {
     "settling_time_q": "link angle q",
     "time_to_band": "link angle x1",
     "ee_settling_time": "end effector",
 }
 
-# (pattern on the metric name, unit), first match wins
-_UNITS: tuple[tuple[str, str], ...] = (
-    (r"^fraction_|_fraction$", "fraction of steps"),
-    (r"_per_step$", "1/step"),
-    (r"_hz$", "Hz"),
-    (r"settling_time|^time_to_band$", "s"),
-    (r"^H_(min|max)_\d$", "kg·m²"),
-    (r"^actual_", "model value"),
-    (r"^ee_error", "m"),
-    (r"^(x2|s)_", "rad/s"),
-    (r"^(r|tau|u|v)_|_tau$|^peak_abs_tau", "N·m"),
-    (r"^(q|theta|x|x1|x_hat)_|_x(_\d)?$|^q_final_error|^x_final", "rad"),
-)
-
-
 def metric_unit(key: str) -> str:
-    """The unit of metric ``key`` ("" when it has none that flexbed knows)."""
-    for pattern, unit in _UNITS:
-        if re.search(pattern, key):
-            return unit
-    return ""
+    """The unit of metric ``key`` from the glossary (:func:`flexbed.glossary.metric`); ""
+    when the glossary does not describe it."""
+    from flexbed.glossary import metric
+
+    term = metric(key)
+    return term.unit if term is not None else ""
 
 
 @dataclass(frozen=True)
@@ -143,7 +131,7 @@ def verdict_markdown(outcome: Outcome, traj=None) -> str:
         lines += ["**overrides**: none (the scenario's defaults)", ""]
     metrics = dict(outcome.metrics or {})
     if metrics:
-        main = {k: v for k, v in metrics.items() if metric_unit(k) not in ("model value", "kg·m²")}
+        main = {k: v for k, v in metrics.items() if not k.startswith(MODEL_VALUES)}
         model = {k: v for k, v in metrics.items() if k not in main}
         lines += ["## metrics", "", "| metric | value | unit |", "| --- | ---: | --- |"]
         lines += [f"| `{k}` | {_num(v)} | {metric_unit(k)} |" for k, v in main.items()]

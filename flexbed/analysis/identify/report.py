@@ -18,7 +18,15 @@ import numpy as np
 
 from flexbed.analysis.identify.core import Result
 
-__all__ = ["FORMAT", "set_line", "to_document", "write_figure", "write_report"]
+__all__ = [
+    "FORMAT",
+    "channel_label",
+    "parameter_lines",
+    "set_line",
+    "to_document",
+    "write_figure",
+    "write_report",
+]
 
 FORMAT = "flexbed.identified/1"
 
@@ -102,39 +110,82 @@ def to_document(res: Result, units: tuple[str, str]) -> dict[str, Any]:
     }
 
 
+def channel_label(path: str, unit: str) -> str:
+    """A data column as a physical label: a trace channel ``group/name`` by its description
+    (``plant/joint_torque/torsion`` → ``joint torque τ``), a lab file's column as named;
+    with ``[unit]`` when known."""
+    from flexbed.traces.channels import describe
+
+    group, _, name = path.rpartition("/")
+    label = path
+    if group:
+        ch = describe(group, name)
+        if ch.label != name:
+            label = ch.label
+            unit = unit or (ch.unit or "")
+    return f"{label} [{unit}]" if unit else label
+
+
+def parameter_lines(doc: dict[str, Any]) -> list[str]:
+    """``name = value ± σ unit`` per parameter (``(fixed)`` for the held ones), then the
+    relative residual RMS/std(y) of the fit and validation parts."""
+    lines = []
+    for name, p in doc["parameters"].items():
+        unit = f" {p['unit']}" if p["unit"] else ""
+        if p["fixed"]:
+            lines.append(f"{name} = {p['value']:.4g}{unit} (fixed)")
+        else:
+            lines.append(f"{name} = {p['value']:.4g} ± {p['stderr']:.2g}{unit}")
+    for part in ("fit", "validation"):
+        stats = doc.get(part)
+        if stats and stats.get("normalised") is not None:
+            lines.append(f"{part}: RMS/std(y) = {stats['normalised']:.3g}")
+    return lines
+
+
 def write_figure(res: Result, path: Path, units: tuple[str, str]) -> Path:
-    """Measured against fitted loop (fit and validation parts) and the residual over time."""
+    """Measured against fitted loop (fit and validation parts, the data drawn over the fit),
+    the parameters ± σ and relative residuals, and the residual over time."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     units = units if any(units) else res.law.units
-    u_unit, y_unit = (f" [{u}]" if u else "" for u in units)
     s, yhat, n = res.series, res.prediction, res.n_fit
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.6), dpi=100)
+    xlabel, ylabel = channel_label(s.input, units[0]), channel_label(s.output, units[1])
+    y_unit = ylabel[ylabel.rfind(" [") :] if ylabel.endswith("]") else ""
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12.5, 4.8), dpi=100)
     stride = max(1, len(s) // 20000)
-    ax.plot(s.u[::stride], s.y[::stride], ".", ms=1.5, color="0.6", label="measured")
-    ax.plot(s.u[:n:stride], yhat[:n:stride], lw=0.9, color="tab:blue", label="fitted (fit part)")
+    ax.plot(s.u[:n:stride], yhat[:n:stride], lw=2.2, color="tab:blue", alpha=0.45,
+            label="fitted (fit part)", zorder=2)  # fmt: skip
     if n < len(s):
         ax.plot(
-            s.u[n::stride], yhat[n::stride], lw=0.9, color="tab:orange",
-            label="fitted (validation part)",
+            s.u[n::stride], yhat[n::stride], lw=2.2, color="tab:orange", alpha=0.45,
+            label="fitted (validation part)", zorder=2,
         )  # fmt: skip
-    ax.set_xlabel(f"input {s.input}{u_unit}")
-    ax.set_ylabel(f"output {s.output}{y_unit}")
-    ax.set_title(f"{res.law.name}: measured and fitted loop")
+    ax.plot(s.u[::stride], s.y[::stride], ".", ms=1.2, color="black", label="measured",
+            zorder=3)  # fmt: skip
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(f"{res.law.name}: measured loop over the fitted one")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left")
+    doc = to_document(res, units)
+    box = {"boxstyle": "round", "fc": "white", "ec": "0.7", "alpha": 0.9}
+    ax.text(0.98, 0.02, "\n".join(parameter_lines(doc)), transform=ax.transAxes, ha="right",
+            va="bottom", fontsize=7.5, family="monospace", bbox=box, zorder=4)  # fmt: skip
     r = s.y - yhat
     bx.plot(s.t[:n:stride], r[:n:stride], lw=0.6, color="tab:blue", label="fit part")
     if n < len(s):
         bx.plot(s.t[n::stride], r[n::stride], lw=0.6, color="tab:orange", label="validation")
         bx.axvline(s.t[n], color="0.3", lw=0.8, ls="--")
-    bx.set_xlabel("t [s]")
+    bx.set_xlabel("time t [s]")
     bx.set_ylabel(f"residual y − y_model{y_unit}")
-    fit_rms = res.part_stats("fit")["rms"]  # type: ignore[index]
-    bx.set_title(f"residual (fit RMS {fit_rms:.3g})")
+    fit = res.part_stats("fit") or {}
+    rel = fit.get("normalised")
+    rel_text = f", {100 * rel:.2g} % of std(y)" if rel is not None else ""
+    bx.set_title(f"residual (fit RMS {fit.get('rms', float('nan')):.3g}{rel_text})")
     bx.grid(alpha=0.3)
     bx.legend(fontsize=8)
     fig.tight_layout()

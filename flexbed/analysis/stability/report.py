@@ -106,6 +106,19 @@ def _popov_line(ax: Axes, eps: float, sigma: float, x_max: float, **kw: Any) -> 
         ax.axvline(-eps, **kw)
 
 
+def zoom_limits(
+    main_x: tuple[float, float], main_y: tuple[float, float], half_x: float, half_y: float
+) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The zoom panel's ranges: ``±half_x`` × ``±half_y`` about the origin, clipped to the
+    main panel's ranges and at most a quarter of their span (a zoom never shows more)."""
+
+    def one(main: tuple[float, float], half: float) -> tuple[float, float]:
+        half = min(abs(half), 0.25 * (main[1] - main[0])) or 0.25 * (main[1] - main[0])
+        return max(main[0], -half), min(main[1], half)
+
+    return one(main_x, half_x), one(main_y, half_y)
+
+
 def popov_figure(
     curves: Sequence[tuple[str, StabilityResult]], loop: LoopName, params: StabilityParams
 ) -> Figure:
@@ -161,13 +174,16 @@ def popov_figure(
         ax.set_xlabel(f"Re {name}")
         ax.set_ylabel(f"ω · Im {name}")
         ax.grid(True, alpha=0.3)
-    axes[0].set_xlim(1.1 * min(float(X.min()), 0.0) - 0.05 * np.ptp(X), 1.05 * float(X.max()))
-    axes[0].set_ylim(float(Y.min()) - 0.05 * np.ptp(Y), float(Y.max()) + 0.05 * np.ptp(Y))
+    main_x = (1.1 * min(float(X.min()), 0.0) - 0.05 * np.ptp(X), 1.05 * float(X.max()))
+    main_y = (float(Y.min()) - 0.05 * np.ptp(Y), float(Y.max()) + 0.05 * np.ptp(Y))
+    axes[0].set_xlim(*main_x)
+    axes[0].set_ylim(*main_y)
     xneg = float(-X.min()) if X.min() < 0 else 0.05 * float(X.max())
-    axes[1].set_xlim(-2.5 * xneg, 2.5 * xneg)
     near = np.abs(X) < 2.5 * xneg
     yr = float(np.max(np.abs(Y[near]))) if np.any(near) else float(np.max(np.abs(Y)))
-    axes[1].set_ylim(-1.1 * yr, 1.1 * yr)
+    zoom_x, zoom_y = zoom_limits(main_x, main_y, 2.5 * xneg, 1.1 * yr)
+    axes[1].set_xlim(*zoom_x)
+    axes[1].set_ylim(*zoom_y)
     title = "G(s)" if loop == "G" else "G(s)·s"
     axes[0].set_title(f"Popov plot of {title} at H = {params.H:g} (x: min Re)")
     axes[1].set_title("zoom near the origin")
