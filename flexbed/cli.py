@@ -118,6 +118,11 @@ def _parser() -> argparse.ArgumentParser:
         "--slowdown", type=float, default=1.0, metavar="FACTOR",
         help="with --viewer: run FACTOR times slower than real time (default 1)",
     )  # fmt: skip
+    live.add_argument(
+        "--viewer-exit", action="store_true",
+        help="with --viewer: close the window when the run ends (default: it stays open "
+        "until you close it)",
+    )  # fmt: skip
 
     rep = sub.add_parser(
         "replay", help="feed a trace's sensors through the current controller and compare"
@@ -276,7 +281,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from flexbed.live_viewer import LiveViewer
 
         try:
-            live = LiveViewer(slowdown=args.slowdown)
+            keep = 0.0 if args.viewer_exit else math.inf
+            live = LiveViewer(slowdown=args.slowdown, keep_open=keep)
         except ValueError as exc:
             raise OverrideError(f"--slowdown: {exc}") from None
     try:

@@ -327,6 +327,8 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
         "versions": versions(),
     }
     spill = out / ".trajectory" if (n_steps + 1) * width * 8 > spill_bytes else None
+    if live is not None:  # watched live: a chunk per frame, so every backend updates it
+        chunk_size = min(chunk_size, live.chunk_rows(dt))
     recorder = loop.new_recorder(chunk_size=chunk_size, spill_dir=spill)
     writer = TraceWriter(
         out / "trace.rrd" if recording is None else None,

@@ -62,9 +62,10 @@ def blueprint_spec(inp: BlueprintInputs) -> dict[str, Any]:
     state = [p for p in inp.layout.plots if p.tab == "state"]
 
     def series(title: str, entities, rng=None) -> dict[str, Any]:
-        shown = list(entities)
+        shown: list[str] = []  # targets and limits first: drawn under the signals
         for e in entities:
             shown += [o for o in inp.overlays.get(e, ()) if o not in shown]
+        shown += list(entities)
         return {"kind": "timeseries", "name": title, "entities": tuple(shown), "range": rng}
 
     def text(entity: str, title: str) -> dict[str, Any]:
@@ -198,10 +199,12 @@ def build_blueprint(spec: dict[str, Any], camera=None):
             loops = side[len(lefts) :]
             if loops:
                 lefts.append(rrb.Tabs(*loops))
+            shares = [2.0] * len(lefts) + [3.0] * len(texts)  # the verdict reads at a glance
             lefts += texts
             body = packed(rrb, plots, 3 if len(plots) > 4 else 2)
+            left = rrb.Vertical(*lefts, row_shares=shares)
             tabs.append(
-                rrb.Horizontal(rrb.Vertical(*lefts), body, column_shares=[2, 5], name=title)
+                rrb.Horizontal(left, body, column_shares=[2, 5], name=title)
                 if lefts
                 else rrb.Vertical(body, name=title)
             )

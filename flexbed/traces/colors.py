@@ -9,13 +9,18 @@ from __future__ import annotations
 
 import zlib
 
-__all__ = ["PALETTE", "channel_color_index", "series_colors"]
+__all__ = ["LIMIT_COLOR", "PALETTE", "TARGET_COLOR", "channel_color_index", "series_colors"]
 
-#: Series colours (matplotlib's tab10, distinct on the viewer's dark background).
+#: Series colours: matplotlib's tab10 (distinct on the viewer's dark background) without its
+#: red, which is kept for the actuator limits (:data:`LIMIT_COLOR`); white is for targets.
 PALETTE = (
-    (31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
-    (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207),
+    (31, 119, 180), (255, 127, 14), (44, 160, 44), (148, 103, 189), (140, 86, 75),
+    (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207),
 )  # fmt: skip
+#: A target line: white, half transparent, drawn under the signal that follows it.
+TARGET_COLOR = (255, 255, 255, 150)
+#: An actuator limit: red.
+LIMIT_COLOR = (255, 60, 60)
 
 
 def channel_color_index(group: str, name: str) -> int:

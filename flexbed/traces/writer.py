@@ -31,7 +31,7 @@ from flexbed.traces.blueprint import (
     transient_end,
 )
 from flexbed.traces.channels import Layout, describe, plan
-from flexbed.traces.colors import series_colors
+from flexbed.traces.colors import LIMIT_COLOR, TARGET_COLOR, series_colors
 from flexbed.traces.geometry import camera, log_geometry, send_poses
 from flexbed.traces.loops import log_loops
 from flexbed.traces.recording import Chunk, Loop2D
@@ -53,11 +53,8 @@ from flexbed.traces.rrd import (
 from flexbed.traces.verdict import Outcome, run_markdown, verdict_markdown
 from flexbed.traces.viewer import Viewer, open_streams
 
-__all__ = ["LIMIT_COLOR", "TARGET_COLOR", "TraceWriter", "entity_leaf"]
+__all__ = ["TraceWriter", "entity_leaf"]
 
-#: Colours of the lines drawn over the signals: a target (light grey), an actuator limit (red).
-TARGET_COLOR = (235, 235, 235)
-LIMIT_COLOR = (255, 70, 70)
 #: A target curve is logged with at most about this many points (it is smooth).
 TARGET_POINTS = 2000
 
@@ -261,7 +258,7 @@ class TraceWriter:
                 rr.SeriesLines(
                     names=[label],
                     colors=[TARGET_COLOR],
-                    widths=[1.5],
+                    widths=[1.0],
                     aggregation_policy=AGGREGATION,
                 ),
                 static=True,
