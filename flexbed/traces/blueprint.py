@@ -212,7 +212,7 @@ def build_blueprint(spec: dict[str, Any], camera=None):
             built = [view(v) for v in views]
             # the transient's time axis needs width for its tick labels: at most 2 columns
             cols = 2 if title.startswith("transient") else (3 if len(built) > 4 else 2)
-            tabs.append(rrb.Vertical(packed(rrb, built, cols), name=title))
+            tabs.append(packed(rrb, built, cols, name=title))
     return rrb.Blueprint(
         rrb.Tabs(*tabs, active_tab=0),
         rrb.TimePanel(state="collapsed", timeline=spec["timeline"], play_state="following"),
@@ -230,10 +230,17 @@ def rows_of(n: int, cols: int) -> list[int]:
     return [n // k + (1 if i < n % k else 0) for i in range(k)]
 
 
-def packed(rrb, views: list, cols: int):
-    """``views`` in full rows (:func:`rows_of`): a Horizontal per row, stacked."""
+def packed(rrb, views: list, cols: int, name: str | None = None):
+    """``views`` in full rows (:func:`rows_of`): one Grid when every row is full, else a
+    Horizontal per row, stacked (as few containers as possible: a blueprint is sent whole)."""
+    widths = rows_of(len(views), cols)
+    named = {"name": name} if name is not None else {}
+    if len(views) == 1:
+        return rrb.Vertical(views[0], **named) if name is not None else views[0]
+    if len(set(widths)) == 1:
+        return rrb.Grid(*views, grid_columns=widths[0], **named)
     rows, i = [], 0
-    for width in rows_of(len(views), cols):
+    for width in widths:
         rows.append(rrb.Horizontal(*views[i : i + width]) if width > 1 else views[i])
         i += width
-    return rows[0] if len(rows) == 1 else rrb.Vertical(*rows)
+    return rrb.Vertical(*rows, **named)

@@ -111,7 +111,10 @@ def open_streams(
             if viewer.serve:
                 sinks.append(rr.GrpcServerSink())
             if sinks:
-                live.set_sinks(*sinks, default_blueprint=blueprint)
+                # the blueprint is sent, not given to set_sinks: with a viewer that cannot be
+                # reached, set_sinks(default_blueprint=...) of a large layout never returns
+                live.set_sinks(*sinks)
+                live.send_blueprint(blueprint)
             else:
                 live = None
         except Exception as exc:
