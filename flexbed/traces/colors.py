@@ -12,10 +12,11 @@ import zlib
 __all__ = ["LIMIT_COLOR", "PALETTE", "TARGET_COLOR", "channel_color_index", "series_colors"]
 
 #: Series colours: matplotlib's tab10 (distinct on the viewer's dark background) without its
-#: red, which is kept for the actuator limits (:data:`LIMIT_COLOR`); white is for targets.
+#: red, kept for the actuator limits (:data:`LIMIT_COLOR`), and its grey, too close to the
+#: half-transparent white of the targets (:data:`TARGET_COLOR`).
 PALETTE = (
     (31, 119, 180), (255, 127, 14), (44, 160, 44), (148, 103, 189), (140, 86, 75),
-    (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207),
+    (227, 119, 194), (188, 189, 34), (23, 190, 207),
 )  # fmt: skip
 #: A target line: white, half transparent, drawn under the signal that follows it.
 TARGET_COLOR = (255, 255, 255, 150)
