@@ -114,7 +114,9 @@ def plot_sweep(
                 ax.text(0.5, 0.5, _why_empty(metric, ok), ha="center", va="center",
                         transform=ax.transAxes, fontsize=8, color="0.35")  # fmt: skip
                 ax.set_yticks([])
-            if geometric(xs_num):
+            if not drawn:
+                ax.set_xticks([])  # nothing drawn: no axis to read
+            elif geometric(xs_num):
                 ax.set_xscale("log")
                 ax.set_xticks(xs_num, values)
                 ax.minorticks_off()
