@@ -118,6 +118,11 @@ def _parser() -> argparse.ArgumentParser:
         "--slowdown", type=float, default=1.0, metavar="FACTOR",
         help="with --viewer: run FACTOR times slower than real time (default 1)",
     )  # fmt: skip
+    live.add_argument(
+        "--viewer-exit", action="store_true",
+        help="with --viewer: close the window when the run ends (default: it stays open "
+        "until you close it)",
+    )  # fmt: skip
 
     rep = sub.add_parser(
         "replay", help="feed a trace's sensors through the current controller and compare"
@@ -307,7 +312,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from flexbed.live_viewer import LiveViewer
 
         try:
-            live = LiveViewer(slowdown=args.slowdown)
+            keep = 0.0 if args.viewer_exit else math.inf
+            live = LiveViewer(slowdown=args.slowdown, keep_open=keep)
         except ValueError as exc:
             raise OverrideError(f"--slowdown: {exc}") from None
     try:
@@ -351,17 +357,16 @@ def _live_summary(live) -> str:
 def _print_settling(name: str, result) -> None:
     import json
 
-    from flexbed.analysis.diagnosis import not_settled
+    from flexbed.analysis.diagnosis import run_notes
 
     info = json.loads((result.out / "run.json").read_text())
-    line = not_settled(
+    for line in run_notes(
         name,
         info["parameters"],
         result.metrics or {},
         info["simulated_duration"],
         scenarios.get(name).tags,
-    )
-    if line:
+    ):
         print(f"note: {line}")
 
 

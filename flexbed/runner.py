@@ -317,6 +317,7 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
             width, progress, recording, chunk_size, viewer, spill_bytes,
             live) -> RunResult:  # fmt: skip
     """The body of :func:`run_scenario` once ``out`` is locked and empty."""
+    from flexbed.analysis.diagnosis import run_outcome
     from flexbed.traces.trace import TraceWriter
 
     loop, plant = setup.loop, setup.plant
@@ -336,6 +337,8 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
         "versions": versions(),
     }
     spill = out / ".trajectory" if (n_steps + 1) * width * 8 > spill_bytes else None
+    if live is not None:  # watched live: a chunk per frame, so every backend updates it
+        chunk_size = min(chunk_size, live.chunk_rows(dt))
     recorder = loop.new_recorder(chunk_size=chunk_size, spill_dir=spill)
     writer = TraceWriter(
         out / "trace.rrd" if recording is None else None,
@@ -370,7 +373,8 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
             info["stopped_at_time"] = float(traj.time[-1]) if len(traj) else 0.0
             info["stopped_at_step"] = int(traj.step[-1]) if len(traj) else 0
         try:
-            writer.log_static("run/status", json.dumps({"status": status, "error": error}))
+            outcome = run_outcome(scenario, params, setup, traj, info, metrics)
+            writer.log_outcome(outcome, traj, info)  # verdict, targets, limits, status
             writer.close()
         except Exception as exc:
             why = f"closing {out / 'trace.rrd'} failed ({type(exc).__name__}: {one_line(exc)})"
@@ -392,6 +396,7 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
         return late
 
     session = nullcontext(tick) if live is None else live.session(active, writer, tick, plant)
+    metrics: Metrics | None = None
     try:
         release()  # signals were held since the directory was claimed: one raises here
         with warnings.catch_warnings():
