@@ -26,29 +26,25 @@ This module imports neither numba nor the kernels' compiled forms until they are
 from __future__ import annotations
 
 import sys
+import warnings
 from typing import Any, Literal
 
-from flexbed.errors import FlexbedError
+from flexbed.sim.kernel_support import UnsupportedBackendError, declared_without_kernel
 
-__all__ = ["AUTO_MIN_STEPS", "BACKENDS", "Backend", "UnsupportedBackendError", "select_loop"]
+__all__ = [
+    "AUTO_MIN_STEPS",
+    "BACKENDS",
+    "Backend",
+    "UnsupportedBackendError",
+    "declared_without_kernel",
+    "select_loop",
+]
 
 Backend = Literal["auto", "python", "hybrid", "compiled"]
 BACKENDS: tuple[str, ...] = ("auto", "python", "hybrid", "compiled")
 DEFAULT_BACKEND: Backend = "auto"
 #: Below this many steps ``auto`` does not load the compiled backends for a run (module doc).
 AUTO_MIN_STEPS = 15_000
-
-
-class UnsupportedBackendError(FlexbedError):
-    """A plant or controller part that has no compiled kernel (names the part)."""
-
-
-def declared_without_kernel(part: Any, role: str) -> None:
-    """Raise :class:`UnsupportedBackendError` if ``part`` declares ``has_kernel = False``."""
-    if getattr(part, "has_kernel", True) is False:
-        raise UnsupportedBackendError(
-            f"{role} {type(part).__name__} declares no compiled kernel; use backend=python"
-        )
 
 
 def select_loop(
@@ -71,7 +67,13 @@ def select_loop(
         backend == "auto" and short and "flexbed.sim.compiled.loop" not in sys.modules
     ):
         return loop, "python"
-    from flexbed.sim import compiled
+    try:
+        from flexbed.sim import compiled
+    except UnsupportedBackendError as e:  # numba cannot serve flexbed's stamped cache
+        if backend != "auto":
+            raise
+        warnings.warn(f"{e}; running backend=python", RuntimeWarning, stacklevel=2)
+        return loop, "python"
 
     if backend == "compiled":
         return compiled.compile_loop(loop), "compiled"

@@ -42,11 +42,33 @@ from flexbed.sim.callbacks import (
     installed_passive,
     profiling_timers_off,
 )
+from flexbed.sim.plant_kernels import (
+    CHECK_ACC,
+    COMMIT,
+    FORWARD_SKIP_VEL,
+    RUNGE_KUTTA_4,
+    STEP1,
+    STEP2,
+    STEP_OTHER,
+    STEP_RK4,
+    add_generalized_force,
+    diverged,
+    subtract_joint_torque,
+)
 from hysteresis import HysteresisOperator, JointTorqueLaw
 
-__all__ = ["CompliantJoint", "ForcedPlant", "GeneralizedForce", "HystereticActuator", "Plant"]
+__all__ = [
+    "BAD_WARNINGS",
+    "BAD_WARNING_INDICES",
+    "CompliantJoint",
+    "ForcedPlant",
+    "GeneralizedForce",
+    "HystereticActuator",
+    "Plant",
+]
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+_STAGE_VEL = mujoco.mjtStage.mjSTAGE_VEL
 #: The divergence rule of every backend: MuJoCo flagged a bad (non-finite or huge) acceleration,
 #: velocity or position during the step.
 BAD_WARNINGS = (
@@ -54,6 +76,8 @@ BAD_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQPOS,
 )
+#: Their indices into ``mjData.warning`` (the compiled loop reads them from its wiring table).
+BAD_WARNING_INDICES: tuple[int, ...] = tuple(int(w) for w in BAD_WARNINGS)
 
 
 @dataclass(frozen=True)
@@ -190,6 +214,17 @@ class Plant:
             (b.qadr, b.dadr, self._userdata[b.mem], b.law.torque, b.law.advance) for b in bound
         )
         self._warning = self.data.warning
+        self._warning_numbers = self.data.warning.number  # a view: counters stride 1 apart
+        d = self.data
+        ops = {
+            FORWARD_SKIP_VEL: lambda: mujoco.mj_forwardSkip(model, d, _STAGE_VEL, 0),
+            CHECK_ACC: lambda: mujoco.mj_checkAcc(model, d),
+            RUNGE_KUTTA_4: lambda: mujoco.mj_RungeKutta(model, d, 4),
+            STEP2: lambda: mujoco.mj_step2(model, d),
+            COMMIT: self.commit,
+            STEP1: lambda: mujoco.mj_step1(model, d),
+        }
+        self._step_calls = tuple(ops[op] for op in (STEP_RK4 if self._rk4 else STEP_OTHER))
         self._commit_fn = None
         self.warnings: list[str] = []
         self.reset()
@@ -199,9 +234,9 @@ class Plant:
         """``mjcb_passive`` body: add −τ_j to each torsion dof (pure in the memory)."""
         qpos, qvel, qfrc = self._qpos, self._qvel, self._qfrc
         for qadr, dadr, memory, torque, _ in self._hot:
-            qfrc[dadr] -= torque(qpos[qadr], qvel[dadr], memory)
+            subtract_joint_torque(qfrc, dadr, torque(qpos[qadr], qvel[dadr], memory))
         for qadr, dadr, gain, fn in self._forces:
-            qfrc[dadr] += gain * fn(qpos[qadr], qvel[dadr])
+            add_generalized_force(qfrc, dadr, gain, fn(qpos[qadr], qvel[dadr]))
 
     def actuator_bias(self, m: mujoco.MjModel, d: mujoco.MjData, aid: int) -> float:
         """``mjcb_act_bias`` body: delivered ``u = operator.output(ctrl, memory)`` (pure)."""
@@ -310,22 +345,12 @@ class Plant:
         state (the RK4 path reuses their position/velocity stages), and the callback installed.
         Raises :class:`DivergenceError` on NaN/Inf or an unstable state.
         """
-        m, d = self.model, self.data
-        t0 = d.time
-        if self._rk4:
-            # mj_step minus what mj_step1 already did at this state (checks, position and
-            # velocity stages): same bits, one passive-force evaluation fewer.
-            mujoco.mj_forwardSkip(m, d, mujoco.mjtStage.mjSTAGE_VEL, 0)
-            mujoco.mj_checkAcc(m, d)
-            mujoco.mj_RungeKutta(m, d, 4)
-        else:
-            mujoco.mj_step2(m, d)
-        self.commit()
-        mujoco.mj_step1(m, d)
-        w = self._warning
-        if w[BAD_WARNINGS[0]].number or w[BAD_WARNINGS[1]].number or w[BAD_WARNINGS[2]].number:
+        t0 = self.data.time
+        for call in self._step_calls:  # the order of flexbed.sim.plant_kernels.STEP_*
+            call()
+        if diverged(self._warning_numbers, 1, BAD_WARNING_INDICES):
             raise DivergenceError.in_step(
-                float(t0), round(t0 / m.opt.timestep), self.last_warning()
+                float(t0), round(t0 / self.model.opt.timestep), self.last_warning()
             )
 
     # -- snapshots -----------------------------------------------------------------------------

@@ -39,6 +39,7 @@ from typing import Literal
 import numpy as np
 
 from flexbed.errors import InvalidParameterError
+from flexbed.sim.kernel_support import UnsupportedBackendError
 from hysteresis import require
 
 __all__ = [
@@ -319,8 +320,6 @@ def check_backend(loop, backend: str) -> str:
         return backend
     if backend != "compiled":
         return "python"
-    from flexbed.sim.compiled import UnsupportedBackendError
-
     raise UnsupportedBackendError(
         "backend=compiled does not model the sensing/actuation/friction layer (non-ideal: "
         f"{', '.join(layer.nonideal)}); use backend=python"

@@ -17,6 +17,7 @@ import numpy as np
 from controllers import Controller
 from flexbed.errors import InvalidParameterError
 from flexbed.sim.plant import Plant
+from flexbed.sim.plant_kernels import joint_torques
 from flexbed.sim.sensing import SensingLayer
 from flexbed.traces.recording import Derivation, Recorder
 
@@ -309,7 +310,7 @@ class ClosedLoop:
                     b_sens[i] = sensordata
                     b_qpos[i] = d.qpos
                     b_qvel[i] = d.qvel
-                    b_tau[i] = -d.qfrc_passive[tau_idx]
+                    joint_torques(d.qfrc_passive, tau_idx, b_tau[i])
                     b_cmd[i] = u
                     pose = b_pose[i]
                     pose.shape = (n_bodies, 7)

@@ -12,16 +12,14 @@ Choose a backend with :func:`flexbed.sim.backends.select_loop`.
 
 from __future__ import annotations
 
-from flexbed.sim.backends import UnsupportedBackendError
 from flexbed.sim.compiled.loop import CompiledLoop, HybridLoop
+from flexbed.sim.kernel_support import UnsupportedBackendError, declared_without_kernel
 
 __all__ = ["CompiledLoop", "HybridLoop", "UnsupportedBackendError", "compile_loop", "hybrid_loop"]
 
 
 def compile_loop(loop) -> CompiledLoop:
     """The compiled form of ``loop``; raises :class:`UnsupportedBackendError` if impossible."""
-    from flexbed.sim.backends import declared_without_kernel
-
     declared_without_kernel(loop, "loop")
     layer = getattr(loop, "sensing", None)
     if layer is not None and not layer.ideal:  # the layer is Python code of the loop

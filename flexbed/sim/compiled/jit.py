@@ -13,9 +13,20 @@ which made up a third of the compiled loop's own cost. The per-kind fan-outs in
 controller, and the first compilation would take three times as long.
 
 Compiled code is cached on disk. numba keys a cache entry on its own source file only, so a
-kernel compiled into a caller from another file would go stale when that file changes; the cache
-entries of these functions are therefore stamped with a hash of every kernel and wiring source
-together (:data:`SOURCES`).
+kernel compiled into a caller from another file would go stale when that file changes, and so
+would a module-level constant numba froze into the code. The cache entries of these functions
+are therefore stamped with a hash of every source whose functions or constants the compiled
+code holds (:data:`SOURCES`: the kernel modules, :mod:`hysteresis.layout` whose offsets they
+freeze, :mod:`flexbed.sim.plant_kernels` and this package), and of the MuJoCo and numba versions
+(the wiring passes MuJoCo's constants at run time; the versions guard what remains: the layout
+of ``mjData`` the compiled code reads). ``tests/test_compiled_cache.py`` checks that every
+constant a compiled module imports comes from a stamped source and that an edited frozen
+constant is a cache miss.
+
+The stamp works through numba's cache-locator list (``numba.core.caching.CacheImpl.
+_locator_classes``, private): with a numba that lacks it, importing this module raises
+:class:`~flexbed.sim.kernel_support.UnsupportedBackendError` (one line; ``backend=auto`` then
+runs python with a note).
 """
 
 from __future__ import annotations
@@ -26,37 +37,64 @@ import os
 import types
 from pathlib import Path
 
+import mujoco
+import numba
 import numpy as np
 from numba import njit
 from numba.core import caching
 
 import controllers.kernels
+import flexbed.sim.plant_kernels
 import hysteresis.kernels
+import hysteresis.layout
+from flexbed.sim.kernel_support import UnsupportedBackendError
 
-__all__ = ["NOT_INLINED", "SOURCES", "jit_module"]
+__all__ = ["NOT_INLINED", "SOURCES", "TESTED_NUMBA", "jit_module"]
 
 #: Dispatchers over every operator / controller kind: compiled once each, called.
 NOT_INLINED = frozenset({"operator_output", "operator_advance", "control"})
+#: The numba versions the stamped cache is tested with (pyproject.toml pins the same range).
+TESTED_NUMBA = ">=0.60,<0.69"
 
+#: Every source the compiled code holds functions or frozen constants of (module doc).
 SOURCES: tuple[str, ...] = tuple(
     sorted(
         {
-            os.path.abspath(hysteresis.kernels.__file__),
-            os.path.abspath(controllers.kernels.__file__),
+            *(
+                os.path.abspath(m.__file__)
+                for m in (
+                    hysteresis.kernels,
+                    hysteresis.layout,
+                    controllers.kernels,
+                    flexbed.sim.plant_kernels,
+                )
+            ),
             *(os.path.abspath(p) for p in Path(__file__).parent.glob("*.py")),
         }
     )
 )
 
 
-def _stamp() -> bytes:
+def stamp(sources: tuple[str, ...] = SOURCES) -> bytes:
+    """The hash every cache entry of the compiled functions is stamped with: the sources'
+    bytes, and the MuJoCo and numba versions."""
     h = hashlib.sha256()
-    for path in SOURCES:
+    h.update(f"mujoco {mujoco.__version__} numba {numba.__version__}".encode())
+    for path in sources:
         h.update(Path(path).read_bytes())
     return h.digest()
 
 
-_STAMP = _stamp()
+_STAMP = stamp()
+
+_LOCATORS = getattr(getattr(caching, "CacheImpl", None), "_locator_classes", None)
+_BASES = ("UserProvidedCacheLocator", "InTreeCacheLocator", "UserWideCacheLocator")
+if not isinstance(_LOCATORS, list) or not all(hasattr(caching, b) for b in _BASES):
+    raise UnsupportedBackendError(
+        f"numba {numba.__version__} moved numba.core.caching.CacheImpl._locator_classes, "
+        f"through which the compiled backends stamp their cache (tested: numba{TESTED_NUMBA}); "
+        f"install numba{TESTED_NUMBA} or use backend=python"
+    )
 
 
 class _Stamped:
@@ -84,9 +122,8 @@ class _UserWide(_Stamped, caching.UserWideCacheLocator):
     pass
 
 
-if not any(issubclass(c, _Stamped) for c in caching.CacheImpl._locator_classes):
-    caching.CacheImpl._locator_classes[0:0] = [_UserProvided, _InTree, _UserWide]
-
+if not any(isinstance(c, type) and issubclass(c, _Stamped) for c in _LOCATORS):
+    _LOCATORS[0:0] = [_UserProvided, _InTree, _UserWide]
 
 
 @njit(cache=True)

@@ -3,15 +3,19 @@
 from __future__ import annotations
 
 import controllers.kernels
+import flexbed.sim.plant_kernels
 import hysteresis.kernels
 from flexbed.sim.compiled import wiring
 from flexbed.sim.compiled.jit import jit_module
 
 HYSTERESIS = jit_module(hysteresis.kernels)
 CONTROLLERS = jit_module(controllers.kernels)
+PLANT = jit_module(flexbed.sim.plant_kernels)
 WIRING = jit_module(wiring)
 
 plant_passive = WIRING["plant_passive"]
 plant_commit = WIRING["plant_commit"]
 actuator_force = WIRING["actuator_force"]
 control = WIRING["control"]
+joint_torques = PLANT["joint_torques"]
+diverged = PLANT["diverged"]

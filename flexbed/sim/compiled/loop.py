@@ -30,9 +30,19 @@ from numba.extending import intrinsic
 
 from flexbed.sim.callbacks import LIBMUJOCO
 from flexbed.sim.compiled.callbacks import _as_ptr, installed
-from flexbed.sim.compiled.kernels import control, plant_commit
+from flexbed.sim.compiled.kernels import control, diverged, joint_torques, plant_commit
 from flexbed.sim.compiled.programs import controller_program, plant_program
-from flexbed.sim.plant import BAD_WARNINGS
+from flexbed.sim.plant import BAD_WARNING_INDICES
+from flexbed.sim.plant_kernels import (
+    CHECK_ACC,
+    COMMIT,
+    FORWARD_SKIP_VEL,
+    RUNGE_KUTTA_4,
+    STEP1,
+    STEP2,
+    STEP_OTHER,
+    STEP_RK4,
+)
 
 __all__ = ["CompiledLoop", "HybridLoop"]
 
@@ -89,8 +99,9 @@ def _call_mdii(typingctx, fn, m, d, i, j):
     return sig, codegen
 
 
+# MuJoCo's constants reach the compiled code at run time, through the wiring table
 _STAGE_VEL = int(mujoco.mjtStage.mjSTAGE_VEL)
-_BAD0, _BAD1, _BAD2 = (int(w) for w in BAD_WARNINGS)
+_N_WARNING = int(mujoco.mjtWarning.mjNWARNING)
 
 # --- the wiring table: entry name -> index (addresses, then sizes)
 _ENTRIES = (
@@ -98,14 +109,16 @@ _ENTRIES = (
     "m", "d", "rk4",
     "sensordata", "n_sens", "gather", "n_gather", "ctrl", "n_ctrl", "act", "n_act",
     "qpos", "nq", "qvel", "nv", "qfrc", "tau", "n_tau", "userdata", "n_user", "mem_n",
-    "xpos", "xquat", "n_body", "warn", "warn_stride", "cfg", "n_cfg", "par", "n_par", "n_int",
+    "xpos", "xquat", "n_body", "warn", "warn_stride", "n_warn", "bad", "n_bad", "stage_vel",
+    "cfg", "n_cfg", "par", "n_par", "n_int",
     "rows", "out_t", "out_k", "out_sens", "out_qpos", "out_qvel", "out_tau", "out_cmd",
     "out_pose", "out_mem", "out_int",
 )  # fmt: skip
 _AT = {name: i for i, name in enumerate(_ENTRIES)}
 (_STEP1, _STEP2, _CHECK_ACC, _FORWARD_SKIP, _RUNGE_KUTTA, _M, _D, _RK4, _SENS, _NS, _GATHER, _NG,
  _CTRL, _NC, _ACT, _NA, _QPOS, _NQ, _QVEL, _NV, _QFRC, _TAU, _NT, _USER, _NUSER, _MEMN, _XPOS,
- _XQUAT, _NB, _WARN, _WSTRIDE, _CFG, _NCFG, _PAR, _NPAR, _NINT, _ROWS, _OUT_T, _OUT_K,
+ _XQUAT, _NB, _WARN, _WSTRIDE, _NWARN, _BAD, _NBAD, _STAGE_VEL, _CFG, _NCFG, _PAR, _NPAR, _NINT,
+ _ROWS, _OUT_T, _OUT_K,
  _OUT_SENS, _OUT_QPOS, _OUT_QVEL, _OUT_TAU, _OUT_CMD, _OUT_POSE, _OUT_MEM,
  _OUT_INT) = range(len(_ENTRIES))  # fmt: skip
 
@@ -134,10 +147,7 @@ def _record(ctx, i, t, k, u, w):
     _rows(ctx, _OUT_SENS, ns)[i, :] = _f64(ctx, _SENS, ns)
     _rows(ctx, _OUT_QPOS, nq)[i, :] = _f64(ctx, _QPOS, nq)
     _rows(ctx, _OUT_QVEL, nv)[i, :] = _f64(ctx, _QVEL, nv)
-    qfrc, tau_idx = _f64(ctx, _QFRC, nv), _i64(ctx, _TAU, nt)
-    out_tau = _rows(ctx, _OUT_TAU, nt)
-    for j in range(nt):
-        out_tau[i, j] = -qfrc[tau_idx[j]]
+    joint_torques(_f64(ctx, _QFRC, nv), _i64(ctx, _TAU, nt), _rows(ctx, _OUT_TAU, nt)[i])
     _rows(ctx, _OUT_CMD, ctx[_NA])[i, :] = u
     xpos, xquat = _f64(ctx, _XPOS, 3 * (nb + 1)), _f64(ctx, _XQUAT, 4 * (nb + 1))
     pose = _rows(ctx, _OUT_POSE, 7 * nb)
@@ -153,27 +163,45 @@ def _record(ctx, i, t, k, u, w):
         _rows(ctx, _OUT_INT, n_int)[i, :] = w[:n_int]
 
 
+@njit(inline="always")
+def _do(ctx, op, m, d, ctrl):
+    """Operation ``op`` of :mod:`flexbed.sim.plant_kernels`' step order."""
+    if op == FORWARD_SKIP_VEL:
+        _call_mdii(ctx[_FORWARD_SKIP], m, d, np.int32(ctx[_STAGE_VEL]), np.int32(0))
+    elif op == CHECK_ACC:
+        _call_md(ctx[_CHECK_ACC], m, d)
+    elif op == RUNGE_KUTTA_4:
+        _call_mdi(ctx[_RUNGE_KUTTA], m, d, np.int32(4))
+    elif op == STEP2:
+        _call_md(ctx[_STEP2], m, d)
+    elif op == COMMIT:
+        plant_commit(
+            _f64(ctx, _CFG, ctx[_NCFG]), _f64(ctx, _PAR, ctx[_NPAR]),
+            _f64(ctx, _QPOS, ctx[_NQ]), ctrl, _f64(ctx, _USER, ctx[_NUSER]),
+        )  # fmt: skip
+    elif op == STEP1:
+        _call_md(ctx[_STEP1], m, d)
+
+
 @njit(cache=True, inline="always")
 def _advance(ctx, u):
-    """Apply ``u`` and step as :meth:`Plant.step` does; 1 if MuJoCo flagged a bad state."""
+    """Apply ``u`` and take one step in :meth:`Plant.step`'s order
+    (:data:`~flexbed.sim.plant_kernels.STEP_RK4` / ``STEP_OTHER``); 1 if MuJoCo flagged a bad
+    state (:func:`~flexbed.sim.plant_kernels.diverged`, the warnings of
+    :data:`~flexbed.sim.plant.BAD_WARNINGS` from the wiring table)."""
     m, d = _as_ptr(ctx[_M]), _as_ptr(ctx[_D])
     ctrl, act = _f64(ctx, _CTRL, ctx[_NC]), _i64(ctx, _ACT, ctx[_NA])
     for j in range(len(act)):
         ctrl[act[j]] = u[j]
-    if ctx[_RK4]:  # the sequence of Plant.step
-        _call_mdii(ctx[_FORWARD_SKIP], m, d, np.int32(_STAGE_VEL), np.int32(0))
-        _call_md(ctx[_CHECK_ACC], m, d)
-        _call_mdi(ctx[_RUNGE_KUTTA], m, d, np.int32(4))
+    if ctx[_RK4]:
+        for op in STEP_RK4:
+            _do(ctx, op, m, d, ctrl)
     else:
-        _call_md(ctx[_STEP2], m, d)
-    plant_commit(
-        _f64(ctx, _CFG, ctx[_NCFG]), _f64(ctx, _PAR, ctx[_NPAR]), _f64(ctx, _QPOS, ctx[_NQ]),
-        ctrl, _f64(ctx, _USER, ctx[_NUSER]),
-    )  # fmt: skip
-    _call_md(ctx[_STEP1], m, d)
-    warn = carray(_as_ptr(ctx[_WARN]), 8 * ctx[_WSTRIDE], np.int32)
+        for op in STEP_OTHER:
+            _do(ctx, op, m, d, ctrl)
     s = ctx[_WSTRIDE]
-    if warn[_BAD0 * s] or warn[_BAD1 * s] or warn[_BAD2 * s]:
+    warn = carray(_as_ptr(ctx[_WARN]), ctx[_NWARN] * s, np.int32)
+    if diverged(warn, s, _i64(ctx, _BAD, ctx[_NBAD])):
         return 1
     return 0
 
@@ -252,9 +280,10 @@ class _Wiring:
         gather = self._own(loop.sensor_index, np.int64)
         act = self._own(loop.actuator_index, np.int64)
         tau = self._own(loop.torque_dofs, np.int64)
+        bad = self._own(BAD_WARNING_INDICES, np.int64)
         warn = d.warning.number
-        if warn.dtype != np.int32 or warn.strides[0] % 4:
-            raise RuntimeError("mjData.warning.number is not an int32 array (MuJoCo changed)")
+        if warn.dtype != np.int32 or warn.strides[0] % 4 or warn.size != _N_WARNING:
+            raise RuntimeError("mjData.warning.number is not mjNWARNING int32 counters")
         self.mem_n = plant.memory_size
         self.n_int = len(loop.controller.internal_names)
         self.groups = loop.channel_groups()
@@ -269,7 +298,8 @@ class _Wiring:
             "qfrc": d.qfrc_passive.ctypes.data, "tau": tau.ctypes.data, "n_tau": tau.size,
             "userdata": d.userdata.ctypes.data, "n_user": d.userdata.size, "mem_n": self.mem_n,
             "xpos": d.xpos.ctypes.data, "xquat": d.xquat.ctypes.data, "n_body": m.nbody - 1,
-            "warn": warn.ctypes.data, "warn_stride": warn.strides[0] // 4,
+            "warn": warn.ctypes.data, "warn_stride": warn.strides[0] // 4, "n_warn": warn.size,
+            "bad": bad.ctypes.data, "n_bad": bad.size, "stage_vel": _STAGE_VEL,
             "cfg": program.cfg.ctypes.data, "n_cfg": program.cfg.size,
             "par": program.par.ctypes.data, "n_par": program.par.size, "n_int": self.n_int,
             **_FN_ADDR,

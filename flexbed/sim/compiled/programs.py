@@ -26,7 +26,7 @@ from controllers.smc import (
     SlidingController,
     Theorem31SMC,
 )
-from flexbed.sim.backends import UnsupportedBackendError, declared_without_kernel
+from flexbed.sim.kernel_support import UnsupportedBackendError, declared_without_kernel
 from hysteresis import (
     BoucWen,
     Dahl,

@@ -29,6 +29,7 @@ from controllers.kernels import (
     smc_step,
     vts_step,
 )
+from flexbed.sim.plant_kernels import add_generalized_force, subtract_joint_torque
 from hysteresis.kernels import joint_torque, operator_advance, operator_output, parallel_output
 
 INLINE = ("part_output",)  # see hysteresis.kernels.INLINE
@@ -57,16 +58,17 @@ def law_output(cfg, b, par, mem, x):
 
 
 def plant_passive(cfg, par, qpos, qvel, qfrc, mem):
-    """``Plant.passive``: ``qfrc[x_j] −= τ_j`` for each joint, then ``+= gain φ`` per force."""
+    """``Plant.passive``: each joint's torque, then each generalized force, into ``qfrc``
+    (:mod:`flexbed.sim.plant_kernels`)."""
     b = HEADER
     for _ in range(int(cfg[0])):
         qadr, dadr = int(cfg[b]), int(cfg[b + 1])
         h = law_output(cfg, b, par, mem, qpos[qadr])
-        qfrc[dadr] -= joint_torque(h, cfg[b + 2], qvel[dadr])
+        subtract_joint_torque(qfrc, dadr, joint_torque(h, cfg[b + 2], qvel[dadr]))
         b += JOINT + PART * int(cfg[b + 4])
     for _ in range(int(cfg[1])):
         qadr, dadr = int(cfg[b]), int(cfg[b + 1])
-        qfrc[dadr] += cfg[b + 2] * phi_term(cfg[b + 3], qpos[qadr], qvel[dadr])
+        add_generalized_force(qfrc, dadr, cfg[b + 2], phi_term(cfg[b + 3], qpos[qadr], qvel[dadr]))
         b += FORCE
 
 
