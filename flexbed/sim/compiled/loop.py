@@ -100,8 +100,8 @@ def _call_mdii(typingctx, fn, m, d, i, j):
 
 
 # MuJoCo's constants reach the compiled code at run time, through the wiring table
-_STAGE_VEL = int(mujoco.mjtStage.mjSTAGE_VEL)
-_N_WARNING = int(mujoco.mjtWarning.mjNWARNING)
+_MJ_STAGE_VEL = int(mujoco.mjtStage.mjSTAGE_VEL)
+_MJ_N_WARNING = int(mujoco.mjtWarning.mjNWARNING)
 
 # --- the wiring table: entry name -> index (addresses, then sizes)
 _ENTRIES = (
@@ -282,7 +282,7 @@ class _Wiring:
         tau = self._own(loop.torque_dofs, np.int64)
         bad = self._own(BAD_WARNING_INDICES, np.int64)
         warn = d.warning.number
-        if warn.dtype != np.int32 or warn.strides[0] % 4 or warn.size != _N_WARNING:
+        if warn.dtype != np.int32 or warn.strides[0] % 4 or warn.size != _MJ_N_WARNING:
             raise RuntimeError("mjData.warning.number is not mjNWARNING int32 counters")
         self.mem_n = plant.memory_size
         self.n_int = len(loop.controller.internal_names)
@@ -299,7 +299,7 @@ class _Wiring:
             "userdata": d.userdata.ctypes.data, "n_user": d.userdata.size, "mem_n": self.mem_n,
             "xpos": d.xpos.ctypes.data, "xquat": d.xquat.ctypes.data, "n_body": m.nbody - 1,
             "warn": warn.ctypes.data, "warn_stride": warn.strides[0] // 4, "n_warn": warn.size,
-            "bad": bad.ctypes.data, "n_bad": bad.size, "stage_vel": _STAGE_VEL,
+            "bad": bad.ctypes.data, "n_bad": bad.size, "stage_vel": _MJ_STAGE_VEL,
             "cfg": program.cfg.ctypes.data, "n_cfg": program.cfg.size,
             "par": program.par.ctypes.data, "n_par": program.par.size, "n_int": self.n_int,
             **_FN_ADDR,
