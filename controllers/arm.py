@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hysteresis import Polynomial, require
-from hysteresis.layout import pack
+from hysteresis.layout import pack, record
 
 from . import kernels as K
 from .base import Controller, ControlStep
@@ -159,9 +159,12 @@ class ArmController(Controller):
             j0 += 4 if s.source == "encoder" else 3
         object.__setattr__(self, "_state_at", tuple(int(i) for i in starts))
         object.__setattr__(self, "_y_at", tuple(cols))
-        par = [float(len(self.joints)), float(self.table.period), float(len(self.table.u_ff))]
+        par = record(
+            K.ARM_HEADER_LAYOUT, n_joints=len(self.joints), period=self.table.period,
+            n_rows=len(self.table.u_ff),
+        )  # fmt: skip
         for s, iy, ix in zip(self.joints, cols, starts, strict=True):
-            par += [*pack(s), float(iy), float(ix)]
+            par += [*pack(s), *record(K.ARM_JOINT_TAIL, sensor_at=iy, state_at=ix)]
         object.__setattr__(self, "params_vector", tuple(par))
         object.__setattr__(self, "table_matrix", self.table.kernel_table())
 

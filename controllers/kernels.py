@@ -3,6 +3,7 @@
 Same rules as :mod:`hysteresis.kernels`: plain functions in the numba-compatible subset of
 Python; the controller classes call them with their parameter vector
 (:func:`hysteresis.layout.pack`), and :mod:`flexbed.sim.compiled` jit-compiles the same functions.
+Every parameter is read through an offset derived from its ``*_LAYOUT`` (module-level ints).
 Kernels that update write into arrays the caller provides (``new_state``, ``u``, ``w``) and
 never modify ``state``.
 """
@@ -12,6 +13,7 @@ from __future__ import annotations
 import math
 
 from hysteresis.kernels import LEFT, OUTER_I, OUTER_S, RIGHT, cubic_inverse
+from hysteresis.layout import block, offset, offsets
 
 # Controller kinds, for the compiled loop.
 SINE = 0
@@ -40,10 +42,13 @@ SERVO_LAYOUT = (
     "kp", "kd", *(f"observer.{n}" for n in OBSERVER_LAYOUT),
     *(f"inverse.{n}" for n in INVERSE_LAYOUT), "source", "r0",
 )  # fmt: skip
-#: Arm parameters: [n_joints, period, n_rows], then per joint SERVO_LAYOUT, sensor and state
-#: offsets.
-ARM_HEADER = 3
-ARM_STRIDE = len(SERVO_LAYOUT) + 2
+#: Arm parameters: ARM_HEADER_LAYOUT, then per joint ARM_JOINT_LAYOUT (its servo's fields and
+#: where its sensors and state start in ``y`` and the controller state).
+ARM_HEADER_LAYOUT = ("n_joints", "period", "n_rows")
+ARM_JOINT_TAIL = ("sensor_at", "state_at")
+ARM_JOINT_LAYOUT = (*SERVO_LAYOUT, *ARM_JOINT_TAIL)
+ARM_HEADER = len(ARM_HEADER_LAYOUT)
+ARM_STRIDE = len(ARM_JOINT_LAYOUT)
 ONE_LINK_LAYOUT = ("a1", "a2", "a3", "phi", "delta_a")
 SLIDING_LAYOUT = (*(f"model.{n}" for n in ONE_LINK_LAYOUT), "lam", "epsilon", "eta", "kappa")
 CLASSIC_LAYOUT = (*SLIDING_LAYOUT, "gain")
@@ -56,22 +61,65 @@ LINE_ROW = ("segment", "form", "m", "c", "rho_m", "rho_c", "lo", "hi")
 SMC_THEOREM, SMC_CLASSIC, SMC_BACKLASH, SMC_DEADZONE = 0, 1, 2, 3
 N_SMC_INTERNALS = 13
 
+# Where each parameter lives in ``p`` (from the layouts above).
+#: The amplitudes' length; the amplitudes, the frequencies (length first), then the offset.
+SINE_AMPLITUDES = offset(SINE_LAYOUT, "amplitudes[]")
+CH_AMPLITUDE, CH_F_START, CH_F_STOP, CH_SWEEP_TIME, CH_DECAY, CH_OFFSET = offsets(
+    CHIRP_LAYOUT, "amplitude", "f_start", "f_stop", "sweep_time", "decay", "offset"
+)
+PD_KP, PD_KD, PD_THETA_REF, PD_U_FF = offsets(PD_LAYOUT, "kp", "kd", "theta_ref", "u_ff")
+# within an observer / inverse block
+OBS_J, OBS_L, OBS_T, OBS_B = offsets(OBSERVER_LAYOUT, "J", "L", "T", "B")
+INV_K, INV_P, INV_C, INV_K_STICK, INV_KIND = offsets(
+    INVERSE_LAYOUT, "k", "p", "c", "k_stick", "kind"
+)
+VTS_KP, VTS_KD, VTS_SOURCE, VTS_THETA_REF, VTS_U_FF = offsets(
+    VTS_LAYOUT, "kp", "kd", "source", "theta_ref", "u_ff"
+)
+VTS_OBSERVER = block(VTS_LAYOUT, "observer", OBSERVER_LAYOUT)
+VTS_INVERSE = block(VTS_LAYOUT, "inverse", INVERSE_LAYOUT)
+ARM_N_JOINTS, ARM_PERIOD, ARM_N_ROWS = offsets(ARM_HEADER_LAYOUT, "n_joints", "period", "n_rows")
+# within a joint's block of the arm
+SV_KP, SV_KD, SV_SOURCE, SV_SENSOR_AT, SV_STATE_AT = offsets(
+    ARM_JOINT_LAYOUT, "kp", "kd", "source", "sensor_at", "state_at"
+)
+SV_OBSERVER = block(ARM_JOINT_LAYOUT, "observer", OBSERVER_LAYOUT)
+SV_INVERSE = block(ARM_JOINT_LAYOUT, "inverse", INVERSE_LAYOUT)
+SL_MODEL = block(SLIDING_LAYOUT, "model", ONE_LINK_LAYOUT)
+# within the one-link model's block
+OL_A1, OL_A2, OL_A3, OL_PHI, OL_DELTA_A = offsets(
+    ONE_LINK_LAYOUT, "a1", "a2", "a3", "phi", "delta_a"
+)
+SL_LAM, SL_EPSILON, SL_ETA, SL_KAPPA = offsets(SLIDING_LAYOUT, "lam", "epsilon", "eta", "kappa")
+CL_GAIN = offset(CLASSIC_LAYOUT, "gain")
+BL_SLOPE, BL_C_R, BL_C_L, BL_RHO_M, BL_RHO_CR, BL_RHO_CL = offsets(
+    BACKLASH_LAYOUT, "slope", "c_r", "c_l", "rho_m", "rho_cr", "rho_cl"
+)
+DZ_M_R, DZ_M_L, DZ_C_R, DZ_C_L, DZ_RHO_MR, DZ_RHO_ML, DZ_RHO_CR, DZ_RHO_CL = offsets(
+    DEADZONE_LAYOUT, "m_r", "m_l", "c_r", "c_l", "rho_mr", "rho_ml", "rho_cr", "rho_cl"
+)
+LN_SEGMENT, LN_FORM, LN_M, LN_C, LN_RHO_M, LN_RHO_C, LN_LO, LN_HI = offsets(
+    LINE_ROW, "segment", "form", "m", "c", "rho_m", "rho_c", "lo", "hi"
+)
+
 
 # ----------------------------------------------------------------------------- open loop, PD
 def sine_torque(p, t):
     """``offset + Σ a_i sin(2π f_i t)``; ``p = [n, a…, n, f…, offset]``."""
-    n = int(p[0])
+    n = int(p[SINE_AMPLITUDES])
+    a, f = SINE_AMPLITUDES + 1, SINE_AMPLITUDES + 2 + n  # the first amplitude, frequency
     acc = 0.0
     for i in range(n):
-        acc += p[1 + i] * math.sin(2.0 * math.pi * p[2 + n + i] * t)
-    return p[2 + 2 * n] + acc
+        acc += p[a + i] * math.sin(2.0 * math.pi * p[f + i] * t)
+    return p[f + n] + acc
 
 
 def chirp_torque(p, t):
     """``offset + a e^{−t/T_d} sin(2π (f_0 t + (f_1 − f_0) t²/(2 T_s)))``."""
-    phase = p[1] * t + 0.5 * (p[2] - p[1]) * t * t / p[3]
-    envelope = math.exp(-t / p[4])
-    return p[5] + p[0] * envelope * math.sin(2.0 * math.pi * phase)
+    f0, f1 = p[CH_F_START], p[CH_F_STOP]
+    phase = f0 * t + 0.5 * (f1 - f0) * t * t / p[CH_SWEEP_TIME]
+    envelope = math.exp(-t / p[CH_DECAY])
+    return p[CH_OFFSET] + p[CH_AMPLITUDE] * envelope * math.sin(2.0 * math.pi * phase)
 
 
 def chirp_step(p, t, y, u, w):
@@ -84,18 +132,19 @@ def chirp_step(p, t, y, u, w):
 
 def motor_pd(p, theta, theta_dot):
     """``(u, e)``: ``e = θ_r − θ``, ``u = u_ff + Kp e − Kd θ̇``."""
-    e = p[2] - theta
-    return p[3] + p[0] * e - p[1] * theta_dot, e
+    e = p[PD_THETA_REF] - theta
+    return p[PD_U_FF] + p[PD_KP] * e - p[PD_KD] * theta_dot, e
 
 
 # ----------------------------------------------------------------------------- VTS
 def vts_observe(p, o, r, theta_dot_prev, theta_dot, u_prev):
-    """Observer step (eq. 10 at period T), ``p[o:o+4] = (J, L, T, B)``::
+    """Observer step (eq. 10 at period T), the block ``p[o:]`` laid out as OBSERVER_LAYOUT::
 
     τ̄ = u_{n−1} − B θ̇_{n−1} − J (θ̇_n − θ̇_{n−1})/T,   r_n = e^{−LT} r_{n−1} + (1 − e^{−LT}) τ̄
     """
-    friction = p[o + 3] * theta_dot_prev
-    return observer_step(p[o], p[o + 1], p[o + 2], r, friction, theta_dot_prev, theta_dot, u_prev)
+    friction = p[o + OBS_B] * theta_dot_prev
+    J, L, T = p[o + OBS_J], p[o + OBS_L], p[o + OBS_T]
+    return observer_step(J, L, T, r, friction, theta_dot_prev, theta_dot, u_prev)
 
 
 def observer_step(J, L, T, r, friction_prev, theta_dot_prev, theta_dot, u_prev):
@@ -106,11 +155,11 @@ def observer_step(J, L, T, r, friction_prev, theta_dot_prev, theta_dot, u_prev):
 
 
 def torsion_invert(p, o, r, s, a):
-    """``x̃ = h⁻¹(r)``, ``p[o:o+5] = (k, p, c, k_stick, kind)``; the hysteretic kind keeps its
+    """``x̃ = h⁻¹(r)``, the block ``p[o:]`` laid out as INVERSE_LAYOUT; the hysteretic kind keeps its
     stop memory ``(x̃⁻, F⁻)`` in ``s[a:a+2]`` (updated in place). Elastic branch
     ``(k + k_s) x + p x³ = r − F⁻ + k_s x⁻``, sliding branch ``k x + p x³ = r ∓ c``."""
-    k, pp, c, ks = p[o], p[o + 1], p[o + 2], p[o + 3]
-    if p[o + 4] == INVERSE_MEMORYLESS or c == 0.0:
+    k, pp, c, ks = p[o + INV_K], p[o + INV_P], p[o + INV_C], p[o + INV_K_STICK]
+    if p[o + INV_KIND] == INVERSE_MEMORYLESS or c == 0.0:
         return cubic_inverse(k, pp, r)
     x_prev, f_prev = s[a], s[a + 1]
     x = cubic_inverse(k + ks, pp, r - f_prev + ks * x_prev)
@@ -128,7 +177,7 @@ def vts_step(p, y, state, new_state, u, w):
     ``[r, θ̇⁻, started, inverse memory…]``; internals ``r, x̂, e``."""
     r = state[0]
     if state[2] != 0.0:
-        r = vts_observe(p, 2, r, state[1], y[1], y[2])
+        r = vts_observe(p, VTS_OBSERVER, r, state[1], y[1], y[2])
     vts_law(p, y, r, state, new_state, u, w)
 
 
@@ -137,16 +186,16 @@ def vts_law(p, y, r, state, new_state, u, w):
     theta, theta_dot = y[0], y[1]
     for i in range(3, len(state)):
         new_state[i] = state[i]
-    x_hat = torsion_invert(p, 6, r, new_state, 3)
-    src = p[11]
+    x_hat = torsion_invert(p, VTS_INVERSE, r, new_state, 3)
+    src = p[VTS_SOURCE]
     if src == SOURCE_ENCODER:
         x_fb = theta - y[3]
     elif src == SOURCE_VTS:
         x_fb = x_hat
     else:
         x_fb = 0.0
-    e = p[12] - theta
-    u[0] = p[13] + p[0] * (e + x_fb) - p[1] * theta_dot
+    e = p[VTS_THETA_REF] - theta
+    u[0] = p[VTS_U_FF] + p[VTS_KP] * (e + x_fb) - p[VTS_KD] * theta_dot
     new_state[0] = r
     new_state[1] = theta_dot
     new_state[2] = 1.0
@@ -167,21 +216,21 @@ def arm_step(p, tab, t, y, state, new_state, u, w):
 
         u_j = u_ff + Kp (θ_r − θ + s_j (x̂ − x_ff)) + Kd (θ̇_r − θ̇)
     """
-    nj = int(p[0])
-    n = table_row(p[1], int(p[2]), t)
+    nj = int(p[ARM_N_JOINTS])
+    n = table_row(p[ARM_PERIOD], int(p[ARM_N_ROWS]), t)
     started = state[0] != 0.0
     for i in range(len(state)):
         new_state[i] = state[i]
     new_state[0] = 1.0
     for j in range(nj):
         b = ARM_HEADER + ARM_STRIDE * j
-        kp, kd, src = p[b], p[b + 1], p[b + 11]
-        iy, ix = int(p[b + 13]), int(p[b + 14])
+        kp, kd, src = p[b + SV_KP], p[b + SV_KD], p[b + SV_SOURCE]
+        iy, ix = int(p[b + SV_SENSOR_AT]), int(p[b + SV_STATE_AT])
         theta, theta_dot, u_prev = y[iy], y[iy + 1], y[iy + 2]
         r = state[ix]
         if started:
-            r = vts_observe(p, b + 2, r, state[ix + 1], theta_dot, u_prev)
-        x_hat = torsion_invert(p, b + 6, r, new_state, ix + 2)
+            r = vts_observe(p, b + SV_OBSERVER, r, state[ix + 1], theta_dot, u_prev)
+        x_hat = torsion_invert(p, b + SV_INVERSE, r, new_state, ix + 2)
         x_ff = tab[n, 4 * j + 3]
         if src == SOURCE_VTS:
             x_fb = x_hat - x_ff
@@ -210,9 +259,10 @@ def phi_term(code, x1, x2):
 
 def one_link_drift(p, o, x1, x2):
     """``(h, ρ)``: nominal ``ẋ2`` without input ``h = −a1 x2 + a2 φ − a3 sin x1`` and the bound
-    ``ρ = δ_a (a1 |x2| + a2 |φ| + a3 |sin x1|)``; ``p[o:o+5] = (a1, a2, a3, φ, δ_a)``."""
-    a1, a2, a3, delta_a = p[o], p[o + 1], p[o + 2], p[o + 4]
-    ph = phi_term(p[o + 3], x1, x2)
+    ``ρ = δ_a (a1 |x2| + a2 |φ| + a3 |sin x1|)``; the block ``p[o:]`` laid out as
+    ONE_LINK_LAYOUT."""
+    a1, a2, a3, delta_a = p[o + OL_A1], p[o + OL_A2], p[o + OL_A3], p[o + OL_DELTA_A]
+    ph = phi_term(p[o + OL_PHI], x1, x2)
     sn = math.sin(x1)
     h = -a1 * x2 + a2 * ph - a3 * sn
     rho = delta_a * (a1 * abs(x2) + a2 * abs(ph) + a3 * abs(sn))
@@ -221,9 +271,9 @@ def one_link_drift(p, o, x1, x2):
 
 def sliding_surface(p, x1, x2):
     """``(s, w, r, ρ̄)``: ``s = x2 + λ x1``, ``w = λ x2 + h``, ``r = 1``, ``ρ̄ = ρ + η``."""
-    h, rho = one_link_drift(p, 0, x1, x2)
-    lam = p[5]
-    return x2 + lam * x1, lam * x2 + h, 1.0, rho + p[7]
+    h, rho = one_link_drift(p, SL_MODEL, x1, x2)
+    lam = p[SL_LAM]
+    return x2 + lam * x1, lam * x2 + h, 1.0, rho + p[SL_ETA]
 
 
 def line_v_e(form, m, c, u):
@@ -250,7 +300,8 @@ def smc_choose(tab, rise, w, r, rho, kappa):
     u_eq = -w / r
     for i in range(len(tab)):
         row = tab[i]
-        form, m, c, rho_m, rho_c, lo, hi = row[1], row[2], row[3], row[4], row[5], row[6], row[7]
+        form, m, c, rho_m = row[LN_FORM], row[LN_M], row[LN_C], row[LN_RHO_M]
+        rho_c, lo, hi = row[LN_RHO_C], row[LN_LO], row[LN_HI]
         ve = line_v_e(form, m, c, u_eq)
         f = line_margin(form, m, c, rho_m, rho_c, ve, rho, r)
         # ``a if a > b else b`` is max(b, a), spelled out: this loop is the hot spot of the
@@ -271,14 +322,14 @@ def smc_choose(tab, rise, w, r, rho, kappa):
             better = (not found) or v > bv
         if ok and better:
             found = True
-            bv, bs, bt, be, bf = v, row[0], theta, ve, f
+            bv, bs, bt, be, bf = v, row[LN_SEGMENT], theta, ve, f
     return bv, bs, bt, be, bf
 
 
 def classic_side(p, rise, w, r, rho):
     """Linear-actuator baseline ``v = (−w ± κ ρ̄)/(r gain)``."""
-    kappa = p[8]
-    k = r * p[9]
+    kappa = p[SL_KAPPA]
+    k = r * p[CL_GAIN]
     if rise:
         return (-w + kappa * rho) / k, -1.0, kappa, -w / k, rho / k
     return (-w - kappa * rho) / k, -1.0, kappa, -w / k, rho / k
@@ -287,13 +338,13 @@ def classic_side(p, rise, w, r, rho):
 def backlash_side(p, rise, w, r, rho):
     """Backlash law: ``v = c_k − w/(r m) ± κ f_k``,
     ``f_k = ρ_ck + (ρ̄ + ρ_m |w|/m)/(r (m − ρ_m))``."""
-    kappa, m, c_r, c_l, rho_m = p[8], p[9], p[10], p[11], p[12]
+    kappa, m, c_r, c_l, rho_m = p[SL_KAPPA], p[BL_SLOPE], p[BL_C_R], p[BL_C_L], p[BL_RHO_M]
     if rise:
         ve = c_r - w / (r * m)
-        f = p[13] + (rho + r * rho_m * abs(w / (r * m))) / (r * (m - rho_m))
+        f = p[BL_RHO_CR] + (rho + r * rho_m * abs(w / (r * m))) / (r * (m - rho_m))
         return ve + kappa * f, float(RIGHT), kappa, ve, f
     ve = c_l - w / (r * m)
-    f = p[14] + (rho + r * rho_m * abs(w / (r * m))) / (r * (m - rho_m))
+    f = p[BL_RHO_CL] + (rho + r * rho_m * abs(w / (r * m))) / (r * (m - rho_m))
     return ve - kappa * f, float(LEFT), kappa, ve, f
 
 
@@ -305,9 +356,10 @@ def deadzone_branch(m, c, rho_m, rho_c, w, r, rho):
 
 def deadzone_side(p, rise, w, r, rho):
     """Dead-zone law (controllers.smc.DeadZoneSMC)."""
-    k = p[8]
+    k = p[SL_KAPPA]
     m_r, m_l, c_r, c_l, rho_mr, rho_ml, rho_cr, rho_cl = (
-        p[9], p[10], p[11], p[12], p[13], p[14], p[15], p[16],
+        p[DZ_M_R], p[DZ_M_L], p[DZ_C_R], p[DZ_C_L], p[DZ_RHO_MR], p[DZ_RHO_ML], p[DZ_RHO_CR],
+        p[DZ_RHO_CL],
     )  # fmt: skip
     if rise:
         ve_l, f_l = deadzone_branch(m_l, c_l, rho_ml, rho_cl, w, r, rho)
@@ -327,7 +379,7 @@ def deadzone_side(p, rise, w, r, rho):
 def smc_side(kind, p, tab, rise, w, r, rho):
     """One-sided command ``(v, segment, Θ, v_e, f)`` for ``s < 0`` (rise) or ``s > 0``."""
     if kind == SMC_THEOREM:
-        return smc_choose(tab, rise, w, r, rho, p[8])
+        return smc_choose(tab, rise, w, r, rho, p[SL_KAPPA])
     if kind == SMC_CLASSIC:
         return classic_side(p, rise, w, r, rho)
     if kind == SMC_BACKLASH:
@@ -349,7 +401,7 @@ def smc_step(kind, p, rise_tab, fall_tab, x1, x2, w_out):
     ``v = ½(1 − σ) v⁺ + ½(1 + σ) v⁻``, ``σ = sat(s/ε)`` (``sign s`` for ε = 0). Writes the
     internals (controllers.smc.INTERNALS) into ``w_out`` and returns ``v``."""
     s, w, r, rho = sliding_surface(p, x1, x2)
-    eps = p[6]
+    eps = p[SL_EPSILON]
     if eps > 0:
         z = s / eps
         sigma = -1.0 if z < -1.0 else (1.0 if z > 1.0 else z)

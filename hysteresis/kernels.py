@@ -7,7 +7,9 @@ array); :mod:`flexbed.sim.compiled` jit-compiles the very same functions for ``b
 so both backends execute one formula, operation for operation, and give the same bits.
 
 Conventions: ``p`` is the parameter vector, laid out as the ``*_LAYOUT`` names say (a tuple
-field is its length then its values); ``s`` the memory (``state_size`` entries);
+field is its length then its values), and read only through the offsets derived from those
+layouts (:func:`hysteresis.layout.offsets`: module-level ints, which numba freezes as
+constants); ``s`` the memory (``state_size`` entries);
 ``*_output(p, s, x)`` is the pure output for input ``x``; ``*_advance(p, s, x)`` overwrites
 ``s`` with the memory after the move (callers that must not mutate pass a copy).
 """
@@ -16,6 +18,8 @@ from __future__ import annotations
 
 import math
 from math import cbrt  # numba: np.cbrt, the same libm function (flexbed.sim.compiled.jit)
+
+from .layout import offset, offsets
 
 #: Inlined into their compiled callers: they take a function argument (see parallel_output).
 INLINE = ("parallel_output",)
@@ -41,6 +45,28 @@ MAXWELL_SLIP_LAYOUT = ("stiffness[]", "limits[]", "linear_stiffness")
 EXTENDED_LAYOUT = ("m_r", "m_l", "m_t", "m_b", "c_t", "c_r", "c_b", "c_l", "m_s", "m_i")
 EXTENDED_DERIVED = ("v1", "v2", "v3", "v4", "u1", "u2", "u3", "u4", "c_s", "c_i", "tol")
 
+# Where each parameter lives in ``p`` (from the layouts; see the module doc).
+POLY_K, POLY_P = offsets(POLYNOMIAL_LAYOUT, "k", "p")
+STOP_STIFFNESS, STOP_LIMIT = offsets(STOP_LAYOUT, "stiffness", "limit")
+PLAY_RADIUS = offset(PLAY_LAYOUT, "radius")
+DAHL_SIGMA, DAHL_FC, DAHL_ALPHA = offsets(DAHL_LAYOUT, "sigma", "fc", "alpha")
+BW_K, BW_RATIO, BW_A, BW_BETA, BW_GAMMA, BW_N, BW_MAX_SUBSTEP = offsets(
+    BOUC_WEN_LAYOUT, "k", "ratio", "A", "beta", "gamma", "n", "max_substep"
+)
+#: The radii's length; the radii, the weights' length and the weights follow it.
+PI_RADII = offset(PRANDTL_ISHLINSKII_LAYOUT, "radii[]")
+#: The stiffnesses' length; the stiffnesses, the limits (length first), then k_0 follow it.
+MS_STIFFNESS = offset(MAXWELL_SLIP_LAYOUT, "stiffness[]")
+EX_M_R, EX_M_L, EX_M_T, EX_M_B, EX_C_T, EX_C_R, EX_C_B, EX_C_L, EX_M_S, EX_M_I = offsets(
+    EXTENDED_LAYOUT, "m_r", "m_l", "m_t", "m_b", "c_t", "c_r", "c_b", "c_l", "m_s", "m_i"
+)
+#: The derived entries follow the fields (ExtendedHysteresis.params_vector).
+EX_DERIVED = len(EXTENDED_LAYOUT)
+EX_V1, EX_V2, EX_V3, EX_V4, EX_U1, EX_U2, EX_U3, EX_U4, EX_C_S, EX_C_I, EX_TOL = offsets(
+    EXTENDED_DERIVED, "v1", "v2", "v3", "v4", "u1", "u2", "u3", "u4", "c_s", "c_i", "tol",
+    start=EX_DERIVED,
+)  # fmt: skip
+
 
 # ----------------------------------------------------------------------------- polynomial
 def cubic_inverse(k, p, y):
@@ -61,14 +87,14 @@ def cubic_inverse(k, p, y):
 
 def polynomial_output(p, s, x):
     """``k x + p x³``."""
-    return p[0] * x + p[1] * x * x * x
+    return p[POLY_K] * x + p[POLY_P] * x * x * x
 
 
 # ----------------------------------------------------------------------------- stop, play
 def stop_output(p, s, x):
     """``clip(y⁻ + k_s (x − x⁻), −c, c)``; ``s = [x⁻, y⁻]``."""
-    y = s[1] + p[0] * (x - s[0])
-    return min(p[1], max(-p[1], y))
+    y = s[1] + p[STOP_STIFFNESS] * (x - s[0])
+    return min(p[STOP_LIMIT], max(-p[STOP_LIMIT], y))
 
 
 def stop_advance(p, s, x):
@@ -79,7 +105,7 @@ def stop_advance(p, s, x):
 
 def play_output(p, s, x):
     """``max(x − r, min(x + r, y⁻))``; ``s = [y⁻]``."""
-    return max(x - p[0], min(x + p[0], s[0]))
+    return max(x - p[PLAY_RADIUS], min(x + p[PLAY_RADIUS], s[0]))
 
 
 def play_advance(p, s, x):
@@ -90,8 +116,8 @@ def play_advance(p, s, x):
 def dahl_w(p, w0, d):
     """``w`` after a monotone move of length ``d`` from ``w0`` (closed form, module doc of
     :mod:`hysteresis.dahl`)."""
-    a = p[0] / p[1]
-    alpha = p[2]
+    a = p[DAHL_SIGMA] / p[DAHL_FC]
+    alpha = p[DAHL_ALPHA]
     if alpha == 1.0:
         return w0 * math.exp(-a * d)
     if w0 == 0.0:  # w = 0 is a rest point of dw/dd = −a w^α
@@ -108,8 +134,9 @@ def dahl_output(p, s, x):
     if d == 0.0:
         return f0
     sg = 1.0 if d > 0 else -1.0
-    w0 = max(0.0, 1.0 - sg * f0 / p[1])
-    return sg * p[1] * (1.0 - dahl_w(p, w0, abs(d)))
+    fc = p[DAHL_FC]
+    w0 = max(0.0, 1.0 - sg * f0 / fc)
+    return sg * fc * (1.0 - dahl_w(p, w0, abs(d)))
 
 
 def dahl_advance(p, s, x):
@@ -122,7 +149,7 @@ def dahl_advance(p, s, x):
 def bouc_wen_rhs(p, zeta):
     """``dζ/dd = A − (β sgn ζ + γ) |ζ|^n``."""
     sg = 1.0 if zeta > 0 else (-1.0 if zeta < 0 else 0.0)
-    return p[2] - (p[3] * sg + p[4]) * abs(zeta) ** p[5]
+    return p[BW_A] - (p[BW_BETA] * sg + p[BW_GAMMA]) * abs(zeta) ** p[BW_N]
 
 
 def bouc_wen_z(p, s, x):
@@ -133,9 +160,9 @@ def bouc_wen_z(p, s, x):
         return z0
     sg = 1.0 if du > 0 else -1.0
     zeta, d = sg * z0, abs(du)
-    A, bg, lam = p[2], p[3] + p[4], p[3] - p[4]
-    if p[5] != 1.0:
-        m = max(math.ceil(d / p[6]), 1.0)
+    A, bg, lam = p[BW_A], p[BW_BETA] + p[BW_GAMMA], p[BW_BETA] - p[BW_GAMMA]
+    if p[BW_N] != 1.0:
+        m = max(math.ceil(d / p[BW_MAX_SUBSTEP]), 1.0)
         h = d / m
         for _ in range(int(m)):
             k1 = bouc_wen_rhs(p, zeta)
@@ -157,7 +184,8 @@ def bouc_wen_z(p, s, x):
 def bouc_wen_output(p, s, x):
     """``y = ratio k x + (1 − ratio) k z``."""
     z = bouc_wen_z(p, s, x)
-    return p[1] * p[0] * x + (1.0 - p[1]) * p[0] * z
+    k, ratio = p[BW_K], p[BW_RATIO]
+    return ratio * k * x + (1.0 - ratio) * k * z
 
 
 def bouc_wen_advance(p, s, x):
@@ -169,40 +197,41 @@ def bouc_wen_advance(p, s, x):
 # ----------------------------------------------------------------------------- PI, Maxwell-slip
 def prandtl_ishlinskii_output(p, s, x):
     """``Σ w_i max(x − r_i, min(x + r_i, z_i))``; ``p = [n, r…, n, w…]``, ``s = z``."""
-    n = int(p[0])
+    n = int(p[PI_RADII])
+    w = PI_RADII + 2 + n  # the first weight
     total = 0.0
     for i in range(n):
-        r = p[1 + i]
-        total += max(x - r, min(x + r, s[i])) * p[2 + n + i]
+        r = p[PI_RADII + 1 + i]
+        total += max(x - r, min(x + r, s[i])) * p[w + i]
     return total
 
 
 def prandtl_ishlinskii_advance(p, s, x):
-    n = int(p[0])
+    n = int(p[PI_RADII])
     for i in range(n):
-        r = p[1 + i]
+        r = p[PI_RADII + 1 + i]
         s[i] = max(x - r, min(x + r, s[i]))
 
 
 def maxwell_slip_force(p, s, x, i):
     """Element ``i``: ``clip(F_i + k_i (x − x⁻), −f_i, f_i)``; ``p = [n, k…, n, f…, k_0]``,
     ``s = [x⁻, F…]``."""
-    n = int(p[0])
-    f = p[2 + n + i]
-    return min(f, max(-f, s[1 + i] + p[1 + i] * (x - s[0])))
+    n = int(p[MS_STIFFNESS])
+    f = p[MS_STIFFNESS + 2 + n + i]
+    return min(f, max(-f, s[1 + i] + p[MS_STIFFNESS + 1 + i] * (x - s[0])))
 
 
 def maxwell_slip_output(p, s, x):
     """``k_0 x + Σ F_i``."""
-    n = int(p[0])
+    n = int(p[MS_STIFFNESS])
     total = 0.0
     for i in range(n):
         total += maxwell_slip_force(p, s, x, i)
-    return p[2 + 2 * n] * x + total
+    return p[MS_STIFFNESS + 2 + 2 * n] * x + total
 
 
 def maxwell_slip_advance(p, s, x):
-    n = int(p[0])
+    n = int(p[MS_STIFFNESS])
     for i in range(n):  # every force from the old x⁻, then x⁻ itself
         s[1 + i] = maxwell_slip_force(p, s, x, i)
     s[0] = x
@@ -222,25 +251,27 @@ def extended_geometry(p, out):
         c_s = u3 − m_s v3,   c_i = u4 − m_i v4
     """
     m_r, m_l, m_t, m_b, c_t, c_r, c_b, c_l, m_s, m_i = (
-        p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9],
+        p[EX_M_R], p[EX_M_L], p[EX_M_T], p[EX_M_B], p[EX_C_T], p[EX_C_R], p[EX_C_B], p[EX_C_L],
+        p[EX_M_S], p[EX_M_I],
     )  # fmt: skip
     v1 = (m_l * c_l + c_t) / (m_l - m_t)
     v2 = (m_r * c_r + c_b) / (m_r - m_b)
     v3 = (m_r * c_r + c_t) / (m_r - m_t)
     v4 = (m_l * c_l + c_b) / (m_l - m_b)
     u1, u2, u3, u4 = m_t * v1 + c_t, m_b * v2 + c_b, m_t * v3 + c_t, m_b * v4 + c_b
-    out[0], out[1], out[2], out[3] = v1, v2, v3, v4
-    out[4], out[5], out[6], out[7] = u1, u2, u3, u4
-    out[8] = u3 - m_s * v3
-    out[9] = u4 - m_i * v4
-    out[10] = 1e-9 * max(1.0, abs(c_t), abs(c_b), abs(u1), abs(u2), abs(u3), abs(u4))
+    o = EX_DERIVED  # out[i] is p[EX_DERIVED + i]
+    out[EX_V1 - o], out[EX_V2 - o], out[EX_V3 - o], out[EX_V4 - o] = v1, v2, v3, v4
+    out[EX_U1 - o], out[EX_U2 - o], out[EX_U3 - o], out[EX_U4 - o] = u1, u2, u3, u4
+    out[EX_C_S - o] = u3 - m_s * v3
+    out[EX_C_I - o] = u4 - m_i * v4
+    out[EX_TOL - o] = 1e-9 * max(1.0, abs(c_t), abs(c_b), abs(u1), abs(u2), abs(u3), abs(u4))
 
 
 def extended_rise_start(p, v0, u0):
     """``(c_u, v_hit, boundary)`` of a rising move from ``(v0, u0)``: the m_b line's intercept,
     where it leaves A and onto which boundary (RIGHT or TOP)."""
-    m_r, m_t, m_b, c_t, c_r = p[0], p[2], p[3], p[4], p[5]
-    v3, v4, u4 = p[12], p[13], p[17]
+    m_r, m_t, m_b, c_t, c_r = p[EX_M_R], p[EX_M_T], p[EX_M_B], p[EX_C_T], p[EX_C_R]
+    v3, v4, u4 = p[EX_V3], p[EX_V4], p[EX_U4]
     if v0 < v4:
         v0, u0 = v4, u4
     c_u = u0 - m_b * v0
@@ -253,8 +284,8 @@ def extended_rise_start(p, v0, u0):
 
 def extended_fall_start(p, v0, u0):
     """``(c_d, v_hit, boundary)`` of a falling move (LEFT or BOTTOM)."""
-    m_l, m_t, m_b, c_b, c_l = p[1], p[2], p[3], p[6], p[7]
-    v3, v4, u3 = p[12], p[13], p[16]
+    m_l, m_t, m_b, c_b, c_l = p[EX_M_L], p[EX_M_T], p[EX_M_B], p[EX_C_B], p[EX_C_L]
+    v3, v4, u3 = p[EX_V3], p[EX_V4], p[EX_U3]
     if v0 > v3:
         v0, u0 = v3, u3
     c_d = u0 - m_t * v0
@@ -267,8 +298,9 @@ def extended_fall_start(p, v0, u0):
 
 def extended_rise(p, v0, u0, v):
     """Closed-form rising move ``v0 → v ≥ v0``: ``(output, segment containing v)``."""
-    m_r, m_t, m_b, c_t, c_r, c_b, m_s, m_i = p[0], p[2], p[3], p[4], p[5], p[6], p[8], p[9]
-    v3, v4, c_s, c_i, tol = p[12], p[13], p[18], p[19], p[20]
+    m_r, m_t, m_b, c_t, c_r = p[EX_M_R], p[EX_M_T], p[EX_M_B], p[EX_C_T], p[EX_C_R]
+    c_b, m_s, m_i = p[EX_C_B], p[EX_M_S], p[EX_M_I]
+    v3, v4, c_s, c_i, tol = p[EX_V3], p[EX_V4], p[EX_C_S], p[EX_C_I], p[EX_TOL]
     if v0 >= v3:
         return m_s * v + c_s, OUTER_S
     if v0 < v4 and v < v4:
@@ -286,8 +318,9 @@ def extended_rise(p, v0, u0, v):
 
 def extended_fall(p, v0, u0, v):
     """Closed-form falling move ``v0 → v ≤ v0``: ``(output, segment containing v)``."""
-    m_l, m_t, m_b, c_t, c_b, c_l, m_s, m_i = p[1], p[2], p[3], p[4], p[6], p[7], p[8], p[9]
-    v3, v4, c_s, c_i, tol = p[12], p[13], p[18], p[19], p[20]
+    m_l, m_t, m_b, c_t, c_b = p[EX_M_L], p[EX_M_T], p[EX_M_B], p[EX_C_T], p[EX_C_B]
+    c_l, m_s, m_i = p[EX_C_L], p[EX_M_S], p[EX_M_I]
+    v3, v4, c_s, c_i, tol = p[EX_V3], p[EX_V4], p[EX_C_S], p[EX_C_I], p[EX_TOL]
     if v0 <= v4:
         return m_i * v + c_i, OUTER_I
     if v0 > v3 and v > v3:

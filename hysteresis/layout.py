@@ -24,7 +24,7 @@ from collections.abc import Mapping
 from functools import cache
 from typing import Any
 
-__all__ = ["choices", "flat_names", "pack"]
+__all__ = ["block", "choices", "flat_names", "offset", "offsets", "pack", "record"]
 
 
 @cache
@@ -90,3 +90,46 @@ def pack(
         else:
             out.append(float(value))
     return tuple(out)
+
+
+def offsets(layout: tuple[str, ...], *names: str, start: int = 0) -> tuple[int, ...]:
+    """The positions in ``p`` of the entries ``names`` of ``layout`` (a kernel's
+    ``*_LAYOUT``), the layout starting at ``p[start]``.
+
+    The kernels read every parameter through a module-level int computed by this function, so
+    a field moved in a class and its layout together moves what the kernel reads with it.
+    Only the entries before a layout's first tuple (whose length is known at run time) have a
+    fixed position; a later name is refused (``ValueError``).
+    """
+    out = []
+    for name in names:
+        if name not in layout:
+            raise ValueError(f"{name!r} is not an entry of the layout {layout}")
+        i = layout.index(name)
+        tuples = [n for n in layout[:i] if n.endswith("[]")]
+        if tuples:
+            raise ValueError(f"{name!r} follows the tuple {tuples[0]!r}: no fixed position")
+        out.append(start + i)
+    return tuple(out)
+
+
+def offset(layout: tuple[str, ...], name: str, start: int = 0) -> int:
+    """:func:`offsets` of one entry."""
+    return offsets(layout, name, start=start)[0]
+
+
+def block(layout: tuple[str, ...], prefix: str, inner: tuple[str, ...]) -> int:
+    """The position in ``p`` of the nested layout ``inner`` that ``layout`` holds under
+    ``prefix`` (``observer.J, observer.L, …``): its entries must be there, whole and in order."""
+    names = tuple(f"{prefix}.{n}" for n in inner)
+    at = offset(layout, names[0])
+    if layout[at : at + len(names)] != names:
+        raise ValueError(f"the layout {layout} does not hold {names} in one block")
+    return at
+
+
+def record(layout: tuple[str, ...], **values: float) -> list[float]:
+    """The entries of a flat record laid out as ``layout`` says, from its values by name."""
+    if set(values) != set(layout):
+        raise ValueError(f"a {layout} record needs exactly those values, got {sorted(values)}")
+    return [float(values[n]) for n in layout]

@@ -11,6 +11,7 @@ from __future__ import annotations
 import ast
 import enum
 import importlib
+import importlib.util
 import os
 import shutil
 import subprocess
@@ -76,13 +77,16 @@ def test_every_constant_the_compiled_code_reads_is_stamped():
         imported: dict[str, str] = {}  # local name -> module it was imported from
         modules: dict[str, str] = {}  # local name -> module it is
         for node in tree.body:
-            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            if isinstance(node, ast.ImportFrom):
+                origin = importlib.util.resolve_name(
+                    "." * node.level + (node.module or ""), module.__package__
+                )
                 for alias in node.names:
                     local = alias.asname or alias.name
                     if isinstance(getattr(module, local, None), types.ModuleType):
                         modules[local] = getattr(module, local).__name__
                     else:
-                        imported[local] = node.module
+                        imported[local] = origin
             elif isinstance(node, ast.Import):
                 for alias in node.names:
                     local = alias.asname or alias.name.split(".")[0]
@@ -257,11 +261,10 @@ def test_an_edited_frozen_constant_is_a_cache_miss_and_changes_the_compiled_run(
     assert run() == [py, hy, 1, 0]  # warm: served from the cache
     plant = src / "flexbed/sim/plant.py"
     text = plant.read_text()
-    old = "    mujoco.mjtWarning.mjWARN_BADQACC,\n    mujoco.mjtWarning.mjWARN_BADQVEL,\n"
+    old = "".join(f"    mujoco.mjtWarning.mjWARN_BAD{w},\n" for w in ("QACC", "QVEL", "QPOS"))
     assert text.count(old) == 1
-    plant.write_text(text.replace(old, ""))  # only a bad position now counts as divergence
-    py2, hy2, hits, _ = run()
-    assert py2 == hy2 > py  # the new rule, in both backends, without a recompilation
+    plant.write_text(text.replace(old, ""))  # no warning counts as divergence any more
+    assert run() == [101, 101, 1, 0]  # the new rule in both backends, without recompiling
     kernels = src / "flexbed/sim/plant_kernels.py"
     text = kernels.read_text()
     assert text.count("STEP1 = 5") == 1
