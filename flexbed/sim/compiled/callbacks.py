@@ -37,7 +37,15 @@ from flexbed.sim.compiled.programs import PlantProgram
 __all__ = ["MAX_PLANTS", "installed"]
 
 MAX_PLANTS = 16
-_W = 14  # d, qpos, qvel, qfrc, userdata, ctrl, cfg, par, nq, nv, nuser, nu, ncfg, npar
+#: A row of the table: the plant's mjData address, its buffers' and programs' addresses, sizes.
+_ROW = (
+    "d", "qpos", "qvel", "qfrc", "userdata", "ctrl", "cfg", "par",
+    "nq", "nv", "nuser", "nu", "ncfg", "npar",
+)  # fmt: skip
+_AT = {name: i for i, name in enumerate(_ROW)}
+(_RD, _RQPOS, _RQVEL, _RQFRC, _RUSER, _RCTRL, _RCFG, _RPAR, _RNQ, _RNV, _RNUSER, _RNU, _RNCFG,
+ _RNPAR) = range(len(_ROW))  # fmt: skip
+_W = len(_ROW)
 _TABLE = np.zeros((MAX_PLANTS, _W), dtype=np.int64)
 _TABLE_ADDR = _TABLE.ctypes.data
 _KEEP: dict[int, object] = {}  # row -> the arrays its addresses point into
@@ -96,13 +104,13 @@ def _passive_cfunc(m, d):  # pragma: no cover - runs inside MuJoCo
     t = carray(_as_ptr(slot[0]), (MAX_PLANTS, _W), np.int64)
     a = _as_int(d)
     for i in range(MAX_PLANTS):
-        if t[i, 0] == a:
-            qpos = carray(_as_ptr(t[i, 1]), t[i, 8], np.float64)
-            qvel = carray(_as_ptr(t[i, 2]), t[i, 9], np.float64)
-            qfrc = carray(_as_ptr(t[i, 3]), t[i, 9], np.float64)
-            mem = carray(_as_ptr(t[i, 4]), t[i, 10], np.float64)
-            cfg = carray(_as_ptr(t[i, 6]), t[i, 12], np.float64)
-            par = carray(_as_ptr(t[i, 7]), t[i, 13], np.float64)
+        if t[i, _RD] == a:
+            qpos = carray(_as_ptr(t[i, _RQPOS]), t[i, _RNQ], np.float64)
+            qvel = carray(_as_ptr(t[i, _RQVEL]), t[i, _RNV], np.float64)
+            qfrc = carray(_as_ptr(t[i, _RQFRC]), t[i, _RNV], np.float64)
+            mem = carray(_as_ptr(t[i, _RUSER]), t[i, _RNUSER], np.float64)
+            cfg = carray(_as_ptr(t[i, _RCFG]), t[i, _RNCFG], np.float64)
+            par = carray(_as_ptr(t[i, _RPAR]), t[i, _RNPAR], np.float64)
             plant_passive(cfg, par, qpos, qvel, qfrc, mem)
             return
 
@@ -116,11 +124,11 @@ def _act_bias_cfunc(m, d, aid):  # pragma: no cover - runs inside MuJoCo
     t = carray(_as_ptr(slot[0]), (MAX_PLANTS, _W), np.int64)
     a = _as_int(d)
     for i in range(MAX_PLANTS):
-        if t[i, 0] == a:
-            ctrl = carray(_as_ptr(t[i, 5]), t[i, 11], np.float64)
-            mem = carray(_as_ptr(t[i, 4]), t[i, 10], np.float64)
-            cfg = carray(_as_ptr(t[i, 6]), t[i, 12], np.float64)
-            par = carray(_as_ptr(t[i, 7]), t[i, 13], np.float64)
+        if t[i, _RD] == a:
+            ctrl = carray(_as_ptr(t[i, _RCTRL]), t[i, _RNU], np.float64)
+            mem = carray(_as_ptr(t[i, _RUSER]), t[i, _RNUSER], np.float64)
+            cfg = carray(_as_ptr(t[i, _RCFG]), t[i, _RNCFG], np.float64)
+            par = carray(_as_ptr(t[i, _RPAR]), t[i, _RNPAR], np.float64)
             return actuator_force(cfg, par, ctrl, mem, aid)
     return 0.0
 
@@ -154,15 +162,24 @@ def _is_ours_or_none(previous, ours) -> bool:
 @contextmanager
 def _row(plant, program: PlantProgram) -> Iterator[None]:
     d, m = plant.data, plant.model
-    free = np.flatnonzero(_TABLE[:, 0] == 0)
+    free = np.flatnonzero(_TABLE[:, _RD] == 0)
     if free.size == 0:
         raise RuntimeError(f"more than {MAX_PLANTS} compiled plants installed at once")
     i = int(free[0])
-    bufs = (d.qpos, d.qvel, d.qfrc_passive, d.userdata, d.ctrl, program.cfg, program.par)
-    _TABLE[i, 1:8] = [b.ctypes.data for b in bufs]
-    _TABLE[i, 8:] = [m.nq, m.nv, m.nuserdata, m.nu, len(program.cfg), len(program.par)]
-    _TABLE[i, 0] = d._address
-    _KEEP[i] = bufs
+    bufs = {
+        "qpos": d.qpos, "qvel": d.qvel, "qfrc": d.qfrc_passive, "userdata": d.userdata,
+        "ctrl": d.ctrl, "cfg": program.cfg, "par": program.par,
+    }  # fmt: skip
+    sizes = {
+        "nq": m.nq, "nv": m.nv, "nuser": m.nuserdata, "nu": m.nu, "ncfg": len(program.cfg),
+        "npar": len(program.par),
+    }  # fmt: skip
+    values = {**{k: b.ctypes.data for k, b in bufs.items()}, **sizes}
+    assert set(values) | {"d"} == set(_ROW)
+    for name, value in values.items():
+        _TABLE[i, _AT[name]] = value
+    _TABLE[i, _RD] = d._address  # last: the row serves callbacks from here on
+    _KEEP[i] = tuple(bufs.values())
     try:
         yield
     finally:

@@ -26,6 +26,7 @@ from controllers.smc import (
     SlidingController,
     Theorem31SMC,
 )
+from flexbed.sim.compiled import wiring as W
 from flexbed.sim.kernel_support import UnsupportedBackendError, declared_without_kernel
 from hysteresis import (
     BoucWen,
@@ -39,7 +40,7 @@ from hysteresis import (
     Stop,
 )
 from hysteresis import kernels as HK
-from hysteresis.layout import flat_names
+from hysteresis.layout import flat_names, record
 
 __all__ = [
     "LAYOUTS",
@@ -153,14 +154,20 @@ def plant_program(plant) -> PlantProgram:
 
     def add(op, mem_start: int) -> list[float]:
         vec = _vector(op)
-        rec = [float(OPERATOR_KINDS[type(op)]), float(len(par)), float(len(vec))]
+        rec = record(
+            W.PART_RECORD, kind=OPERATOR_KINDS[type(op)], par_start=len(par), par_len=len(vec),
+            mem_start=mem_start, mem_len=op.state_size,
+        )  # fmt: skip
         par.extend(vec)
-        return [*rec, float(mem_start), float(op.state_size)]
+        return rec
 
     joints, forces, acts = [], [], []
     for cj, (qadr, dadr, mem) in zip(plant.joints, plant.joint_addresses(), strict=True):
         parallel, parts = _operator_parts(cj.law.torsion_map)
-        rec = [float(qadr), float(dadr), float(cj.law.damping), float(parallel), len(parts)]
+        rec = record(
+            W.JOINT_RECORD, qadr=qadr, dadr=dadr, damping=cj.law.damping, parallel=parallel,
+            n_parts=len(parts),
+        )  # fmt: skip
         offset = mem.start
         for p in parts:
             rec += add(p, offset)
@@ -172,13 +179,16 @@ def plant_program(plant) -> PlantProgram:
                 f"no compiled kernel for the generalized force on '{gf.joint}' (a Python "
                 "function); use backend=python"
             )
-        forces += [float(qadr), float(dadr), float(gf.gain), float(gf.fn.code)]
+        forces += record(W.FORCE_RECORD, qadr=qadr, dadr=dadr, gain=gf.gain, phi=gf.fn.code)
     for ha, (aid, mem) in zip(plant.actuators, plant.actuator_addresses(), strict=True):
         _, parts = _operator_parts(ha.operator)
         if type(ha.operator) is Parallel:
             raise UnsupportedBackendError("no compiled kernel for a Parallel actuator operator")
-        acts += [float(aid), *add(parts[0], mem.start)]
-    cfg = [float(len(plant.joints)), float(len(plant.forces)), float(len(plant.actuators))]
+        acts += record(W.ACTUATOR_HEAD, id=aid) + add(parts[0], mem.start)
+    cfg = record(
+        W.PLANT_HEADER, n_joints=len(plant.joints), n_forces=len(plant.forces),
+        n_actuators=len(plant.actuators),
+    )  # fmt: skip
     cfg += joints + forces + acts
     return PlantProgram(np.array(cfg, dtype=float), np.array(par or [0.0], dtype=float))
 

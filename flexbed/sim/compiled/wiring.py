@@ -4,13 +4,12 @@ Plain numba-compatible functions (compiled by :mod:`flexbed.sim.compiled.jit` li
 that walk the flat programs built by :mod:`flexbed.sim.compiled.programs` and call the shared
 kernels in the same order as the Python classes do.
 
-Plant program ``cfg`` (float64), with parameter vectors concatenated in ``par``::
-
-    [n_joints, n_forces, n_actuators,
-     per joint:    qadr, dadr, damping, parallel (0/1), n_parts,
-                   per part: kind, par_start, par_len, mem_start, mem_len
-     per force:    qadr, dadr, gain, phi code
-     per actuator: id, kind, par_start, par_len, mem_start, mem_len]
+Plant program ``cfg`` (float64), with parameter vectors concatenated in ``par``: a
+:data:`PLANT_HEADER`, then per joint a :data:`JOINT_RECORD` followed by one
+:data:`PART_RECORD` per part, per generalized force a :data:`FORCE_RECORD`, per hysteretic
+actuator an :data:`ACTUATOR_RECORD`. These tuples are the one definition of the records:
+:mod:`flexbed.sim.compiled.programs` builds them by name (:func:`hysteresis.layout.record`)
+and the interpreters below read them through the offsets derived from them.
 """
 
 from __future__ import annotations
@@ -31,63 +30,87 @@ from controllers.kernels import (
 )
 from flexbed.sim.plant_kernels import add_generalized_force, subtract_joint_torque
 from hysteresis.kernels import joint_torque, operator_advance, operator_output, parallel_output
+from hysteresis.layout import offsets
 
 INLINE = ("part_output",)  # see hysteresis.kernels.INLINE
-HEADER = 3
-JOINT = 5
-PART = 5
-FORCE = 4
-ACTUATOR = 6
+
+PLANT_HEADER = ("n_joints", "n_forces", "n_actuators")
+JOINT_RECORD = ("qadr", "dadr", "damping", "parallel", "n_parts")
+#: An operator: its kind, its parameter vector in ``par`` and its memory in ``userdata``.
+PART_RECORD = ("kind", "par_start", "par_len", "mem_start", "mem_len")
+FORCE_RECORD = ("qadr", "dadr", "gain", "phi")
+ACTUATOR_HEAD = ("id",)
+ACTUATOR_RECORD = (*ACTUATOR_HEAD, *PART_RECORD)
+
+HEADER, JOINT, PART = len(PLANT_HEADER), len(JOINT_RECORD), len(PART_RECORD)
+FORCE, ACTUATOR = len(FORCE_RECORD), len(ACTUATOR_RECORD)
+H_JOINTS, H_FORCES, H_ACTUATORS = offsets(PLANT_HEADER, "n_joints", "n_forces", "n_actuators")
+J_QADR, J_DADR, J_DAMPING, J_PARALLEL, J_N_PARTS = offsets(
+    JOINT_RECORD, "qadr", "dadr", "damping", "parallel", "n_parts"
+)
+P_KIND, P_PAR_START, P_PAR_LEN, P_MEM_START, P_MEM_LEN = offsets(
+    PART_RECORD, "kind", "par_start", "par_len", "mem_start", "mem_len"
+)
+F_QADR, F_DADR, F_GAIN, F_PHI = offsets(FORCE_RECORD, "qadr", "dadr", "gain", "phi")
+(A_ID,) = offsets(ACTUATOR_RECORD, "id")
+A_PART = len(ACTUATOR_HEAD)  # the actuator's operator: a part record
+
+
+def part_at(cfg, o, par, mem):
+    """``(kind, parameters, memory)`` of the part record at ``cfg[o]``."""
+    ps, pl = int(cfg[o + P_PAR_START]), int(cfg[o + P_PAR_LEN])
+    ms, ml = int(cfg[o + P_MEM_START]), int(cfg[o + P_MEM_LEN])
+    return int(cfg[o + P_KIND]), par[ps : ps + pl], mem[ms : ms + ml]
 
 
 def part_output(parts, i, x):
     """Output of part ``i`` of the part records ``parts = (cfg, first record, par, mem)``."""
     cfg, o, par, mem = parts
-    o += PART * i
-    ps, pl, ms, ml = int(cfg[o + 1]), int(cfg[o + 2]), int(cfg[o + 3]), int(cfg[o + 4])
-    return operator_output(int(cfg[o]), par[ps : ps + pl], mem[ms : ms + ml], x)
+    kind, p, s = part_at(cfg, o + PART * i, par, mem)
+    return operator_output(kind, p, s, x)
 
 
 def law_output(cfg, b, par, mem, x):
     """``torsion_map.output(x, memory)`` of the joint record at ``b``: a Parallel's sum
     :func:`hysteresis.kernels.parallel_output`, a bare operator its own output."""
     parts = (cfg, b + JOINT, par, mem)
-    if cfg[b + 3] == 0.0:
+    if cfg[b + J_PARALLEL] == 0.0:
         return part_output(parts, 0, x)
-    return parallel_output(part_output, parts, int(cfg[b + 4]), x)
+    return parallel_output(part_output, parts, int(cfg[b + J_N_PARTS]), x)
 
 
 def plant_passive(cfg, par, qpos, qvel, qfrc, mem):
     """``Plant.passive``: each joint's torque, then each generalized force, into ``qfrc``
     (:mod:`flexbed.sim.plant_kernels`)."""
     b = HEADER
-    for _ in range(int(cfg[0])):
-        qadr, dadr = int(cfg[b]), int(cfg[b + 1])
+    for _ in range(int(cfg[H_JOINTS])):
+        qadr, dadr = int(cfg[b + J_QADR]), int(cfg[b + J_DADR])
         h = law_output(cfg, b, par, mem, qpos[qadr])
-        subtract_joint_torque(qfrc, dadr, joint_torque(h, cfg[b + 2], qvel[dadr]))
-        b += JOINT + PART * int(cfg[b + 4])
-    for _ in range(int(cfg[1])):
-        qadr, dadr = int(cfg[b]), int(cfg[b + 1])
-        add_generalized_force(qfrc, dadr, cfg[b + 2], phi_term(cfg[b + 3], qpos[qadr], qvel[dadr]))
+        subtract_joint_torque(qfrc, dadr, joint_torque(h, cfg[b + J_DAMPING], qvel[dadr]))
+        b += JOINT + PART * int(cfg[b + J_N_PARTS])
+    for _ in range(int(cfg[H_FORCES])):
+        qadr, dadr = int(cfg[b + F_QADR]), int(cfg[b + F_DADR])
+        phi = phi_term(cfg[b + F_PHI], qpos[qadr], qvel[dadr])
+        add_generalized_force(qfrc, dadr, cfg[b + F_GAIN], phi)
         b += FORCE
 
 
 def actuator_start(cfg):
     """Offset of the first actuator record."""
     b = HEADER
-    for _ in range(int(cfg[0])):
-        b += JOINT + PART * int(cfg[b + 4])
-    return b + FORCE * int(cfg[1])
+    for _ in range(int(cfg[H_JOINTS])):
+        b += JOINT + PART * int(cfg[b + J_N_PARTS])
+    return b + FORCE * int(cfg[H_FORCES])
 
 
 def actuator_force(cfg, par, ctrl, mem, aid):
     """``Plant.actuator_bias``: delivered ``u = operator.output(ctrl, memory)`` (0 if ``aid``
     is not a hysteretic actuator)."""
     b = actuator_start(cfg)
-    for _ in range(int(cfg[2])):
-        if int(cfg[b]) == aid:
-            ps, pl, ms, ml = int(cfg[b + 2]), int(cfg[b + 3]), int(cfg[b + 4]), int(cfg[b + 5])
-            return operator_output(int(cfg[b + 1]), par[ps : ps + pl], mem[ms : ms + ml], ctrl[aid])
+    for _ in range(int(cfg[H_ACTUATORS])):
+        if int(cfg[b + A_ID]) == aid:
+            kind, p, s = part_at(cfg, b + A_PART, par, mem)
+            return operator_output(kind, p, s, ctrl[aid])
         b += ACTUATOR
     return 0.0
 
@@ -96,20 +119,20 @@ def plant_commit(cfg, par, qpos, ctrl, mem):
     """``Plant.commit``: joint memories to the current torsion, then actuator memories to the
     command held over the step."""
     b = HEADER
-    for _ in range(int(cfg[0])):
-        x = qpos[int(cfg[b])]
+    for _ in range(int(cfg[H_JOINTS])):
+        x = qpos[int(cfg[b + J_QADR])]
         o = b + JOINT
-        for _ in range(int(cfg[b + 4])):
-            ps, pl, ms, ml = int(cfg[o + 1]), int(cfg[o + 2]), int(cfg[o + 3]), int(cfg[o + 4])
-            if ml:
-                operator_advance(int(cfg[o]), par[ps : ps + pl], mem[ms : ms + ml], x)
+        for _ in range(int(cfg[b + J_N_PARTS])):
+            kind, p, s = part_at(cfg, o, par, mem)
+            if len(s):  # memoryless parts have nothing to advance
+                operator_advance(kind, p, s, x)
             o += PART
-        b += JOINT + PART * int(cfg[b + 4])
-    b += FORCE * int(cfg[1])
-    for _ in range(int(cfg[2])):
-        aid = int(cfg[b])
-        ps, pl, ms, ml = int(cfg[b + 2]), int(cfg[b + 3]), int(cfg[b + 4]), int(cfg[b + 5])
-        operator_advance(int(cfg[b + 1]), par[ps : ps + pl], mem[ms : ms + ml], ctrl[aid])
+        b += JOINT + PART * int(cfg[b + J_N_PARTS])
+    b += FORCE * int(cfg[H_FORCES])
+    for _ in range(int(cfg[H_ACTUATORS])):
+        aid = int(cfg[b + A_ID])
+        kind, p, s = part_at(cfg, b + A_PART, par, mem)
+        operator_advance(kind, p, s, ctrl[aid])
         b += ACTUATOR
 
 
