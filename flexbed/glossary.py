@@ -16,6 +16,7 @@ import typing
 from dataclasses import dataclass
 
 from flexbed.sim.backends import BACKENDS
+from flexbed.sim.models import DT_RANGE
 
 __all__ = ["METRICS", "PARAMETERS", "RUN_OPTIONS", "Term", "metric", "parameter", "parameter_rows"]
 
@@ -45,7 +46,7 @@ _P: dict[str, Term] = {
     "k_stick": T("N·m/rad", "> 0", "pre-sliding stiffness of the stop element (models sticking)"),
     "g": T("N·m", "any", "constant gravity torque on the link, switched on at t = 0"),
     "theta0": T("rad", "finite", "initial motor and link angle θ(0) = q(0) (at rest)"),
-    "dt": T("s", "> 0", "MuJoCo time step"),
+    "dt": T("s", DT_RANGE, "MuJoCo time step"),
     "integrator": T("", "", "MuJoCo integrator"),
     "duration": T("s", "> 0", "simulated time (also --duration)"),
     # controllers: PD + torsion feedback
@@ -66,8 +67,8 @@ _P: dict[str, Term] = {
     "amplitude": T("N·m", "any", "amplitude of the open-loop motor torque (sine, chirp)"),
     "frequency": T("Hz", "any", "frequency of the sine motor torque"),
     # identification excitation (decaying chirp)
-    "f_start": T("Hz", "> 0", "chirp frequency at t = 0"),
-    "f_stop": T("Hz", "> 0", "chirp frequency reached at the end of the run"),
+    "f_start": T("Hz", ">= 0", "chirp frequency at t = 0"),
+    "f_stop": T("Hz", ">= 0", "chirp frequency reached at the end of the run"),
     "decay": T("s", "> 0", "time constant of the chirp amplitude's decay"),
     # arm
     "rotor_inertia": T("kg·m²", "> 0", "motor rotor inertia J_m"),
@@ -141,8 +142,7 @@ _P: dict[str, Term] = {
 #: Names that mean something else in one parameter class: ``(class name, field) -> Term``.
 _BY_CLASS: dict[tuple[str, str], Term] = {
     ("SMCParams", "g"): T("m/s²", "> 0", "gravitational acceleration"),
-    ("SMCParams", "dt"): T("s", "(0, 0.01]", "MuJoCo time step"),
-    ("ArmParams", "dt"): T("s", "> 0", "MuJoCo time step"),
+    ("ExcitationParams", "amplitude"): T("N·m", "> 0", "amplitude of the chirp motor torque"),
 }
 
 PARAMETERS = _P

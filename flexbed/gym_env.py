@@ -50,6 +50,7 @@ from flexbed.errors import DivergenceError, InvalidParameterError
 from flexbed.overrides import apply_overrides
 from flexbed.sim.sensing import nonideal_keys
 from flexbed.sim.simulation import ClosedLoop, LoopState
+from flexbed.traces.channels import COMMAND_GROUP
 from flexbed.traces.recording import Recorder
 
 __all__ = ["TASKS", "FlexbedEnv", "Task", "register_envs"]
@@ -185,7 +186,7 @@ class FlexbedEnv(gym.Env):
         out.mkdir(parents=True, exist_ok=True)
         groups = {
             "plant/sensors": self.loop.channel_groups()["plant/sensors"],
-            "controller/command": self.task.actuators,
+            COMMAND_GROUP: self.task.actuators,
             "env/reward": ("reward",),
         }
         self._recorder = Recorder(groups, chunk_size=1000)
@@ -202,7 +203,7 @@ class FlexbedEnv(gym.Env):
             np.array([round(d.time / self.plant.model.opt.timestep)]),
             {
                 "plant/sensors": d.sensordata[None, :].copy(),
-                "controller/command": command[None, :],
+                COMMAND_GROUP: command[None, :],
                 "env/reward": np.array([[reward]]),
             },
         )

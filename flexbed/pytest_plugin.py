@@ -30,10 +30,12 @@ from typing import Any
 import numpy as np
 import pytest
 
+from flexbed.traces.channels import COMMAND_GROUP
+
 __all__ = ["DEFAULT_GROUPS", "FlexbedRegression", "regression_data", "regression_tolerances"]
 
 #: The groups stored by default: what the controller saw, what it did and what it computed.
-DEFAULT_GROUPS = ("plant/sensors", "controller/command", "controller/internals")
+DEFAULT_GROUPS = ("plant/sensors", COMMAND_GROUP, "controller/internals")
 RTOL = 1e-6
 FLOOR = 1e-3
 ROWS = 500

@@ -18,7 +18,7 @@ import pytest
 from controllers import MotorPD, SineTorque, TorsionInverse, VTSController, VTSObserver
 from flexbed.scenarios import REGISTRY, get
 from flexbed.sim.backends import select_loop
-from flexbed.sim.models import FlexibleJointParams, build_flexible_joint
+from flexbed.sim.models import FlexibleJointParams, build_flexible_joint, flexible_joint_spec
 from flexbed.sim.plant import CompliantJoint, Plant
 from flexbed.sim.simulation import ClosedLoop
 from hysteresis import (
@@ -95,10 +95,51 @@ def _assert_same(runs):
 
 
 def _joint_loop(op, ctl, integrator, every):
-    model = build_flexible_joint(FlexibleJointParams(1.0, 2.0, 0.1, 5.0, 1e-4, integrator))
+    params = FlexibleJointParams(1.0, 2.0, 0.1, 5.0, 1e-4, integrator)
+    model = build_flexible_joint(params)
+    if op.state_size > model.nuserdata:  # room for every part's memory
+        spec = flexible_joint_spec(params)
+        spec.nuserdata = op.state_size
+        model = spec.compile()
     plant = Plant(model, [CompliantJoint("torsion", JointTorqueLaw(op, 2.0))])
     plant.reset(qpos=np.array([-0.2, 0.0]))
     return ClosedLoop(plant, ctl, every)
+
+
+#: One part of every kind with memory (scaled to load the joint without dominating it).
+MEMORIED = {
+    "stop": Stop(1e7, C / 2),
+    "play": Play(1e-4),
+    "dahl": Dahl(4e6, C / 2, 0.5),
+    "bouc_wen": BoucWen(k=K / 4, ratio=0.4, A=1.0, beta=600.0, gamma=200.0, n=1.0),
+    "prandtl_ishlinskii": PrandtlIshlinskii((0.0, 2e-4), (K / 4, 1e3)),
+    "maxwell_slip": MaxwellSlip((2e3, 1e3), (2.0, 3.0), K / 4),
+    "extended": ExtendedHysteresis(m_r=40.0, m_l=60.0),
+}
+
+
+@pytest.mark.parametrize("second", list(MEMORIED))
+def test_parallel_with_several_memoried_parts(second):
+    """A Parallel law with a memoried part of each kind after a first memoried part (and the
+    same kind twice): every part's memory advances in every backend. One controller that
+    reverses the torsion (hysteretic VTS) on each integrator."""
+    law = Parallel((Polynomial(K, P), Stop(1e7, C), MEMORIED[second], MEMORIED[second]))
+    for integrator, every in (("rk4", 1), ("euler", 3)):
+        ctl = CONTROLLERS["vts_vts_hysteretic"]
+        runs = [
+            _trajectory(_joint_loop(law, ctl, integrator, every), b, 300) for b in BACKENDS
+        ]
+        _assert_same(runs)
+        mem = runs[0][0].values["hysteresis/memory"]
+        assert all(np.ptp(mem[:, j]) > 0 for j in range(mem.shape[1])), second  # all advance
+
+
+def test_parallel_with_every_memoried_kind_at_once():
+    law = Parallel((Polynomial(K, P), Stop(1e7, C), *MEMORIED.values()))
+    runs = [
+        _trajectory(_joint_loop(law, CONTROLLERS["sine"], "rk4", 1), b, 300) for b in BACKENDS
+    ]
+    _assert_same(runs)
 
 
 @pytest.mark.parametrize("ctl", list(CONTROLLERS))

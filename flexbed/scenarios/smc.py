@@ -50,10 +50,11 @@ from controllers.smc import (
 )
 from flexbed.scenarios.base import Metrics, Scenario, Setup, Uncertainty
 from flexbed.scenarios.metrics import time_to_band
-from flexbed.sim.models import Integrator, build_one_link
+from flexbed.sim.models import Integrator, build_one_link, require_time_step
 from flexbed.sim.plant import ForcedPlant, GeneralizedForce, HystereticActuator
 from flexbed.sim.sensing import SensingLayer, SensingParams, SensorRoles
 from flexbed.sim.simulation import ClosedLoop
+from flexbed.traces.channels import COMMAND_GROUP
 from flexbed.traces.recording import Loop2D, Trajectory
 from hysteresis import ExtendedHysteresis, Segment, require
 
@@ -159,10 +160,7 @@ class SMCParams(SensingParams):
         for key in ("T", "m", "a", "g", "lever"):
             value = getattr(self, key)
             require(math.isfinite(value) and value > 0, f"need {key} > 0, got {key}={value}")
-        require(
-            math.isfinite(self.dt) and 0 < self.dt <= 0.01,
-            f"need a time step 0 < dt <= 0.01 s, got dt={self.dt}",
-        )
+        require_time_step(self.dt)
         require(self.control_every >= 1, f"need control_every >= 1, got {self.control_every}")
         require(math.isfinite(self.x10) and math.isfinite(self.x20), "need a finite initial state")
         require(
@@ -305,7 +303,7 @@ def smc_metrics(traj: Trajectory, actual: ExtendedHysteresis) -> Metrics:
     x1 = traj.channel("plant/sensors", "angle")
     x2 = traj.channel("plant/sensors", "velocity")
     u = traj.channel("plant/sensors", "u")[1:]  # row k: applied over [t_{k-1}, t_k]
-    v = traj.channel("controller/command", "actuator")[:-1]  # applied commands
+    v = traj.channel(COMMAND_GROUP, "actuator")[:-1]  # applied commands
     aim = traj.channel("controller/internals", "aim")[:-1].astype(int)
     sigma = traj.channel("controller/internals", "sigma")[:-1]
     s = traj.channel("controller/internals", "s")

@@ -24,6 +24,7 @@ from flexbed.scenarios.joint import (
     make_plant,
 )
 from flexbed.sim.friction_load import dry_friction
+from flexbed.traces.channels import COMMAND_GROUP
 from flexbed.traces.figures import vts_figures
 from flexbed.traces.recording import Trajectory
 from flexbed.vts_table import TABLE_I
@@ -101,7 +102,7 @@ def last_second_metrics(traj: Trajectory) -> Metrics:
     command, RMS of u − mean(u) (docs/studies/vts-observer-gain.md)."""
     last = traj.time >= traj.time[-1] - 1.0 - 1e-12
     q = traj.channel("plant/sensors", "link_angle")[last]
-    u = traj.channel("controller/command", "motor")[last]
+    u = traj.channel(COMMAND_GROUP, "motor")[last]
     return {
         "q_abs_max_last_1s": float(np.max(np.abs(q))),
         "q_rms_last_1s": float(np.sqrt(np.mean(q**2))),

@@ -28,7 +28,7 @@ from dataclasses import dataclass, replace
 import mujoco
 import numpy as np
 
-from flexbed.sim.models import INTEGRATORS, Integrator
+from flexbed.sim.models import INTEGRATORS, Integrator, require_time_step
 from hysteresis import require
 from mjcf import model_path
 
@@ -84,10 +84,7 @@ class Arm2Params:
         for name in ("payload_mass", "B_1", "B_2", "u_max_1", "u_max_2"):
             v = getattr(self, name)
             require(math.isfinite(v) and v >= 0, f"need {name} >= 0, got {name}={v}")
-        require(
-            math.isfinite(self.dt) and 0 < self.dt <= 0.01,
-            f"need a time step 0 < dt <= 0.01 s, got dt={self.dt}",
-        )
+        require_time_step(self.dt)
         require(
             self.integrator in INTEGRATORS,
             f"unknown integrator '{self.integrator}'; choose one of {', '.join(INTEGRATORS)}",

@@ -15,6 +15,20 @@ import mujoco
 from hysteresis import require
 from mjcf import model_path
 
+#: The largest MuJoCo time step a scenario accepts [s] (every builder checks it through
+#: :func:`require_time_step`; the glossary states it).
+MAX_DT = 0.01
+#: The admissible time steps, as the glossary writes a range.
+DT_RANGE = f"(0, {MAX_DT:g}]"
+
+
+def require_time_step(dt: float) -> None:
+    """Raise :class:`InvalidParameterError` unless ``0 < dt <= MAX_DT``."""
+    require(
+        math.isfinite(dt) and 0 < dt <= MAX_DT,
+        f"need a time step 0 < dt <= {MAX_DT:g} s, got dt={dt}",
+    )
+
 __all__ = [
     "INTEGRATORS",
     "FlexibleJointParams",
@@ -55,10 +69,7 @@ class FlexibleJointParams:
             math.isfinite(self.B) and self.B >= 0, f"need motor friction B >= 0, got B={self.B}"
         )
         require(math.isfinite(self.g), f"need a finite link load g, got g={self.g}")
-        require(
-            math.isfinite(self.dt) and 0 < self.dt <= 0.01,
-            f"need a time step 0 < dt <= 0.01 s, got dt={self.dt}",
-        )
+        require_time_step(self.dt)
         require(
             self.integrator in INTEGRATORS,
             f"unknown integrator '{self.integrator}'; choose one of {', '.join(INTEGRATORS)}",

@@ -19,6 +19,7 @@ from flexbed.errors import InvalidParameterError
 from flexbed.sim.plant import Plant
 from flexbed.sim.plant_kernels import joint_torques
 from flexbed.sim.sensing import SensingLayer
+from flexbed.traces.channels import COMMAND_GROUP
 from flexbed.traces.recording import Derivation, Recorder
 
 __all__ = ["ClosedLoop", "LoopResult", "LoopState"]
@@ -33,7 +34,7 @@ _ROW_GROUPS = (
     "plant/qpos",
     "plant/qvel",
     "plant/joint_torque",
-    "controller/command",
+    COMMAND_GROUP,
     "plant/body_pose",
 )
 
@@ -136,7 +137,7 @@ class ClosedLoop:
             "plant/qpos": tuple(joints),
             "plant/qvel": tuple(joints),
             "plant/joint_torque": tuple(cj.joint for cj in self.plant.joints),
-            "controller/command": tuple(self.controller.actuators),
+            COMMAND_GROUP: tuple(self.controller.actuators),
             "plant/body_pose": tuple(
                 f"{b}.{c}"
                 for b in self.moving_bodies()

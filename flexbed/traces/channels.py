@@ -20,6 +20,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 __all__ = [
+    "COMMAND_GROUP",
     "MAX_SERIES",
     "QUANTITIES",
     "Channel",
@@ -33,6 +34,8 @@ __all__ = [
     "plan",
 ]
 
+#: The record group of the controller's commands (one name for every writer and reader).
+COMMAND_GROUP = "controller/command"
 #: At most this many series in one plot (legends stay readable).
 MAX_SERIES = 6
 
@@ -103,8 +106,8 @@ _BY_NAME: dict[str, tuple[str, str]] = {
 # (group, name) -> (label template, quantity), where a name means something else in that group.
 _BY_GROUP: dict[tuple[str, str], tuple[str, str]] = {
     ("plant/joint_torque", "torsion"): ("joint torque τ{j}", "torques"),
-    ("controller/command", "motor"): ("motor command u{j}", "torques"),
-    ("controller/command", "actuator"): ("command v", "actuator"),
+    (COMMAND_GROUP, "motor"): ("motor command u{j}", "torques"),
+    (COMMAND_GROUP, "actuator"): ("command v", "actuator"),
 }
 
 # groups whose channels are named after MuJoCo objects: (label prefix, quantity)
@@ -125,7 +128,7 @@ _MEMORY: dict[tuple[str, str], tuple[str, str]] = {
 KNOWN_GROUPS = (
     "plant/sensors",
     "plant/joint_torque",
-    "controller/command",
+    COMMAND_GROUP,
     "controller/internals",
     *_RAW_GROUPS,
 )
@@ -298,7 +301,7 @@ def paper_views(scenario: str) -> tuple[FigureView, ...]:
             FigureView(
                 f"SMC {fig}(a): states x1 [rad], x2 [rad/s]", ((_S, "angle"), (_S, "velocity"))
             ),
-            FigureView(f"SMC {fig}(b): command v [N·m]", (("controller/command", "actuator"),)),
+            FigureView(f"SMC {fig}(b): command v [N·m]", ((COMMAND_GROUP, "actuator"),)),
             FigureView(f"SMC {fig}(c): delivered u = f(v) [N·m]", ((_S, "u"),)),
             FigureView(f"SMC {fig}(d): operating points (v, u)", loop="actuator_characteristic"),
         )

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flexbed.traces.channels import axis_label, describe
+from flexbed.traces.channels import COMMAND_GROUP, axis_label, describe
 from flexbed.traces.recording import Trajectory
 
 __all__ = ["figure", "smc_overview", "vts_figures"]
@@ -128,7 +128,7 @@ def smc_overview(
     the ``characteristics`` ``(hysteresis, style, label)``; ``segments`` = ``(code, name,
     colour)``, ``reached`` the segment code of each applied command (rows 1..n)."""
     t = traj.time
-    v = traj.channel("controller/command", "actuator")
+    v = traj.channel(COMMAND_GROUP, "actuator")
     u = traj.channel(_S, "u")
     vv = traj.channel("hysteresis/memory", "actuator[0]")[1:]
     uu = traj.channel("hysteresis/memory", "actuator[1]")[1:]

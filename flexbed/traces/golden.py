@@ -14,10 +14,11 @@ checkout with ``python tools/regenerate_golden.py`` after an intended change.
 from __future__ import annotations
 
 from flexbed import scenarios
+from flexbed.traces.channels import COMMAND_GROUP
 
 __all__ = ["GROUPS", "ROWS", "RTOL", "paper_scenarios"]
 
-GROUPS = ("plant/sensors", "controller/command", "controller/internals", "hysteresis/segment")
+GROUPS = ("plant/sensors", COMMAND_GROUP, "controller/internals", "hysteresis/segment")
 RTOL = 1e-6
 ROWS = 500
 

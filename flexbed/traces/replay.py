@@ -26,6 +26,7 @@ from flexbed import scenarios
 from flexbed.errors import FlexbedError
 from flexbed.overrides import apply_overrides
 from flexbed.plugins import OVERRIDE_KEY, recorded_plugin, with_plugin
+from flexbed.traces.channels import COMMAND_GROUP
 from flexbed.traces.trace import POSE_GROUP, TIME_ENTITY, read_trace
 
 __all__ = [
@@ -151,7 +152,7 @@ def replay_controller(
     setup = scenario.build(params, int(meta.get("seed", 0)))
     loop = setup.loop
     ctl = loop.controller
-    if "plant/sensors" not in groups or "controller/command" not in groups:
+    if "plant/sensors" not in groups or COMMAND_GROUP not in groups:
         raise ReplayError(f"{path} has no recorded sensors/commands to replay")
     # The stream the controller saw: the measured one when the run had a sensing layer.
     seen = MEASURED_GROUP if MEASURED_GROUP in groups else "plant/sensors"
@@ -176,7 +177,7 @@ def replay_controller(
         if steps[i] % every == 0:
             u, state, w = ctl.step(time[int(steps[i])], y[i], state)
         u_new[i], w_new[i] = u, w
-    new: Groups = {"controller/command": (tuple(ctl.actuators), steps, steps, u_new)}
+    new: Groups = {COMMAND_GROUP: (tuple(ctl.actuators), steps, steps, u_new)}
     if ctl.internal_names:
         new["controller/internals"] = (tuple(ctl.internal_names), steps, steps, w_new)
     recorded = {g: groups[g] for g in new if g in groups}

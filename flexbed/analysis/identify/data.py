@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from flexbed.errors import FlexbedError
+from flexbed.traces.channels import COMMAND_GROUP
 
 __all__ = [
     "IdentifyInputError",
@@ -32,7 +33,7 @@ __all__ = [
     "turning_points",
 ]
 
-COMMAND_ENTITY = "controller/command"
+COMMAND_ENTITY = COMMAND_GROUP
 TIME_NAMES = ("t", "time")
 
 

@@ -43,6 +43,7 @@ from flexbed.sim.plant_kernels import (
     STEP_OTHER,
     STEP_RK4,
 )
+from flexbed.traces.channels import COMMAND_GROUP
 
 __all__ = ["CompiledLoop", "HybridLoop"]
 
@@ -263,7 +264,7 @@ _OUT_GROUPS = (
     ("plant/qpos", "out_qpos"),
     ("plant/qvel", "out_qvel"),
     ("plant/joint_torque", "out_tau"),
-    ("controller/command", "out_cmd"),
+    (COMMAND_GROUP, "out_cmd"),
     ("plant/body_pose", "out_pose"),
 )
 
