@@ -30,6 +30,8 @@ __all__ = ["GRAVITY", "FrictionLoadParams", "apply_load", "dry_friction", "frict
 ObserverFriction = Literal["plant", "viscous", "none"]
 Load = Literal["constant", "pendulum"]
 GRAVITY = 9.81
+#: The friction model's defaults are the plant's (one place: controllers.friction).
+_NONE = StribeckFriction()
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -37,10 +39,10 @@ class FrictionLoadParams:
     """fc, fs [N m], vs, v_eps [rad/s]: the motor's dry friction (fc = fs = 0: none);
     observer_friction: the observer's model; load: constant | pendulum (``g`` is its size)."""
 
-    fc: float = 0.0
-    fs: float = 0.0
-    vs: float = 0.01
-    v_eps: float = 1e-3
+    fc: float = _NONE.fc
+    fs: float = _NONE.fs
+    vs: float = _NONE.vs
+    v_eps: float = _NONE.v_eps
     observer_friction: ObserverFriction = "plant"
     load: Load = "constant"
 
@@ -65,7 +67,7 @@ def dry_friction(params: FrictionLoadParams, B: float = 0.0) -> StribeckFriction
 
 def friction_forces(params: FrictionLoadParams) -> list:
     """The motor hinge's dry friction as a generalized force (empty when there is none)."""
-    from flexbed.scenarios.smc import GeneralizedForce
+    from flexbed.sim.plant import GeneralizedForce
 
     f = dry_friction(params)
     if not f.has_dry_friction:
