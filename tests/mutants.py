@@ -11,6 +11,8 @@ HK, CK, WI = "hysteresis/kernels.py", "controllers/kernels.py", "flexbed/sim/com
 HC = "hysteresis/composite.py"
 LO = "flexbed/sim/compiled/loop.py"  # recording and stepping of the compiled and hybrid loops
 PK = "flexbed/sim/plant_kernels.py"  # the plant's arithmetic, both backends
+SE, FR = "flexbed/sim/sensing.py", "controllers/friction.py"
+FI = "flexbed/analysis/identify/fit.py"
 
 MUTANTS: list[tuple[str, str, str, str]] = [
     ("stop_sign", HK, "y = s[1] + p[STOP_STIFFNESS] * (x - s[0])",
@@ -90,11 +92,33 @@ MUTANTS: list[tuple[str, str, str, str]] = [
     ("loop_state_not_kept", LO, "        cstate[:] = new_state\n", ""),
     ("hybrid_state_not_kept", LO, "                state, u, w = new_state, new_u, new_w\n",
      "                u, w = new_u, new_w\n"),
+    # one per class of test added for issue 23 (NEW_MUTANTS)
+    ("parallel_second_memoried_part_frozen", WI,
+     "                operator_advance(kind, p, s, x)\n            o += PART",
+     "                operator_advance(kind, p, s, x)\n                break\n"
+     "            o += PART"),
+    ("link_noise_from_motor_stream", SE, 'source_of = {"motor": 0, "link": 1}',
+     'source_of = {"motor": 0, "link": 0}'),
+    ("fs_zero_drops_coulomb", FR, "return self.fs if self.fs > 0.0 else self.fc",
+     "return self.fs if self.fs > 0.0 else 0.0"),
+    ("fit_dof_n", FI, "    dof = max(n - p, 1)", "    dof = max(n, 1)"),
+    ("kernel_literal_offset", CK, "    e = p[VTS_THETA_REF] - theta", "    e = p[12] - theta"),
 ]  # fmt: skip
+
+#: The mutants of the classes of tests added for issue 23 (tests/test_mutation.py can run
+#: them alone: FLEXBED_MUTATION=new).
+NEW_MUTANTS = (
+    "parallel_second_memoried_part_frozen", "link_noise_from_motor_stream",
+    "fs_zero_drops_coulomb", "fit_dof_n", "kernel_literal_offset",
+)  # fmt: skip
 
 #: Tests that must kill them, cheapest first (pytest stops at the first failure).
 KILLERS = (
     "tests/test_kernel_references.py",
+    "tests/test_identify_sigma.py",
+    "tests/test_layout_by_name.py",
+    "tests/test_noise_sources.py",
+    "tests/test_parameter_edges.py::test_fs_zero_with_fc_means_no_stribeck_peak",
     "tests/test_hysteresis_elementary.py",
     "tests/test_hysteresis_operators.py",
     "tests/test_hysteresis_dahl_bouc_wen.py",

@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from mutants import KILLERS, MUTANTS
+from mutants import KILLERS, MUTANTS, NEW_MUTANTS
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -65,6 +65,20 @@ def test_a_seeded_kernel_edit_is_caught(tmp_path):
     killers = ("tests/test_hysteresis_elementary.py",)
     assert not killed(tmp_path, None, killers)
     assert killed(tmp_path, "stop_sign", killers)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(
+    os.environ.get("FLEXBED_MUTATION") != "new",
+    reason="the new mutants' score: FLEXBED_MUTATION=new pytest -m slow tests/test_mutation.py",
+)
+def test_new_mutants_score(tmp_path):
+    """Only the mutants of :data:`mutants.NEW_MUTANTS` (one per class of test added for issue
+    23), with the control first."""
+    assert not killed(tmp_path, None), "the killing tests fail on the unmutated sources"
+    survivors = [name for name in NEW_MUTANTS if not killed(tmp_path, name)]
+    print(f"new mutants: {len(NEW_MUTANTS) - len(survivors)}/{len(NEW_MUTANTS)} killed")
+    assert not survivors, f"mutants not caught by any test: {survivors}"
 
 
 @pytest.mark.slow
