@@ -578,6 +578,10 @@ class ClassicSMC(SlidingController):
         require(math.isfinite(self.gain) and self.gain > 0, "ClassicSMC: need gain > 0")
 
 
+#: The nominal actuator whose lines the backlash and dead-zone laws default to.
+_NOMINAL = ExtendedHysteresis()
+
+
 @dataclass(frozen=True)
 class BacklashSMC(SlidingController):
     """Backlash law (Remark 2.1, the paper's reduction to its ref. [3]).
@@ -589,9 +593,9 @@ class BacklashSMC(SlidingController):
         f_k = rho_ck + (ρ̄ + ρ_m |w|/m) / (r (m − rho_m)).
     """
 
-    slope: float = 5.0
-    c_r: float = 1.0
-    c_l: float = -1.0
+    slope: float = _NOMINAL.m_r
+    c_r: float = _NOMINAL.c_r
+    c_l: float = _NOMINAL.c_l
     rho_m: float = 0.75
     rho_cr: float = 0.35
     rho_cl: float = 0.35
@@ -617,10 +621,10 @@ class DeadZoneSMC(SlidingController):
     ``s > 0``.
     """
 
-    m_r: float = 5.0
-    m_l: float = 8.0
-    c_r: float = 1.0
-    c_l: float = -1.0
+    m_r: float = _NOMINAL.m_r
+    m_l: float = _NOMINAL.m_l
+    c_r: float = _NOMINAL.c_r
+    c_l: float = _NOMINAL.c_l
     rho_mr: float = 0.75
     rho_ml: float = 1.2
     rho_cr: float = 0.35

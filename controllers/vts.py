@@ -41,7 +41,11 @@ from hysteresis.layout import pack
 from . import kernels as K
 from .base import Controller, ControlStep
 
-__all__ = ["TorsionInverse", "VTSController", "VTSObserver"]
+__all__ = ["MOTOR_SIDE_SENSORS", "TorsionInverse", "VTSController", "VTSObserver"]
+
+#: What the VTS controller reads of a flexible joint: the motor side only (the link encoder
+#: too for the encoder torsion source).
+MOTOR_SIDE_SENSORS = ("motor_angle", "motor_velocity", "motor_torque")
 
 TorsionSource = Literal["none", "vts", "encoder"]
 InverseKind = Literal["memoryless", "hysteretic"]
@@ -146,7 +150,7 @@ class VTSController(Controller):
 
     @property
     def sensors(self) -> tuple[str, ...]:  # type: ignore[override]
-        motor_side = ("motor_angle", "motor_velocity", "motor_torque")
+        motor_side = MOTOR_SIDE_SENSORS
         return (*motor_side, "link_angle") if self.source == "encoder" else motor_side
 
     def initial_state(self, y0: np.ndarray) -> np.ndarray:

@@ -45,6 +45,7 @@ import gymnasium as gym
 import numpy as np
 
 from controllers import Controller, ControlStep
+from controllers.vts import MOTOR_SIDE_SENSORS
 from flexbed import scenarios
 from flexbed.errors import DivergenceError, InvalidParameterError
 from flexbed.overrides import apply_overrides
@@ -55,7 +56,7 @@ from flexbed.traces.recording import Recorder
 
 __all__ = ["TASKS", "FlexbedEnv", "Task", "register_envs"]
 
-_MOTOR_SIDE = ("motor_angle", "motor_velocity", "motor_torque")
+_MOTOR_SIDE = MOTOR_SIDE_SENSORS
 
 
 @dataclass(frozen=True)

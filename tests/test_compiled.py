@@ -169,3 +169,33 @@ print(select_loop(s.loop, "compiled", steps=10)[1])
 """
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["python", "False", "compiled", "compiled", "compiled"]
+
+
+@pytest.mark.parametrize("integrator", ["euler", "rk4"])
+def test_every_backend_reports_a_divergence_in_the_same_words(integrator, tmp_path):
+    """One divergence, one line, whichever backend ran it (and the run stops at the same
+    row): the message of the step, as the CLI prints it."""
+    from flexbed.errors import DivergenceError
+    from flexbed.runner import run_scenario
+    from flexbed.sim.backends import select_loop
+
+    scenario = get("joint.pd")
+    params = dataclasses.replace(
+        scenario.defaults, dt=0.01, integrator=integrator, law="cubic", duration=1.0
+    )
+    seen = []
+    for backend in ("python", "hybrid", "compiled"):
+        setup = scenario.build(params, 0)
+        active, ran = select_loop(setup.loop, backend)
+        assert ran == backend
+        rec = setup.loop.new_recorder()
+        with pytest.raises(DivergenceError) as info, active.callback_installed():
+            active.start()
+            active.run(100, rec)
+        seen.append((str(info.value), info.value.step, len(rec.trajectory())))
+        sets = {"backend": backend, "dt": "0.01", "integrator": integrator, "law": "cubic"}
+        with pytest.raises(DivergenceError) as run_info:
+            run_scenario("joint.pd", sets, out_dir=tmp_path / backend, duration=1.0)
+        seen[-1] += (str(run_info.value),)
+    assert len(seen[0][0].splitlines()) == 1
+    assert seen[0] == seen[1] == seen[2], seen

@@ -13,6 +13,7 @@ from __future__ import annotations
 import mujoco
 
 from flexbed.errors import DivergenceError, MuJoCoWarningError
+from flexbed.sim.plant import BAD_WARNING_INDICES
 
 __all__ = ["FATAL_WARNINGS", "raise_on_warnings"]
 
@@ -28,7 +29,7 @@ FATAL_WARNINGS: dict[int, str] = {
     int(W.mjWARN_INERTIA): "the mass matrix is too close to singular to simulate: check the "
     "inertias",
 }
-_DIVERGED = (int(W.mjWARN_BADQACC), int(W.mjWARN_BADQVEL), int(W.mjWARN_BADQPOS))
+_DIVERGED = BAD_WARNING_INDICES  # the plant's divergence rule
 
 
 def raise_on_warnings(model: mujoco.MjModel, data: mujoco.MjData, texts: list[str]) -> None:

@@ -169,12 +169,20 @@ class SensingLayer:
             raise InvalidParameterError(f"noise draws need a seed >= 0, got --seed {self.seed}")
 
     @property
+    def layer_keys(self) -> tuple[str, ...]:
+        """The layer's own fields that differ from the ideal defaults."""
+        return nonideal_keys(self.params)
+
+    @property
     def nonideal(self) -> tuple[str, ...]:
-        return nonideal_keys(self.params) + self.plant_keys
+        """Every non-ideal key of the run, the layer's and the plant's (e.g. motor friction):
+        what only backend=python models."""
+        return self.layer_keys + self.plant_keys
 
     @property
     def ideal(self) -> bool:
-        return not nonideal_keys(self.params)
+        """The layer itself is the identity (no :attr:`layer_keys`): the loop skips it."""
+        return not self.layer_keys
 
     def bind(self, sensors: tuple[str, ...], n_act: int, period: float, dt: float) -> BoundLayer:
         return BoundLayer(self, tuple(sensors), n_act, period, dt)

@@ -409,10 +409,10 @@ class _CompiledPlant:
                     if recorder is not None and rows:
                         wiring.to_recorder(recorder, rows)
                 release()
+                if status:  # the step's own error (below), as Plant.step raises it
+                    break
                 if progress is not None:
                     progress(done - 1)
-                if status:
-                    break
         finally:
             loop.set_loop_state(carry.loop_state(next_k, LoopState))
             if recorder is not None:
