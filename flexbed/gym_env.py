@@ -45,6 +45,7 @@ import gymnasium as gym
 import numpy as np
 
 from controllers import Controller, ControlStep
+from controllers.vts import MOTOR_SIDE_SENSORS
 from flexbed import scenarios
 from flexbed.deprecation import deprecated_alias
 from flexbed.errors import InvalidParameterError, SimulationError
@@ -52,11 +53,12 @@ from flexbed.overrides import apply_overrides
 from flexbed.sim.mjwarnings import raise_on_warnings
 from flexbed.sim.sensing import nonideal_keys
 from flexbed.sim.simulation import ClosedLoop, LoopState
+from flexbed.traces.channels import COMMAND_GROUP
 from flexbed.traces.recording import Recorder
 
 __all__ = ["TASKS", "FlexbedEnv", "Task", "register_envs"]
 
-_MOTOR_SIDE = ("motor_angle", "motor_velocity", "motor_torque")
+_MOTOR_SIDE = MOTOR_SIDE_SENSORS
 
 
 @dataclass(frozen=True)
@@ -200,7 +202,7 @@ class FlexbedEnv(gym.Env):
         out.mkdir(parents=True, exist_ok=True)
         groups = {
             "plant/sensors": self.loop.channel_groups()["plant/sensors"],
-            "controller/command": self.task.actuators,
+            COMMAND_GROUP: self.task.actuators,
             "env/reward": ("reward",),
         }
         self._recorder = Recorder(groups, chunk_size=1000)
@@ -217,7 +219,7 @@ class FlexbedEnv(gym.Env):
             np.array([round(d.time / self.plant.model.opt.timestep)]),
             {
                 "plant/sensors": d.sensordata[None, :].copy(),
-                "controller/command": command[None, :],
+                COMMAND_GROUP: command[None, :],
                 "env/reward": np.array([[reward]]),
             },
         )

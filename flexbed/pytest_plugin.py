@@ -35,6 +35,8 @@ from typing import Any
 import numpy as np
 import pytest
 
+from flexbed.traces.channels import COMMAND_GROUP
+
 __all__ = [
     "DEFAULT_GROUPS",
     "FlexbedRegression",
@@ -48,7 +50,7 @@ class NewRegressionKeys(UserWarning):
     """A run has keys (metrics, channels) the stored regression data predate: not compared."""
 
 #: The groups stored by default: what the controller saw, what it did and what it computed.
-DEFAULT_GROUPS = ("plant/sensors", "controller/command", "controller/internals")
+DEFAULT_GROUPS = ("plant/sensors", COMMAND_GROUP, "controller/internals")
 RTOL = 1e-6
 FLOOR = 1e-3
 ROWS = 500

@@ -18,6 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from flexbed.traces.channels import COMMAND_GROUP
+
 __all__ = [
     "command_limits",
     "excitation_metrics",
@@ -73,7 +75,7 @@ def command_limits(model, params: Any = None) -> dict[str, tuple[float, float]]:
 def saturated_fraction(traj, limits: Mapping[str, tuple[float, float]]) -> float:
     """Fraction of the applied commands (rows but the last, whose command is never applied)
     with at least one actuator's command outside its limits (:func:`command_limits`)."""
-    group = "controller/command"
+    group = COMMAND_GROUP
     names = traj.groups.get(group, ())
     if len(traj) < 2 or not names:
         return 0.0
@@ -109,7 +111,7 @@ def excitation_metrics(traj) -> dict[str, float | None]:
     and the band ``[f05, f95]`` [Hz] holding 90 % of the command's power."""
     out: dict[str, float | None] = {}
     signals = (
-        ("u", "controller/command", "motor"),
+        ("u", COMMAND_GROUP, "motor"),
         ("x", "plant/sensors", "torsion"),
         ("tau", "plant/joint_torque", "torsion"),
         ("q", "plant/sensors", "link_angle"),
@@ -117,7 +119,7 @@ def excitation_metrics(traj) -> dict[str, float | None]:
     for key, group, name in signals:
         with recorded(out, f"{key}_range", f"{key}_rms"):
             v = traj.channel(group, name)
-            if group == "controller/command":
+            if group == COMMAND_GROUP:
                 v = v[:-1]  # the last row's command is never applied
             out[f"{key}_range"] = float(np.ptp(v))
             out[f"{key}_rms"] = float(np.sqrt(np.mean(v**2)))
@@ -127,6 +129,6 @@ def excitation_metrics(traj) -> dict[str, float | None]:
             np.max(np.abs(traj.channel("plant/joint_torque", "torsion")))
         )
     with recorded(out, "u_band_f05_hz", "u_band_f95_hz"):
-        u = traj.channel("controller/command", "motor")
+        u = traj.channel(COMMAND_GROUP, "motor")
         out["u_band_f05_hz"], out["u_band_f95_hz"] = spectral_band(traj.time[:-1], u[:-1])
     return out

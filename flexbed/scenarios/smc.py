@@ -55,10 +55,11 @@ from flexbed.scenarios.metrics import (
     saturated_fraction,
     time_to_band,
 )
-from flexbed.sim.models import Integrator, build_one_link
+from flexbed.sim.models import Integrator, build_one_link, require_time_step
 from flexbed.sim.plant import ForcedPlant, GeneralizedForce, HystereticActuator
 from flexbed.sim.sensing import SensingLayer, SensingParams, SensorRoles
 from flexbed.sim.simulation import ClosedLoop
+from flexbed.traces.channels import COMMAND_GROUP
 from flexbed.traces.recording import Loop2D, Trajectory
 from hysteresis import ExtendedHysteresis, Segment, require
 
@@ -164,10 +165,7 @@ class SMCParams(SensingParams):
         for key in ("T", "m", "a", "g", "lever"):
             value = getattr(self, key)
             require(math.isfinite(value) and value > 0, f"need {key} > 0, got {key}={value}")
-        require(
-            math.isfinite(self.dt) and 0 < self.dt <= 0.01,
-            f"need a time step 0 < dt <= 0.01 s, got dt={self.dt}",
-        )
+        require_time_step(self.dt)
         require(self.control_every >= 1, f"need control_every >= 1, got {self.control_every}")
         require(math.isfinite(self.x10) and math.isfinite(self.x20), "need a finite initial state")
         require(
@@ -324,7 +322,7 @@ def smc_metrics(
     out["x1_abs_max_last_1s"] = float(np.max(np.abs(x1[1:][last])))
     keys = ("v_sign_changes_per_step", "v_reversals_per_step", "v_peak_to_peak_last_1s")
     with recorded(out, *keys):
-        v = traj.channel("controller/command", "actuator")[:-1]  # applied commands
+        v = traj.channel(COMMAND_GROUP, "actuator")[:-1]  # applied commands
         n = len(v)
         sv = np.sign(v)
         out[keys[0]] = float(np.count_nonzero(sv[1:] != sv[:-1]) / max(1, n - 1))

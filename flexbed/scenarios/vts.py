@@ -26,6 +26,7 @@ from flexbed.scenarios.joint import (
 )
 from flexbed.scenarios.metrics import command_limits, recorded
 from flexbed.sim.friction_load import dry_friction
+from flexbed.traces.channels import COMMAND_GROUP
 from flexbed.traces.figures import vts_figures
 from flexbed.traces.recording import Trajectory
 from flexbed.vts_table import TABLE_I
@@ -115,7 +116,7 @@ def last_second_metrics(traj: Trajectory) -> Metrics:
         "q_rms_last_1s": float(np.sqrt(np.mean(q**2))),
     }
     with recorded(out, "u_chatter_rms_last_1s"):
-        u = traj.channel("controller/command", "motor")[last]
+        u = traj.channel(COMMAND_GROUP, "motor")[last]
         out["u_chatter_rms_last_1s"] = float(np.sqrt(np.mean((u - u.mean()) ** 2)))
     return out
 

@@ -47,6 +47,8 @@ ObserverFriction = Literal["plant", "viscous", "none"]
 FrictionModel = Literal["stick", "tanh"]
 Load = Literal["constant", "pendulum"]
 GRAVITY = 9.81
+#: The friction model's defaults are the plant's (one place: controllers.friction).
+_NONE = StribeckFriction()
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -56,10 +58,10 @@ class FrictionLoadParams:
     friction: stick (exact, default) | tanh; observer_friction: the observer's model;
     load: constant | pendulum (``g`` is its size)."""
 
-    fc: float = 0.0
-    fs: float = 0.0
-    vs: float = 0.01
-    v_eps: float = 1e-3
+    fc: float = _NONE.fc
+    fs: float = _NONE.fs
+    vs: float = _NONE.vs
+    v_eps: float = _NONE.v_eps
     fc_neg: float = -1.0
     fs_neg: float = -1.0
     B_neg: float = -1.0

@@ -39,6 +39,7 @@ from typing import Literal
 import numpy as np
 
 from flexbed.errors import InvalidParameterError
+from flexbed.sim.kernel_support import UnsupportedBackendError
 from hysteresis import require
 
 __all__ = [
@@ -168,12 +169,20 @@ class SensingLayer:
             raise InvalidParameterError(f"noise draws need a seed >= 0, got --seed {self.seed}")
 
     @property
+    def layer_keys(self) -> tuple[str, ...]:
+        """The layer's own fields that differ from the ideal defaults."""
+        return nonideal_keys(self.params)
+
+    @property
     def nonideal(self) -> tuple[str, ...]:
-        return nonideal_keys(self.params) + self.plant_keys
+        """Every non-ideal key of the run, the layer's and the plant's (e.g. motor friction):
+        what only backend=python models."""
+        return self.layer_keys + self.plant_keys
 
     @property
     def ideal(self) -> bool:
-        return not nonideal_keys(self.params)
+        """The layer itself is the identity (no :attr:`layer_keys`): the loop skips it."""
+        return not self.layer_keys
 
     def bind(self, sensors: tuple[str, ...], n_act: int, period: float, dt: float) -> BoundLayer:
         return BoundLayer(self, tuple(sensors), n_act, period, dt)
@@ -319,8 +328,6 @@ def check_backend(loop, backend: str) -> str:
         return backend
     if backend != "compiled":
         return "python"
-    from flexbed.sim.compiled import UnsupportedBackendError
-
     raise UnsupportedBackendError(
         "backend=compiled does not model the sensing/actuation/friction layer (non-ideal: "
         f"{', '.join(layer.nonideal)}); use backend=python"

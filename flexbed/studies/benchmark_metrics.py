@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from flexbed.scenarios.metrics import time_to_band
+from flexbed.traces.channels import COMMAND_GROUP
 
 __all__ = ["METRICS", "U_RATED", "bench_sample", "score"]
 
@@ -74,8 +75,8 @@ def score(traj, params: Mapping[str, Any]) -> dict[str, float | None]:
          for j, s in enumerate(suffixes)]
     )  # fmt: skip
     x = np.stack([traj.channel("plant/sensors", f"torsion{s}") for s in suffixes])
-    cmd = traj.groups["controller/command"]
-    u = np.stack([traj.channel("controller/command", c) for c in cmd])
+    cmd = traj.groups[COMMAND_GROUP]
+    u = np.stack([traj.channel(COMMAND_GROUP, c) for c in cmd])
     norm_e = np.sqrt(np.sum(e * e, axis=0))
     half = u[:, len(t) // 2 :]
     du = np.diff(half, axis=1)

@@ -26,6 +26,7 @@ from flexbed import scenarios
 from flexbed.errors import CheckFailed, FlexbedError, one_line
 from flexbed.overrides import apply_overrides
 from flexbed.plugins import OVERRIDE_KEY, recorded_plugin, with_plugin
+from flexbed.traces.channels import COMMAND_GROUP
 from flexbed.traces.trace import POSE_GROUP, TIME_ENTITY, TraceReadError
 from flexbed.traces.trace import read_trace as _read_trace
 
@@ -239,7 +240,7 @@ def replay_controller(
     setup = scenario.build(params, _seed(meta))
     loop = setup.loop
     ctl = loop.controller
-    if "plant/sensors" not in groups or "controller/command" not in groups:
+    if "plant/sensors" not in groups or COMMAND_GROUP not in groups:
         raise ReplayError(f"{path} has no recorded sensors/commands to replay")
     # The stream the controller saw: the measured one when the run had a sensing layer.
     seen = MEASURED_GROUP if MEASURED_GROUP in groups else "plant/sensors"
@@ -264,7 +265,7 @@ def replay_controller(
         if steps[i] % every == 0:
             u, state, w = ctl.step(time[int(steps[i])], y[i], state)
         u_new[i], w_new[i] = u, w
-    new: Groups = {"controller/command": (tuple(ctl.actuators), steps, steps, u_new)}
+    new: Groups = {COMMAND_GROUP: (tuple(ctl.actuators), steps, steps, u_new)}
     if ctl.internal_names:
         new["controller/internals"] = (tuple(ctl.internal_names), steps, steps, w_new)
     recorded = {g: groups[g] for g in new if g in groups}

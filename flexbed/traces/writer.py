@@ -30,7 +30,7 @@ from flexbed.traces.blueprint import (
     build_blueprint,
     transient_end,
 )
-from flexbed.traces.channels import Layout, describe, plan
+from flexbed.traces.channels import COMMAND_GROUP, Layout, describe, plan
 from flexbed.traces.colors import LIMIT_COLOR, TARGET_COLOR, series_colors
 from flexbed.traces.geometry import camera, log_geometry, send_poses
 from flexbed.traces.loops import log_loops
@@ -272,7 +272,7 @@ class TraceWriter:
         ends = np.array([0, len(t) - 1])
         for actuator, (lo, hi) in outcome.limits.items():
             try:
-                shown = self.layout.entity_of("controller/command", actuator)
+                shown = self.layout.entity_of(COMMAND_GROUP, actuator)
             except KeyError:
                 continue
             sides = [(v, s) for v, s in ((hi, "max"), (lo, "min")) if np.isfinite(v)]
