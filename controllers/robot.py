@@ -7,11 +7,11 @@ gears. Per joint j with gear G_j the motor torque (at the gear output, on θ_j) 
 
     τ_m,j = u_ff,j + Kp_j (θ_r,j − θ_j + s_j x̂_j) + Kd_j (θ̇_r,j − θ̇_j),   ctrl_j = τ_m,j / G_j
 
-(the law is linear in Kp, Kd and u_ff, so the division is applied to them). The observer reads
-the delivered torque on θ_j (sensor ``motor_torque_<joint>``), in torque units. ``u_ff`` is
-the gravity torque at the target (regulation) or the rigid inverse dynamics along the
-reference (tracking); it is computed by the caller from the robot's model and handed in as
-numbers (nothing here imports MuJoCo).
+(G_j: the actuator's gear × its fixed gain; the law is linear in Kp, Kd and u_ff, so the
+division is applied to them). The observer reads the delivered torque on θ_j (sensor
+``motor_torque_<joint>``), in torque units. ``u_ff`` is the gravity torque at the target
+(regulation) or the rigid inverse dynamics along the reference (tracking); it is computed by
+the caller from the robot's model and handed in as numbers (nothing here imports MuJoCo).
 """
 
 from __future__ import annotations
@@ -32,8 +32,9 @@ __all__ = ["RobotJointGains", "robot_controller"]
 @dataclass(frozen=True)
 class RobotJointGains:
     """One joint's design: PD gains [N m/rad, N m s/rad] at the gear output, observer gain L
-    [rad/s], motor inertia J and viscous friction B on θ, the actuator's gear, the torsion
-    inverse and the feedback source, and the observer's initial torque r0 [N m]."""
+    [rad/s], motor inertia J and viscous friction B on θ, ``gear`` the torque on θ per unit
+    ctrl (the actuator's gear × its fixed gain), the torsion inverse and the feedback source,
+    and the observer's initial torque r0 [N m]."""
 
     kp: float
     kd: float

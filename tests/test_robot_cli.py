@@ -77,3 +77,48 @@ def test_a_plug_in_controller_reads_the_per_joint_sensors_by_name(tmp_path):
     theta, omega = r["plant/sensors/motor_angle_elbow"], r["plant/sensors/motor_velocity_elbow"]
     u = r["controller/command/motor_elbow"]
     np.testing.assert_allclose(u[::10], (0.01 * (0.5 - theta) - 0.002 * omega)[::10], rtol=1e-12)
+
+
+TWO_LINKS = """<mujoco>
+  <worldbody>
+    <body pos="0 0 1"><joint name="j1" axis="0 1 0" armature="0.05"/>
+      <geom type="capsule" size="0.05" fromto="0 0 0 0.5 0 0" mass="1"/>
+      <body pos="0.5 0 0"><joint name="j2" axis="0 1 0" armature="0.05"/>
+        <geom type="capsule" size="0.05" fromto="0 0 0 0.5 0 0" mass="1"/></body></body>
+  </worldbody>
+  <actuator>{}</actuator>
+</mujoco>"""
+
+
+def _two_links(tmp_path, name, actuators):
+    path = tmp_path / f"{name}.xml"
+    path.write_text(TWO_LINKS.format(actuators))
+    return path
+
+
+def test_an_actuator_gain_counts_as_gear_and_a_servo_is_refused(tmp_path, capsys):
+    import flexbed
+
+    # gear 10 × gain 5 is the same torque per ctrl as gear 50 × gain 1: the same run
+    motor = _two_links(
+        tmp_path, "motor", '<motor joint="j1" gear="50"/><motor joint="j2" gear="50"/>'
+    )
+    general = _two_links(tmp_path, "general", '<general joint="j1" gear="10" gainprm="5"/>'
+                         '<general joint="j2" gear="10" gainprm="5"/>')  # fmt: skip
+    set_ = {"posture": "0.3,0.2", "law": "linear", "gravity": "9.81"}
+    runs = [
+        flexbed.run("robot.posture", {**set_, "model": str(p)}, duration=0.5, out=tmp_path / p.stem)
+        for p in (motor, general)
+    ]
+    assert all(r.ok for r in runs)
+    for s in ("sensors/link_angle_j1", "sensors/link_angle_j2", "sensors/motor_torque_j2"):
+        a, b = (r[f"plant/{s}"] for r in runs)
+        np.testing.assert_allclose(b, a, rtol=1e-9, atol=1e-12)
+    assert runs[0].metrics["q_error_final_max"] < 1e-3  # measured 4.2e-4 rad at 0.5 s
+    # a position servo would read the torque command as a target angle: refused
+    servo = _two_links(tmp_path, "servo", '<position joint="j1" kp="100"/><motor joint="j2"/>')
+    capsys.readouterr()
+    code = main(["run", "robot.posture", "--set", f"model={servo}", "--out", str(tmp_path / "s")])
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert "'motor_j1' of joint 'j1' is not a torque motor" in err

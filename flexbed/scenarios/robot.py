@@ -57,6 +57,7 @@ from flexbed.sim.robot_actuators import LAWS, JointActuator, load_actuators, mak
 from flexbed.sim.robot_dynamics import holding_torque, inverse_dynamics, link_inertia
 from flexbed.sim.robot_sensing import PerJointSensing, joint_seed
 from flexbed.sim.robot_transform import (
+    FlexibleJoint,
     RobotModel,
     RobotModelError,
     compile_spec,
@@ -267,6 +268,27 @@ def _target(params: RobotParams, rigid: mujoco.MjModel, sel, q_start) -> np.ndar
     return np.array([rigid.jnt_range[j].mean() if rigid.jnt_limited[j] else 0.0 for j, _ in sel])
 
 
+def torque_per_ctrl(rigid: mujoco.MjModel, joint: FlexibleJoint) -> float:
+    """``gear × gain``: the torque on θ per unit ``ctrl`` of the joint's actuator.
+
+    The controller writes torques (``ctrl = τ_m / (gear · gain)``), so the actuator must be a
+    torque motor: no activation dynamics, a fixed gain, no bias. A position or velocity servo
+    (``<position>``, ``<velocity>``, a ``<general>`` with a bias) is refused in one line.
+    """
+    a = joint.actuator_id
+    if (
+        int(rigid.actuator_dyntype[a]) != int(mujoco.mjtDyn.mjDYN_NONE)
+        or int(rigid.actuator_gaintype[a]) != int(mujoco.mjtGain.mjGAIN_FIXED)
+        or int(rigid.actuator_biastype[a]) != int(mujoco.mjtBias.mjBIAS_NONE)
+    ):
+        raise RobotModelError(
+            f"actuator '{joint.actuator}' of joint '{joint.name}' is not a torque motor (it has "
+            "activation dynamics, a non-fixed gain or a bias, e.g. a position servo); the robot "
+            "scenarios' controller writes torques: give the joint a <motor> actuator"
+        )
+    return joint.gear * float(rigid.actuator_gainprm[a, 0])
+
+
 def build_robot(params: RobotParams) -> BuiltRobot:
     """Load, select, design and transform (the compiles happen here, before any callback)."""
     path = params.model_file
@@ -316,6 +338,8 @@ def build_robot(params: RobotParams) -> BuiltRobot:
         {n: a.torque_limit for n, a in acts.items() if a.torque_limit is not None}, memory,
         what=f"model={path}",
     )  # fmt: skip
+    for j in robot.joints:
+        torque_per_ctrl(rigid, j)
     g_start = holding_torque(rigid, qpos0, dofs)
     return BuiltRobot(
         robot, designs, qpos0, qpos0[qadr].copy(), _target(params, rigid, sel, qpos0[qadr]),
@@ -373,15 +397,14 @@ def make_controller(built: BuiltRobot, params: RobotParams, kind: str):
     if not params.feedforward:
         u_ff = np.zeros_like(u_ff)
     gains = []
-    for d, j, g0 in zip(built.designs, built.robot.joints, built.g_start, strict=True):
+    for d, j, g0 in zip(built.designs, built.robot.joints, built.g_start.tolist(), strict=True):
         inverse = TorsionInverse(
             d.k, d.p, d.c if d.hysteretic else 0.0, d.k_stick,
             params.inverse if d.hysteretic else "memoryless",
         )  # fmt: skip
+        G = torque_per_ctrl(rigid, j)
         gains.append(
-            RobotJointGains(
-                d.kp, d.kd, d.L, d.J, d.B, j.gear, inverse, params.torsion_feedback, float(g0)
-            )
+            RobotJointGains(d.kp, d.kd, d.L, d.J, d.B, G, inverse, params.torsion_feedback, g0)
         )
     return robot_controller(
         built.names, [j.actuator for j in built.robot.joints], gains, T, u_ff, q, qd
