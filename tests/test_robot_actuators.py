@@ -77,6 +77,10 @@ def test_file_defaults_joint_tables_and_identified_law(tmp_path):
         ("[default\n", "not TOML"),
         ('[default]\nidentified = "nope.json"\n', "is not an identified.json"),
         ("[default.sensing]\ncounts = 3\n", "unknown key 'counts'"),
+        # J = N² J_m: one of the two alone would silently fall back to the rule
+        ("[default]\nrotor_inertia = 5e-5\n", r"\[joint.base_yaw\]: rotor_inertia without gear"),
+        ("[joint.elbow]\ngear_ratio = 100\n", r"\[joint.elbow\]: gear_ratio without rotor"),
+        ("[default]\nrotor_inertia = 0\ngear_ratio = 100\n", "need rotor_inertia > 0"),
     ],
 )
 def test_bad_files_are_refused_in_one_line(tmp_path, text, message):

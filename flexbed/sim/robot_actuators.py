@@ -148,6 +148,22 @@ def _table(where: str, table: Any, base: Path) -> dict[str, Any]:
     return out
 
 
+def _check_motor(where: str, keys: dict[str, Any]) -> None:
+    """The motor side's inertia J = N² J_m needs both rotor_inertia > 0 and gear_ratio ≠ 0."""
+    given = [k for k in ("rotor_inertia", "gear_ratio") if k in keys]
+    if len(given) == 1:
+        other = "gear_ratio" if given[0] == "rotor_inertia" else "rotor_inertia"
+        raise ActuatorFileError(
+            f"{where}: {given[0]} without {other} (after [default]); the motor inertia is "
+            "gear_ratio² × rotor_inertia: give both, or neither for the rule"
+        )
+    if given and not (keys["rotor_inertia"] > 0 and keys["gear_ratio"] != 0):
+        raise ActuatorFileError(
+            f"{where}: need rotor_inertia > 0 and gear_ratio != 0, got "
+            f"{keys['rotor_inertia']} and {keys['gear_ratio']}"
+        )
+
+
 def load_actuators(path: str | Path, joints: Sequence[str]) -> dict[str, JointActuator]:
     """Per selected joint name, its :class:`JointActuator` from the file at ``path``."""
     path = Path(path)
@@ -178,6 +194,7 @@ def load_actuators(path: str | Path, joints: Sequence[str]) -> dict[str, JointAc
         own = _table(f"{path} [joint.{name}]", per_joint.get(name, {}), base)
         merged = {**default, **own}
         merged["sensing"] = {**default.get("sensing", {}), **own.get("sensing", {})}
+        _check_motor(f"{path} [joint.{name}]", merged)
         out[name] = JointActuator(**merged)
     return out
 
