@@ -19,6 +19,7 @@ from flexbed.sim.robot_dynamics import link_inertia
 from flexbed.sim.robot_sensing import PerJointSensing
 from flexbed.sim.sensing import SensingLayer
 from flexbed.sim.simulation import ClosedLoop
+from hysteresis import InvalidParameterError
 
 JOINTS = ("base_yaw", "shoulder", "elbow")
 
@@ -174,3 +175,11 @@ def test_sensing_per_joint_from_the_file(tmp_path):
     mcol = traj.groups["controller/measured"].index("motor_angle_shoulder")
     tcol = traj.groups["plant/sensors"].index("motor_angle_shoulder")
     np.testing.assert_array_equal(meas[k, mcol], true[k, tcol])
+
+
+@pytest.mark.parametrize("gravity", ["", "1,2,3", "9.81;0"])
+def test_gravity_is_the_models_or_one_number(gravity):
+    # '1,2,3' used to run with g = 1 m/s² and '' with 9.81, without a word
+    with pytest.raises(InvalidParameterError, match="give 'model' or one number"):
+        RobotParams(gravity=gravity)
+    assert RobotParams(gravity="3.7").gravity == "3.7"

@@ -145,7 +145,10 @@ class RobotParams(SensingParams):
         require(self.control_every >= 1, f"need control_every >= 1, got {self.control_every}")
         require(self.integrator in INTEGRATORS, f"unknown integrator {self.integrator!r}")
         if self.gravity != "model":
-            _floats("gravity", self.gravity)
+            require(
+                len(_floats("gravity", self.gravity)) == 1,
+                f"gravity={self.gravity!r}: give 'model' or one number g [m/s²] (along −z)",
+            )
         _floats("posture", self.posture)
         _floats("start", self.start)
 
@@ -296,7 +299,7 @@ def build_robot(params: RobotParams) -> BuiltRobot:
     spec.option.timestep = params.dt
     spec.option.integrator = INTEGRATORS[params.integrator]
     if params.gravity != "model":
-        (g,) = _floats("gravity", params.gravity)[:1] or (9.81,)
+        (g,) = _floats("gravity", params.gravity)
         spec.option.gravity = [0.0, 0.0, -g]
     rigid = compile_spec(spec, f"model={path}")
     if rigid.nq != rigid.njnt or rigid.nv != rigid.njnt:
