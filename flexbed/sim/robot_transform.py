@@ -15,7 +15,7 @@ Editing is done on a :class:`mujoco.MjSpec` (never on XML text). For every selec
   transmission passes from the motor to the link, J θ̈ = u − τ, the link sees +τ). It has no
   native stiffness, damping, armature or limits: its torque comes from the plant callback
   (:class:`flexbed.sim.plant.CompliantJoint`). With both hinges in one body the mass matrix of
-  the pair is ``[[J + H, H], [H, H]]`` (the "serial" topology).
+  the pair (θ, x) is ``[[J + H, −H], [−H, H]]`` (q̇ = θ̇ − ẋ; the "serial" topology).
 * a fixed tendon ``link_angle_j = θ_j − x_j`` is the **link angle** q_j (relative to the parent
   body, as the original joint was). The original joint's **limits** move here (range, solref,
   solimp, margin, in radians): a joint stop limits the link, not the motor.
