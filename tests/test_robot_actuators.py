@@ -183,3 +183,14 @@ def test_gravity_is_the_models_or_one_number(gravity):
     with pytest.raises(InvalidParameterError, match="give 'model' or one number"):
         RobotParams(gravity=gravity)
     assert RobotParams(gravity="3.7").gravity == "3.7"
+
+
+def test_u_max_is_a_torque_at_the_gear_output():
+    # arm3's gears are 100: the layer clips ctrl at u_max / 100, so the delivered torque
+    # (MuJoCo's jointactuatorfrc on θ) stays within u_max and reaches it while the arm moves
+    import flexbed
+
+    r = flexbed.run("robot.posture", {"u_max": "20"}, duration=0.3)
+    assert r.ok
+    peaks = [np.abs(r[f"plant/sensors/motor_torque_{n}"]).max() for n in JOINTS]
+    assert max(peaks) == pytest.approx(20.0, rel=1e-12)  # was 150 N m (ctrlrange × gear)

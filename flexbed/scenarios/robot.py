@@ -443,12 +443,17 @@ def _loops(names: tuple[str, ...]) -> tuple[Loop2D, ...]:
 
 def robot_sensing(params: RobotParams, built: BuiltRobot, seed: int):
     """One layer for the robot when every joint's sensing is the same, else one per joint
-    (:mod:`flexbed.sim.robot_sensing`); the scenario's sensing parameters, then the file's."""
+    (:mod:`flexbed.sim.robot_sensing`); the scenario's sensing parameters, then the file's.
+
+    ``u_max`` [N m] and ``u_rate`` [N m/s] are torques at the gear output, as everywhere; the
+    layer acts on ``ctrl`` = torque / (gear · gain), so they are divided by that per joint.
+    """
     per_joint = []
-    for name in built.names:
+    for name, joint in zip(built.names, built.robot.joints, strict=True):
         p = replace(params.sensing_params, **built.sensing.get(name, {}))
         p.validate_sensing()
-        per_joint.append(p)
+        G = abs(torque_per_ctrl(built.robot.rigid, joint))
+        per_joint.append(replace(p, u_max=p.u_max / G, u_rate=p.u_rate / G))
     if all(p == per_joint[0] for p in per_joint):
         return SensingLayer(per_joint[0], robot_roles(built.names), seed)
     return PerJointSensing(
