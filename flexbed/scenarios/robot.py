@@ -48,7 +48,7 @@ import numpy as np
 
 from controllers.robot import RobotJointGains, robot_controller
 from controllers.vts import TorsionInverse
-from flexbed.scenarios.arm import blend9
+from flexbed.scenarios.arm import Feedback, Law, blend9
 from flexbed.scenarios.base import Metrics, Scenario, Setup, Uncertainty
 from flexbed.scenarios.metrics import time_to_band
 from flexbed.sim.models import INTEGRATORS, Integrator
@@ -73,8 +73,6 @@ from mjcf import model_path
 
 __all__ = ["SCENARIOS", "RobotParams", "build_robot", "design", "robot_roles"]
 
-Law = Literal["linear", "cubic", "hysteretic", "dahl"]
-Feedback = Literal["none", "vts", "encoder"]
 assert Law.__args__ == LAWS  # type: ignore[attr-defined]
 
 #: The model the scenarios use without ``model=``.
