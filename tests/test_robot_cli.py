@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from flexbed.cli import main
 
@@ -122,3 +123,31 @@ def test_an_actuator_gain_counts_as_gear_and_a_servo_is_refused(tmp_path, capsys
     err = capsys.readouterr().err
     assert code == 2 and len(err.splitlines()) == 1, err
     assert "'motor_j1' of joint 'j1' is not a torque motor" in err
+
+
+@pytest.mark.parametrize(
+    "actuators, joints, message",
+    [
+        ('<motor joint="j1"/><motor joint="j2"/>', "j1,nope", "no joint 'nope'"),
+        ('<motor joint="j1"/>', "j1,j2", "'j2' has no actuator"),
+        ('<motor joint="j2"/><motor joint="j2"/>', "j2", "driven by 2 actuators"),
+        ('<motor joint="j2" gear="0"/>', "j2", "gear 0"),
+        ('<motor tendon="t"/>', "j2", "driven through tendon 't'"),
+        ('<motor tendon="t"/>', "", "no actuated hinge"),
+        ('<motor joint="missing"/>', "", "MuJoCo cannot compile"),
+        ('<motor joint="j2" gear="1"/>', "j2", "'j2' is a slide joint"),
+    ],
+)
+def test_every_refusal_is_exit_2_and_one_line(tmp_path, capsys, actuators, joints, message):
+    tendon = '<tendon><fixed name="t"><joint joint="j1" coef="1"/><joint joint="j2" coef="1"/>'
+    xml = TWO_LINKS.format(actuators).replace(
+        "</worldbody>", f"</worldbody>{tendon}</fixed></tendon>"
+    )
+    if "slide" in message:
+        xml = xml.replace('<joint name="j2"', '<joint name="j2" type="slide"')
+    path = tmp_path / "robot.xml"
+    path.write_text(xml)
+    args = ["run", "robot.posture", "--set", f"model={path}", "--out", str(tmp_path / "r")]
+    code = main(args + (["--set", f"joints={joints}"] if joints else []))
+    err = capsys.readouterr().err
+    assert code == 2 and len(err.splitlines()) == 1 and message in err, err
