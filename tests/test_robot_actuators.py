@@ -194,3 +194,16 @@ def test_u_max_is_a_torque_at_the_gear_output():
     assert r.ok
     peaks = [np.abs(r[f"plant/sensors/motor_torque_{n}"]).max() for n in JOINTS]
     assert max(peaks) == pytest.approx(20.0, rel=1e-12)  # was 150 N m (ctrlrange × gear)
+
+
+def test_an_identified_law_that_is_not_a_joint_law_is_refused(tmp_path):
+    # an SMC-paper law (backlash) identified by flexbed identify: its overrides name no joint
+    # law, and used to leave the joint on the default rule without a word
+    values = {"slope": 2.0, "c_r": 0.1, "c_l": -0.1}
+    doc = {"format": FORMAT, "law": "backlash",
+           "scenario": {"kind": "", "overrides": LAWS["backlash"].scenario(values)}}  # fmt: skip
+    (tmp_path / "identified.json").write_text(json.dumps(doc))
+    path = tmp_path / "act.toml"
+    path.write_text('[joint.elbow]\nidentified = "identified.json"\n')
+    with pytest.raises(ActuatorFileError, match=r"holds a 'backlash' law .*, not a joint torsion"):
+        load_actuators(path, JOINTS)

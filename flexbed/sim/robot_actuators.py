@@ -107,12 +107,18 @@ def _identified(where: str, path: Path) -> dict[str, Any]:
             f"{where}: identified = '{path}' is not an identified.json with a joint law "
             "(written by flexbed identify)"
         ) from None
-    out: dict[str, Any] = {}
-    for key, value in overrides.items():
-        if key == "law":
-            out["law"] = str(value)
-        elif key in _LAW_KEYS:
-            out[key] = float(value)
+    extra = sorted(set(overrides) - {"law", *_LAW_KEYS})
+    if overrides.get("law") not in LAWS or extra:
+        what = overrides.get("law") or overrides.get("hysteresis") or doc.get("law")
+        raise ActuatorFileError(
+            f"{where}: identified = '{path}' holds a {what!r} law"
+            + (f" (keys {', '.join(extra)})" if extra else "")
+            + f", not a joint torsion law ({' | '.join(LAWS)}); identify one of those"
+        )
+    out: dict[str, Any] = {"law": str(overrides["law"])}
+    for key in _LAW_KEYS:
+        if key in overrides:
+            out[key] = float(overrides[key])
     return out
 
 
