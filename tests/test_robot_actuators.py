@@ -207,3 +207,14 @@ def test_an_identified_law_that_is_not_a_joint_law_is_refused(tmp_path):
     path.write_text('[joint.elbow]\nidentified = "identified.json"\n')
     with pytest.raises(ActuatorFileError, match=r"holds a 'backlash' law .*, not a joint torsion"):
         load_actuators(path, JOINTS)
+
+
+def test_posture_and_start_follow_the_order_of_joints():
+    # the selection is in model order (shoulder before elbow); posture= and start= are read in
+    # the order the user wrote joints=, not silently in model order
+    built = build_robot(RobotParams(joints="elbow,shoulder", posture="-1.0,0.5", start="0.1,0.2"))
+    assert built.names == ("shoulder", "elbow")
+    np.testing.assert_array_equal(built.q_target, [0.5, -1.0])
+    np.testing.assert_array_equal(built.q_start, [0.2, 0.1])
+    with pytest.raises(ValueError, match="names a joint twice"):
+        build_robot(RobotParams(joints="elbow,elbow", posture="1,2"))

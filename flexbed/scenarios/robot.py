@@ -96,7 +96,8 @@ class RobotParams(SensingParams):
 
     model: MJCF path ('' = mjcf/arm3); joints: comma-separated joint names ('' = every hinge
     with one actuator); actuators: TOML file ('' = the default rule); posture, start:
-    comma-separated link angles per selected joint [rad] ('' = first keyframe / qpos0).
+    comma-separated link angles per selected joint [rad], in the order of ``joints`` if given,
+    else in model order ('' = first keyframe / qpos0).
     law: default law; stiffness_scale: the plant's k and p relative to the controller's model
     (campaigns draw it); locked_rotor_hz f_lr [Hz]; coulomb_torsion c/k [rad];
     joint_damping_ratio ζ_t; kp_ratio Kp/k; damping_ratio ζ; observer_ratio L/ω_c;
@@ -253,8 +254,26 @@ class BuiltRobot:
         return self.robot.names
 
 
-def _target(params: RobotParams, rigid: mujoco.MjModel, sel, q_start) -> np.ndarray:
-    given = _floats("posture", params.posture)
+def _per_joint(params: RobotParams, key: str, names: tuple[str, ...]) -> tuple[float, ...]:
+    """``posture=`` / ``start=`` in model order: the values follow the order of ``joints=``
+    when it is given (the selection itself is in model order)."""
+    values = _floats(key, getattr(params, key))
+    given = params.joint_names
+    if not values or not given:
+        return values
+    if len(set(given)) != len(given):
+        raise RobotModelError(f"joints={params.joints!r} names a joint twice")
+    if len(values) != len(given):
+        raise RobotModelError(
+            f"{key} has {len(values)} values for the {len(given)} joints of joints= "
+            f"({', '.join(given)})"
+        )
+    by_name = dict(zip(given, values, strict=True))
+    return tuple(by_name[n] for n in names)
+
+
+def _target(params: RobotParams, rigid: mujoco.MjModel, sel, names) -> np.ndarray:
+    given = _per_joint(params, "posture", names)
     qadr = [int(rigid.jnt_qposadr[j]) for j, _ in sel]
     if given:
         if len(given) != len(sel):
@@ -316,7 +335,7 @@ def build_robot(params: RobotParams) -> BuiltRobot:
     names = tuple(mujoco.mj_id2name(rigid, mujoco.mjtObj.mjOBJ_JOINT, j) for j, _ in sel)
     qadr = np.array([rigid.jnt_qposadr[j] for j, _ in sel])
     dofs = np.array([rigid.jnt_dofadr[j] for j, _ in sel])
-    start = _floats("start", params.start)
+    start = _per_joint(params, "start", names)
     if start and len(start) != len(sel):
         raise RobotModelError(f"start has {len(start)} values for {len(sel)} joints")
     qpos0 = rigid.qpos0.copy()
@@ -343,7 +362,7 @@ def build_robot(params: RobotParams) -> BuiltRobot:
         torque_per_ctrl(rigid, j)
     g_start = holding_torque(rigid, qpos0, dofs)
     return BuiltRobot(
-        robot, designs, qpos0, qpos0[qadr].copy(), _target(params, rigid, sel, qpos0[qadr]),
+        robot, designs, qpos0, qpos0[qadr].copy(), _target(params, rigid, sel, names),
         g_start, sensing_of(acts),
     )  # fmt: skip
 
