@@ -136,6 +136,7 @@ def test_an_actuator_gain_counts_as_gear_and_a_servo_is_refused(tmp_path, capsys
         ('<motor tendon="t"/>', "", "no actuated hinge"),
         ('<motor joint="missing"/>', "", "MuJoCo cannot compile"),
         ('<motor joint="j2" gear="1"/>', "j2", "'j2' is a slide joint"),
+        ('<motor joint="j2" gear="-10"/>', "j2", "has gear × gain = -10; the robot"),
     ],
 )
 def test_every_refusal_is_exit_2_and_one_line(tmp_path, capsys, actuators, joints, message):

@@ -306,7 +306,14 @@ def torque_per_ctrl(rigid: mujoco.MjModel, joint: FlexibleJoint) -> float:
             "activation dynamics, a non-fixed gain or a bias, e.g. a position servo); the robot "
             "scenarios' controller writes torques: give the joint a <motor> actuator"
         )
-    return joint.gear * float(rigid.actuator_gainprm[a, 0])
+    G = joint.gear * float(rigid.actuator_gainprm[a, 0])
+    if not G > 0:
+        raise RobotModelError(
+            f"actuator '{joint.actuator}' of joint '{joint.name}' has gear × gain = {G:g}; the "
+            "robot scenarios' controller needs it > 0 (flip the signs of gear and of the joint's "
+            "axis together)"
+        )
+    return G
 
 
 def build_robot(params: RobotParams) -> BuiltRobot:
