@@ -116,6 +116,12 @@ def test_an_actuator_gain_counts_as_gear_and_a_servo_is_refused(tmp_path, capsys
         a, b = (r[f"plant/{s}"] for r in runs)
         np.testing.assert_allclose(b, a, rtol=1e-9, atol=1e-12)
     assert runs[0].metrics["q_error_final_max"] < 1e-3  # measured 4.2e-4 rad at 0.5 s
+    # a torque limit is a torque too: ctrlrange = ±limit / (gear · gain) = ±0.4 for 20 N m
+    from flexbed.sim.robot_transform import load_spec, transform
+
+    _, robot = transform(load_spec(general), None, torque_limit={"j1": 20.0, "j2": 0.0})
+    np.testing.assert_allclose(robot.model.actuator_ctrlrange[0], [-0.4, 0.4], rtol=1e-15)
+    assert robot.model.actuator_ctrllimited[0] and not robot.model.actuator_ctrllimited[1]
     # a position servo would read the torque command as a target angle: refused
     servo = _two_links(tmp_path, "servo", '<position joint="j1" kp="100"/><motor joint="j2"/>')
     capsys.readouterr()

@@ -7,7 +7,7 @@ k = 2.0e4                 # N m/rad;   p [N m/rad³], c [N m], k_stick [N m/rad]
 rotor_inertia = 5e-5      # J_m [kg m²]; with gear_ratio N the motor side gets J = N² J_m
 gear_ratio = 100
 motor_friction = 0.5      # B [N m s/rad] on the motor side (replaces the joint's damping)
-torque_limit = 150        # N m on the motor side: ctrlrange = ±limit/gear (0 = unlimited)
+torque_limit = 150        # N m on the motor side: ctrlrange = ±limit/(gear·gain) (0 = none)
 
 [default.sensing]         # the sensing/actuation layer (flexbed.sim.sensing.SensingParams)
 counts_motor = 4096

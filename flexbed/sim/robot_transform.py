@@ -314,7 +314,7 @@ def transform(
     ``armature``: reflected rotor inertia J per joint name (default: the model's own armature,
     which must then be > 0). ``damping``: motor-side viscous friction B per joint name (default:
     the joint's own damping). ``torque_limit``: the motor torque limit on θ [N m] per joint name
-    (the actuator's ctrlrange becomes ±limit/|gear|; 0: unlimited; default: the model's
+    (a motor's ctrlrange becomes ±limit/|gear · gain|; 0: unlimited; default: the model's
     ctrlrange). ``nuserdata``: userdata slots the plant's laws need (the model's
     own size is kept if larger). Returns the edited spec and the :class:`RobotModel`.
     """
@@ -344,7 +344,8 @@ def transform(
         if not act.name:
             act.name = f"motor_{name}"
         if name in torque_limit:
-            limit = float(torque_limit[name]) / abs(float(rigid.actuator_gear[aid, 0]))
+            per_ctrl = float(rigid.actuator_gear[aid, 0] * rigid.actuator_gainprm[aid, 0])
+            limit = float(torque_limit[name]) / abs(per_ctrl)
             act.ctrllimited = (
                 mujoco.mjtLimited.mjLIMITED_TRUE if limit else (mujoco.mjtLimited.mjLIMITED_FALSE)
             )
