@@ -28,7 +28,8 @@ Editing is done on a :class:`mujoco.MjSpec` (never on XML text). For every selec
   ``link_velocity_j``, ``torsion_j``, ``torsion_velocity_j``.
 * keyframes get x_j = 0 (and ẋ_j = 0) inserted after θ_j, so that q_j = θ_j keeps the key's pose.
 
-Geometry, contacts, other joints, tendons, equalities and unselected joints are unchanged.
+Geometry, contacts, other joints, tendons, equalities and unselected joints are unchanged;
+what names a selected joint (a sensor, a fixed tendon, a joint equality) now refers to θ_j.
 Where a selected joint is followed by other joints in its body, the body's joints are rewritten
 in the order motor, torsion, next joint, … (names and settings kept).
 
