@@ -218,3 +218,41 @@ def test_posture_and_start_follow_the_order_of_joints():
     np.testing.assert_array_equal(built.q_start, [0.2, 0.1])
     with pytest.raises(ValueError, match="names a joint twice"):
         build_robot(RobotParams(joints="elbow,elbow", posture="1,2"))
+
+
+def test_link_inertia_and_holding_torque_from_first_principles():
+    """Independent of mj_fullM / mj_inverse: for a serial chain with every other joint held,
+    H_j = Σ_b∈subtree(j) (aᵀ I_b a + m_b |a × (c_b − p_j)|²) and the holding torque is
+    g_j = −a · Σ_b (c_b − p_j) × m_b g (world frame, axis a through the anchor p_j)."""
+    built = build_robot(RobotParams())
+    m = built.robot.rigid
+    d = mujoco.MjData(m)
+    d.qpos[:] = built.qpos0
+    mujoco.mj_forward(m, d)
+    dofs = np.array([j.rigid_dadr for j in built.robot.joints])
+    H, g = [], []
+    for j in built.robot.joints:
+        jid = m.joint(j.name).id
+        a, p = d.xaxis[jid], d.xanchor[jid]
+        root = m.jnt_bodyid[jid]
+        subtree = [b for b in range(m.nbody) if _descends(m, b, root)]
+        h = t = 0.0
+        for b in subtree:
+            R = d.ximat[b].reshape(3, 3)
+            I_world = R @ np.diag(m.body_inertia[b]) @ R.T
+            r = d.xipos[b] - p
+            h += a @ I_world @ a + m.body_mass[b] * np.dot(np.cross(a, r), np.cross(a, r))
+            t += -a @ np.cross(r, m.body_mass[b] * m.opt.gravity)
+        H.append(h)
+        g.append(t)
+    np.testing.assert_allclose(link_inertia(m, built.qpos0, dofs), H, rtol=1e-12)
+    np.testing.assert_allclose(built.g_start, g, rtol=1e-12, atol=1e-12)
+    assert abs(g[1]) > 1.0  # the stretched arm's shoulder carries gravity
+
+
+def _descends(m, b: int, root: int) -> bool:
+    while b > 0:
+        if b == root:
+            return True
+        b = m.body_parentid[b]
+    return False
