@@ -19,6 +19,7 @@ from flexbed.sim.robot_dynamics import link_inertia
 from flexbed.sim.robot_sensing import PerJointSensing
 from flexbed.sim.sensing import SensingLayer
 from flexbed.sim.simulation import ClosedLoop
+from hysteresis import InvalidParameterError
 
 JOINTS = ("base_yaw", "shoulder", "elbow")
 
@@ -77,6 +78,10 @@ def test_file_defaults_joint_tables_and_identified_law(tmp_path):
         ("[default\n", "not TOML"),
         ('[default]\nidentified = "nope.json"\n', "is not an identified.json"),
         ("[default.sensing]\ncounts = 3\n", "unknown key 'counts'"),
+        # J = N² J_m: one of the two alone would silently fall back to the rule
+        ("[default]\nrotor_inertia = 5e-5\n", r"\[joint.base_yaw\]: rotor_inertia without gear"),
+        ("[joint.elbow]\ngear_ratio = 100\n", r"\[joint.elbow\]: gear_ratio without rotor"),
+        ("[default]\nrotor_inertia = 0\ngear_ratio = 100\n", "need rotor_inertia > 0"),
     ],
 )
 def test_bad_files_are_refused_in_one_line(tmp_path, text, message):
@@ -170,3 +175,84 @@ def test_sensing_per_joint_from_the_file(tmp_path):
     mcol = traj.groups["controller/measured"].index("motor_angle_shoulder")
     tcol = traj.groups["plant/sensors"].index("motor_angle_shoulder")
     np.testing.assert_array_equal(meas[k, mcol], true[k, tcol])
+
+
+@pytest.mark.parametrize("gravity", ["", "1,2,3", "9.81;0"])
+def test_gravity_is_the_models_or_one_number(gravity):
+    # '1,2,3' used to run with g = 1 m/s² and '' with 9.81, without a word
+    with pytest.raises(InvalidParameterError, match="give 'model' or one number"):
+        RobotParams(gravity=gravity)
+    assert RobotParams(gravity="3.7").gravity == "3.7"
+
+
+def test_u_max_is_a_torque_at_the_gear_output():
+    # arm3's gears are 100: the layer clips ctrl at u_max / 100, so the delivered torque
+    # (MuJoCo's jointactuatorfrc on θ) stays within u_max and reaches it while the arm moves
+    import flexbed
+
+    r = flexbed.run("robot.posture", {"u_max": "20"}, duration=0.3)
+    assert r.ok
+    peaks = [np.abs(r[f"plant/sensors/motor_torque_{n}"]).max() for n in JOINTS]
+    assert max(peaks) == pytest.approx(20.0, rel=1e-12)  # was 150 N m (ctrlrange × gear)
+
+
+def test_an_identified_law_that_is_not_a_joint_law_is_refused(tmp_path):
+    # an SMC-paper law (backlash) identified by flexbed identify: its overrides name no joint
+    # law, and used to leave the joint on the default rule without a word
+    values = {"slope": 2.0, "c_r": 0.1, "c_l": -0.1}
+    doc = {"format": FORMAT, "law": "backlash",
+           "scenario": {"kind": "", "overrides": LAWS["backlash"].scenario(values)}}  # fmt: skip
+    (tmp_path / "identified.json").write_text(json.dumps(doc))
+    path = tmp_path / "act.toml"
+    path.write_text('[joint.elbow]\nidentified = "identified.json"\n')
+    with pytest.raises(ActuatorFileError, match=r"holds a 'backlash' law .*, not a joint torsion"):
+        load_actuators(path, JOINTS)
+
+
+def test_posture_and_start_follow_the_order_of_joints():
+    # the selection is in model order (shoulder before elbow); posture= and start= are read in
+    # the order the user wrote joints=, not silently in model order
+    built = build_robot(RobotParams(joints="elbow,shoulder", posture="-1.0,0.5", start="0.1,0.2"))
+    assert built.names == ("shoulder", "elbow")
+    np.testing.assert_array_equal(built.q_target, [0.5, -1.0])
+    np.testing.assert_array_equal(built.q_start, [0.2, 0.1])
+    with pytest.raises(ValueError, match="names a joint twice"):
+        build_robot(RobotParams(joints="elbow,elbow", posture="1,2"))
+
+
+def test_link_inertia_and_holding_torque_from_first_principles():
+    """Independent of mj_fullM / mj_inverse: for a serial chain with every other joint held,
+    H_j = Σ_b∈subtree(j) (aᵀ I_b a + m_b |a × (c_b − p_j)|²) and the holding torque is
+    g_j = −a · Σ_b (c_b − p_j) × m_b g (world frame, axis a through the anchor p_j)."""
+    built = build_robot(RobotParams())
+    m = built.robot.rigid
+    d = mujoco.MjData(m)
+    d.qpos[:] = built.qpos0
+    mujoco.mj_forward(m, d)
+    dofs = np.array([j.rigid_dadr for j in built.robot.joints])
+    H, g = [], []
+    for j in built.robot.joints:
+        jid = m.joint(j.name).id
+        a, p = d.xaxis[jid], d.xanchor[jid]
+        root = m.jnt_bodyid[jid]
+        subtree = [b for b in range(m.nbody) if _descends(m, b, root)]
+        h = t = 0.0
+        for b in subtree:
+            R = d.ximat[b].reshape(3, 3)
+            I_world = R @ np.diag(m.body_inertia[b]) @ R.T
+            r = d.xipos[b] - p
+            h += a @ I_world @ a + m.body_mass[b] * np.dot(np.cross(a, r), np.cross(a, r))
+            t += -a @ np.cross(r, m.body_mass[b] * m.opt.gravity)
+        H.append(h)
+        g.append(t)
+    np.testing.assert_allclose(link_inertia(m, built.qpos0, dofs), H, rtol=1e-12)
+    np.testing.assert_allclose(built.g_start, g, rtol=1e-12, atol=1e-12)
+    assert abs(g[1]) > 1.0  # the stretched arm's shoulder carries gravity
+
+
+def _descends(m, b: int, root: int) -> bool:
+    while b > 0:
+        if b == root:
+            return True
+        b = m.body_parentid[b]
+    return False

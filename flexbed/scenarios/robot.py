@@ -48,7 +48,7 @@ import numpy as np
 
 from controllers.robot import RobotJointGains, robot_controller
 from controllers.vts import TorsionInverse
-from flexbed.scenarios.arm import blend9
+from flexbed.scenarios.arm import Feedback, Law, blend9
 from flexbed.scenarios.base import Metrics, Scenario, Setup, Uncertainty
 from flexbed.scenarios.metrics import time_to_band
 from flexbed.sim.models import INTEGRATORS, Integrator
@@ -57,6 +57,7 @@ from flexbed.sim.robot_actuators import LAWS, JointActuator, load_actuators, mak
 from flexbed.sim.robot_dynamics import holding_torque, inverse_dynamics, link_inertia
 from flexbed.sim.robot_sensing import PerJointSensing, joint_seed
 from flexbed.sim.robot_transform import (
+    FlexibleJoint,
     RobotModel,
     RobotModelError,
     compile_spec,
@@ -72,8 +73,6 @@ from mjcf import model_path
 
 __all__ = ["SCENARIOS", "RobotParams", "build_robot", "design", "robot_roles"]
 
-Law = Literal["linear", "cubic", "hysteretic", "dahl"]
-Feedback = Literal["none", "vts", "encoder"]
 assert Law.__args__ == LAWS  # type: ignore[attr-defined]
 
 #: The model the scenarios use without ``model=``.
@@ -97,7 +96,8 @@ class RobotParams(SensingParams):
 
     model: MJCF path ('' = mjcf/arm3); joints: comma-separated joint names ('' = every hinge
     with one actuator); actuators: TOML file ('' = the default rule); posture, start:
-    comma-separated link angles per selected joint [rad] ('' = first keyframe / qpos0).
+    comma-separated link angles per selected joint [rad], in the order of ``joints`` if given,
+    else in model order ('' = first keyframe / qpos0).
     law: default law; stiffness_scale: the plant's k and p relative to the controller's model
     (campaigns draw it); locked_rotor_hz f_lr [Hz]; coulomb_torsion c/k [rad];
     joint_damping_ratio ζ_t; kp_ratio Kp/k; damping_ratio ζ; observer_ratio L/ω_c;
@@ -144,7 +144,10 @@ class RobotParams(SensingParams):
         require(self.control_every >= 1, f"need control_every >= 1, got {self.control_every}")
         require(self.integrator in INTEGRATORS, f"unknown integrator {self.integrator!r}")
         if self.gravity != "model":
-            _floats("gravity", self.gravity)
+            require(
+                len(_floats("gravity", self.gravity)) == 1,
+                f"gravity={self.gravity!r}: give 'model' or one number g [m/s²] (along −z)",
+            )
         _floats("posture", self.posture)
         _floats("start", self.start)
 
@@ -251,8 +254,26 @@ class BuiltRobot:
         return self.robot.names
 
 
-def _target(params: RobotParams, rigid: mujoco.MjModel, sel, q_start) -> np.ndarray:
-    given = _floats("posture", params.posture)
+def _per_joint(params: RobotParams, key: str, names: tuple[str, ...]) -> tuple[float, ...]:
+    """``posture=`` / ``start=`` in model order: the values follow the order of ``joints=``
+    when it is given (the selection itself is in model order)."""
+    values = _floats(key, getattr(params, key))
+    given = params.joint_names
+    if not values or not given:
+        return values
+    if len(set(given)) != len(given):
+        raise RobotModelError(f"joints={params.joints!r} names a joint twice")
+    if len(values) != len(given):
+        raise RobotModelError(
+            f"{key} has {len(values)} values for the {len(given)} joints of joints= "
+            f"({', '.join(given)})"
+        )
+    by_name = dict(zip(given, values, strict=True))
+    return tuple(by_name[n] for n in names)
+
+
+def _target(params: RobotParams, rigid: mujoco.MjModel, sel, names) -> np.ndarray:
+    given = _per_joint(params, "posture", names)
     qadr = [int(rigid.jnt_qposadr[j]) for j, _ in sel]
     if given:
         if len(given) != len(sel):
@@ -267,6 +288,34 @@ def _target(params: RobotParams, rigid: mujoco.MjModel, sel, q_start) -> np.ndar
     return np.array([rigid.jnt_range[j].mean() if rigid.jnt_limited[j] else 0.0 for j, _ in sel])
 
 
+def torque_per_ctrl(rigid: mujoco.MjModel, joint: FlexibleJoint) -> float:
+    """``gear × gain``: the torque on θ per unit ``ctrl`` of the joint's actuator.
+
+    The controller writes torques (``ctrl = τ_m / (gear · gain)``), so the actuator must be a
+    torque motor: no activation dynamics, a fixed gain, no bias. A position or velocity servo
+    (``<position>``, ``<velocity>``, a ``<general>`` with a bias) is refused in one line.
+    """
+    a = joint.actuator_id
+    if (
+        int(rigid.actuator_dyntype[a]) != int(mujoco.mjtDyn.mjDYN_NONE)
+        or int(rigid.actuator_gaintype[a]) != int(mujoco.mjtGain.mjGAIN_FIXED)
+        or int(rigid.actuator_biastype[a]) != int(mujoco.mjtBias.mjBIAS_NONE)
+    ):
+        raise RobotModelError(
+            f"actuator '{joint.actuator}' of joint '{joint.name}' is not a torque motor (it has "
+            "activation dynamics, a non-fixed gain or a bias, e.g. a position servo); the robot "
+            "scenarios' controller writes torques: give the joint a <motor> actuator"
+        )
+    G = joint.gear * float(rigid.actuator_gainprm[a, 0])
+    if not G > 0:
+        raise RobotModelError(
+            f"actuator '{joint.actuator}' of joint '{joint.name}' has gear × gain = {G:g}; the "
+            "robot scenarios' controller needs it > 0 (flip the signs of gear and of the joint's "
+            "axis together)"
+        )
+    return G
+
+
 def build_robot(params: RobotParams) -> BuiltRobot:
     """Load, select, design and transform (the compiles happen here, before any callback)."""
     path = params.model_file
@@ -274,7 +323,7 @@ def build_robot(params: RobotParams) -> BuiltRobot:
     spec.option.timestep = params.dt
     spec.option.integrator = INTEGRATORS[params.integrator]
     if params.gravity != "model":
-        (g,) = _floats("gravity", params.gravity)[:1] or (9.81,)
+        (g,) = _floats("gravity", params.gravity)
         spec.option.gravity = [0.0, 0.0, -g]
     rigid = compile_spec(spec, f"model={path}")
     if rigid.nq != rigid.njnt or rigid.nv != rigid.njnt:
@@ -293,7 +342,7 @@ def build_robot(params: RobotParams) -> BuiltRobot:
     names = tuple(mujoco.mj_id2name(rigid, mujoco.mjtObj.mjOBJ_JOINT, j) for j, _ in sel)
     qadr = np.array([rigid.jnt_qposadr[j] for j, _ in sel])
     dofs = np.array([rigid.jnt_dofadr[j] for j, _ in sel])
-    start = _floats("start", params.start)
+    start = _per_joint(params, "start", names)
     if start and len(start) != len(sel):
         raise RobotModelError(f"start has {len(start)} values for {len(sel)} joints")
     qpos0 = rigid.qpos0.copy()
@@ -316,9 +365,11 @@ def build_robot(params: RobotParams) -> BuiltRobot:
         {n: a.torque_limit for n, a in acts.items() if a.torque_limit is not None}, memory,
         what=f"model={path}",
     )  # fmt: skip
+    for j in robot.joints:
+        torque_per_ctrl(rigid, j)
     g_start = holding_torque(rigid, qpos0, dofs)
     return BuiltRobot(
-        robot, designs, qpos0, qpos0[qadr].copy(), _target(params, rigid, sel, qpos0[qadr]),
+        robot, designs, qpos0, qpos0[qadr].copy(), _target(params, rigid, sel, names),
         g_start, sensing_of(acts),
     )  # fmt: skip
 
@@ -373,15 +424,14 @@ def make_controller(built: BuiltRobot, params: RobotParams, kind: str):
     if not params.feedforward:
         u_ff = np.zeros_like(u_ff)
     gains = []
-    for d, j, g0 in zip(built.designs, built.robot.joints, built.g_start, strict=True):
+    for d, j, g0 in zip(built.designs, built.robot.joints, built.g_start.tolist(), strict=True):
         inverse = TorsionInverse(
             d.k, d.p, d.c if d.hysteretic else 0.0, d.k_stick,
             params.inverse if d.hysteretic else "memoryless",
         )  # fmt: skip
+        G = torque_per_ctrl(rigid, j)
         gains.append(
-            RobotJointGains(
-                d.kp, d.kd, d.L, d.J, d.B, j.gear, inverse, params.torsion_feedback, float(g0)
-            )
+            RobotJointGains(d.kp, d.kd, d.L, d.J, d.B, G, inverse, params.torsion_feedback, g0)
         )
     return robot_controller(
         built.names, [j.actuator for j in built.robot.joints], gains, T, u_ff, q, qd
@@ -417,12 +467,17 @@ def _loops(names: tuple[str, ...]) -> tuple[Loop2D, ...]:
 
 def robot_sensing(params: RobotParams, built: BuiltRobot, seed: int):
     """One layer for the robot when every joint's sensing is the same, else one per joint
-    (:mod:`flexbed.sim.robot_sensing`); the scenario's sensing parameters, then the file's."""
+    (:mod:`flexbed.sim.robot_sensing`); the scenario's sensing parameters, then the file's.
+
+    ``u_max`` [N m] and ``u_rate`` [N m/s] are torques at the gear output, as everywhere; the
+    layer acts on ``ctrl`` = torque / (gear · gain), so they are divided by that per joint.
+    """
     per_joint = []
-    for name in built.names:
+    for name, joint in zip(built.names, built.robot.joints, strict=True):
         p = replace(params.sensing_params, **built.sensing.get(name, {}))
         p.validate_sensing()
-        per_joint.append(p)
+        G = abs(torque_per_ctrl(built.robot.rigid, joint))
+        per_joint.append(replace(p, u_max=p.u_max / G, u_rate=p.u_rate / G))
     if all(p == per_joint[0] for p in per_joint):
         return SensingLayer(per_joint[0], robot_roles(built.names), seed)
     return PerJointSensing(

@@ -7,7 +7,7 @@ k = 2.0e4                 # N m/rad;   p [N m/rad³], c [N m], k_stick [N m/rad]
 rotor_inertia = 5e-5      # J_m [kg m²]; with gear_ratio N the motor side gets J = N² J_m
 gear_ratio = 100
 motor_friction = 0.5      # B [N m s/rad] on the motor side (replaces the joint's damping)
-torque_limit = 150        # N m on the motor side: ctrlrange = ±limit/gear (0 = unlimited)
+torque_limit = 150        # N m on the motor side: ctrlrange = ±limit/(gear·gain) (0 = none)
 
 [default.sensing]         # the sensing/actuation layer (flexbed.sim.sensing.SensingParams)
 counts_motor = 4096
@@ -107,12 +107,18 @@ def _identified(where: str, path: Path) -> dict[str, Any]:
             f"{where}: identified = '{path}' is not an identified.json with a joint law "
             "(written by flexbed identify)"
         ) from None
-    out: dict[str, Any] = {}
-    for key, value in overrides.items():
-        if key == "law":
-            out["law"] = str(value)
-        elif key in _LAW_KEYS:
-            out[key] = float(value)
+    extra = sorted(set(overrides) - {"law", *_LAW_KEYS})
+    if overrides.get("law") not in LAWS or extra:
+        what = overrides.get("law") or overrides.get("hysteresis") or doc.get("law")
+        raise ActuatorFileError(
+            f"{where}: identified = '{path}' holds a {what!r} law"
+            + (f" (keys {', '.join(extra)})" if extra else "")
+            + f", not a joint torsion law ({' | '.join(LAWS)}); identify one of those"
+        )
+    out: dict[str, Any] = {"law": str(overrides["law"])}
+    for key in _LAW_KEYS:
+        if key in overrides:
+            out[key] = float(overrides[key])
     return out
 
 
@@ -148,6 +154,22 @@ def _table(where: str, table: Any, base: Path) -> dict[str, Any]:
     return out
 
 
+def _check_motor(where: str, keys: dict[str, Any]) -> None:
+    """The motor side's inertia J = N² J_m needs both rotor_inertia > 0 and gear_ratio ≠ 0."""
+    given = [k for k in ("rotor_inertia", "gear_ratio") if k in keys]
+    if len(given) == 1:
+        other = "gear_ratio" if given[0] == "rotor_inertia" else "rotor_inertia"
+        raise ActuatorFileError(
+            f"{where}: {given[0]} without {other} (after [default]); the motor inertia is "
+            "gear_ratio² × rotor_inertia: give both, or neither for the rule"
+        )
+    if given and not (keys["rotor_inertia"] > 0 and keys["gear_ratio"] != 0):
+        raise ActuatorFileError(
+            f"{where}: need rotor_inertia > 0 and gear_ratio != 0, got "
+            f"{keys['rotor_inertia']} and {keys['gear_ratio']}"
+        )
+
+
 def load_actuators(path: str | Path, joints: Sequence[str]) -> dict[str, JointActuator]:
     """Per selected joint name, its :class:`JointActuator` from the file at ``path``."""
     path = Path(path)
@@ -178,6 +200,7 @@ def load_actuators(path: str | Path, joints: Sequence[str]) -> dict[str, JointAc
         own = _table(f"{path} [joint.{name}]", per_joint.get(name, {}), base)
         merged = {**default, **own}
         merged["sensing"] = {**default.get("sensing", {}), **own.get("sensing", {})}
+        _check_motor(f"{path} [joint.{name}]", merged)
         out[name] = JointActuator(**merged)
     return out
 

@@ -15,7 +15,7 @@ Editing is done on a :class:`mujoco.MjSpec` (never on XML text). For every selec
   transmission passes from the motor to the link, J θ̈ = u − τ, the link sees +τ). It has no
   native stiffness, damping, armature or limits: its torque comes from the plant callback
   (:class:`flexbed.sim.plant.CompliantJoint`). With both hinges in one body the mass matrix of
-  the pair is ``[[J + H, H], [H, H]]`` (the "serial" topology).
+  the pair (θ, x) is ``[[J + H, −H], [−H, H]]`` (q̇ = θ̇ − ẋ; the "serial" topology).
 * a fixed tendon ``link_angle_j = θ_j − x_j`` is the **link angle** q_j (relative to the parent
   body, as the original joint was). The original joint's **limits** move here (range, solref,
   solimp, margin, in radians): a joint stop limits the link, not the motor.
@@ -28,7 +28,8 @@ Editing is done on a :class:`mujoco.MjSpec` (never on XML text). For every selec
   ``link_velocity_j``, ``torsion_j``, ``torsion_velocity_j``.
 * keyframes get x_j = 0 (and ẋ_j = 0) inserted after θ_j, so that q_j = θ_j keeps the key's pose.
 
-Geometry, contacts, other joints, tendons, equalities and unselected joints are unchanged.
+Geometry, contacts, other joints, tendons, equalities and unselected joints are unchanged;
+what names a selected joint (a sensor, a fixed tendon, a joint equality) now refers to θ_j.
 Where a selected joint is followed by other joints in its body, the body's joints are rewritten
 in the order motor, torsion, next joint, … (names and settings kept).
 
@@ -314,7 +315,7 @@ def transform(
     ``armature``: reflected rotor inertia J per joint name (default: the model's own armature,
     which must then be > 0). ``damping``: motor-side viscous friction B per joint name (default:
     the joint's own damping). ``torque_limit``: the motor torque limit on θ [N m] per joint name
-    (the actuator's ctrlrange becomes ±limit/|gear|; 0: unlimited; default: the model's
+    (a motor's ctrlrange becomes ±limit/|gear · gain|; 0: unlimited; default: the model's
     ctrlrange). ``nuserdata``: userdata slots the plant's laws need (the model's
     own size is kept if larger). Returns the edited spec and the :class:`RobotModel`.
     """
@@ -344,7 +345,8 @@ def transform(
         if not act.name:
             act.name = f"motor_{name}"
         if name in torque_limit:
-            limit = float(torque_limit[name]) / abs(float(rigid.actuator_gear[aid, 0]))
+            per_ctrl = float(rigid.actuator_gear[aid, 0] * rigid.actuator_gainprm[aid, 0])
+            limit = float(torque_limit[name]) / abs(per_ctrl)
             act.ctrllimited = (
                 mujoco.mjtLimited.mjLIMITED_TRUE if limit else (mujoco.mjtLimited.mjLIMITED_FALSE)
             )
