@@ -117,3 +117,61 @@ def test_entry_regulates_the_linear_plant_to_its_analytic_steady_state(entry):
     assert q == pytest.approx(q_expected, abs=1e-6)
     assert theta - q == pytest.approx(G / TABLE_I.k, abs=1e-6)
     assert math.isfinite(theta)
+
+
+def _loop_spectral_radius(entry: str, H: float, velocity: str, cutoff: float = 500.0):
+    """Spectral radius of one control period of the linear loop: the two-mass plant (exact ZOH
+    by ``scipy.signal.cont2discrete``, true H), the motor-velocity sensor of docs/sensing.md
+    (``exact`` or ``filtered``: v_n = a v_{n−1} + (1 − a)(θ_n − θ_{n−1})/T, a = e^{−ω T}), the
+    motor-torque sensor reading the last command, and the entry's own ``step`` (linear here:
+    no load, θ_r = 0, linear spring). The loop matrix is built column by column from steps."""
+    design = JointDesign(TABLE_I.J, TABLE_I.k, 0.0, 0.0, 1e7, TABLE_I.D, 0.0, T)
+    ctl = build(entry, design)
+    A, b = TwoMassModel(TABLE_I.J, H, TABLE_I.k, TABLE_I.D, 0.0, T).continuous()
+    phi, gam, *_ = scipy.signal.cont2discrete((A, b[:, None], np.eye(4), 0 * b[:, None]), T)
+    a = math.exp(-cutoff * T)
+    n_ctl = len(ctl.initial_state(np.zeros(len(ctl.sensors)))) - 1  # without "started"
+    read = {"motor_angle": 0, "motor_velocity": 1, "link_angle": 2, "link_velocity": 3}
+
+    def period(z):  # z = [x (4), controller state, θ_{n−1}, v_{n−1}, u_{n−1}]
+        x, s, (th_prev, v_prev, u_prev) = z[:4], z[4 : 4 + n_ctl], z[4 + n_ctl :]
+        if velocity == "exact":
+            v = x[1]
+        else:
+            v = a * v_prev + (1 - a) * (x[0] - th_prev) / T
+        meas = {**{k: x[i] for k, i in read.items()}, "motor_velocity": v, "motor_torque": u_prev}
+        step = ctl.step(0.0, np.array([meas[k] for k in ctl.sensors]), np.concatenate([[1.0], s]))
+        u = float(step.u[0])
+        return np.concatenate([phi @ x + gam[:, 0] * u, step.state[1:], [x[0], v, u]])
+
+    n = 4 + n_ctl + 3
+    loop = np.column_stack([period(e) for e in np.eye(n)])
+    z = np.random.default_rng(1).normal(size=n)
+    np.testing.assert_allclose(loop @ z, period(z), rtol=1e-9, atol=1e-9)  # it is linear
+    return float(np.max(np.abs(np.linalg.eigvals(loop))))
+
+
+def test_lqg_is_stable_with_the_exact_velocity_and_unstable_with_the_filtered_one():
+    """Why ``lqg`` diverges in every noisy grade of the benchmark: the rule's Kalman filter
+    (slowest pole at ω_o, q ≈ 6·10¹⁵, the fastest poles beyond 10⁴ rad/s, a gain ≈ 1 on the
+    measured velocity) passes the velocity sensor's lag straight into the LQR. With the exact
+    velocity the linear loop is stable at the nominal H and above; with the benchmark's
+    filtered difference (500 rad/s) the loop's spectral radius is ≈ 1.43 per period for every
+    H (an e-fold in 0.3 ms), and still > 1.2 with a ten times faster filter. The PD entries on
+    the same Kalman filter or on the Luenberger observer are linearly unstable too under that
+    filter (1.08, 1.01 per period); in the benchmark the cubic inverse bounds them into a limit
+    cycle (their chattering and their estimate errors of the noisy grades). Not a sign or
+    discretisation error: the same loops with the exact velocity are stable."""
+    for H in (1.0, 2.0):
+        assert _loop_spectral_radius("lqg", H, "exact") < 1.0
+        assert _loop_spectral_radius("pd+kalman", H, "exact") < 1.0
+        assert _loop_spectral_radius("pd+luenberger", H, "exact") < 1.0
+    for H in (0.5, 2.0):
+        assert _loop_spectral_radius("lqg", H, "filtered") > 1.4
+        assert _loop_spectral_radius("pd+kalman", H, "filtered") > 1.05
+        assert _loop_spectral_radius("pd+luenberger", H, "filtered") > 1.005
+        # VTS and the DOB (first-order filters at ω_o) keep no fast unstable mode: at most the
+        # PD + torsion law's own lightly damped link mode (1 + 2·10⁻⁵ at H = 2)
+        assert _loop_spectral_radius("pd+vts", H, "filtered") < 1.0001
+        assert _loop_spectral_radius("pd+dob", H, "filtered") < 1.0001
+    assert _loop_spectral_radius("lqg", 2.0, "filtered", cutoff=5000.0) > 1.2
