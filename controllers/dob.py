@@ -6,8 +6,9 @@ Trans. Mechatronics 1(1):56–67, 1996: the lumped disturbance on the motor is e
 ``g/(s + g) (u + J_n g θ̇) − J_n g θ̇`` (the "pseudo-derivative" form). In continuous time this
 is the VTS paper's momentum observer (10) with L = g; the two differ in discretisation. Here
 the low pass is the forward-Euler recurrence, for which the error decays as (1 − gT)^n exactly
-(:func:`controllers.zoo_kernels.dob_observe`); the known viscous friction B θ̇ is subtracted,
-so τ̂ estimates the joint torque. Tuning rule: g = ω_o (:mod:`controllers.two_mass`).
+(:func:`controllers.zoo_kernels.dob_observe`); the known viscous friction B θ̇ is subtracted
+from the filter's input (τ̂ = g/(s + g) (u − B θ̇ − J_n s θ̇), as the VTS observer does), so τ̂
+estimates the joint torque. Tuning rule: g = ω_o (:mod:`controllers.two_mass`).
 """
 
 from __future__ import annotations

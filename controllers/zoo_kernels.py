@@ -38,13 +38,14 @@ def observer_size(p, o):
 def dob_observe(J, g, T, B, w, theta_dot_prev, theta_dot, u_prev):
     """Disturbance observer (Ohnishi), forward-Euler form at period T: ``(w_n, τ̂_n)``::
 
-        w_n = (1 − gT) w_{n−1} + gT (u_{n−1} + J g θ̇_{n−1}),   τ̂_n = w_n − J g θ̇_n − B θ̇_n
+        w_n = (1 − gT) w_{n−1} + gT (u_{n−1} − B θ̇_{n−1} + J g θ̇_{n−1}),   τ̂_n = w_n − J g θ̇_n
 
-    With ``J θ̇_n − J θ̇_{n−1} = T (u − τ_d)`` (torques constant over the period) the estimate
-    obeys ``τ̂_n − τ = (1 − gT)(τ̂_{n−1} − τ)`` exactly.
+    (the known friction B θ̇ inside the filter, as in the VTS observer). With
+    ``J θ̇_n − J θ̇_{n−1} = T (u − τ − B θ̇_{n−1})`` (torques constant over the period) the
+    estimate obeys ``τ̂_n − τ = (1 − gT)(τ̂_{n−1} − τ)`` exactly.
     """
-    w_new = (1.0 - g * T) * w + g * T * (u_prev + J * g * theta_dot_prev)
-    return w_new, w_new - J * g * theta_dot - B * theta_dot
+    w_new = (1.0 - g * T) * w + g * T * (u_prev - B * theta_dot_prev + J * g * theta_dot_prev)
+    return w_new, w_new - J * g * theta_dot
 
 
 def linear_observe(p, o, y, state, new_state, a, started, u_prev):
@@ -98,7 +99,7 @@ def observe_torque(p, o, y, state, new_state, a):
         if started:
             w, tau = dob_observe(J, g, T, B, state[a], state[1], y[1], y[2])
         else:
-            w = J * g * y[1] + B * y[1]  # τ̂_0 = 0
+            w = J * g * y[1]  # τ̂_0 = 0
             tau = 0.0
         new_state[a] = w
         return tau

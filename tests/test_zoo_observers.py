@@ -176,3 +176,30 @@ def test_two_mass_observer_error_follows_its_error_dynamics(design):
     predicted = [c_tau @ np.linalg.matrix_power(closed, i) @ e0 for i in range(1, n)]
     np.testing.assert_allclose(err[1:], predicted, rtol=0, atol=1e-5 * 800)
     assert abs(err[-1]) < 1e-3 * abs(err).max()
+
+
+@pytest.mark.parametrize(
+    "observer, pole",
+    [
+        (VTSObserver(TABLE_I.J, MODEL.omega_o, T, 50.0), math.exp(-MODEL.omega_o * T)),
+        (DisturbanceObserver(TABLE_I.J, MODEL.omega_o, T, 50.0), 1 - MODEL.omega_o * T),
+    ],
+    ids=["vts", "dob"],
+)
+def test_motor_side_observer_with_viscous_friction_estimates_the_joint_torque(observer, pole):
+    """Motor with viscous friction B = 50 N m s: θ̇_n = θ̇_{n−1} + (T/J)(u − τ − B θ̇_{n−1})
+    (torques held over each period). Both observers subtract the known friction inside their
+    filter, so the joint-torque error still decays exactly geometrically (e^{−LT}, 1 − gT)."""
+    tau, u, n, B = 1500.0, 400.0, 600, 50.0
+    vel = [-2.0]
+    for _ in range(n - 1):
+        vel.append(vel[-1] + T / TABLE_I.J * (u - tau - B * vel[-1]))
+    ctl = TorsionFeedbackPD(0.0, 0.0, LINEAR, observer, "none")
+    state = ctl.initial_state(np.array([0.0, vel[0], u]))
+    err = []
+    for i in range(n):
+        step = ctl.step(i * T, np.array([0.0, vel[i], u]), state)
+        state = step.state
+        err.append(step.internals[0] - tau)
+    err = np.array(err)
+    np.testing.assert_allclose(err[10:200] / err[9:199], pole, rtol=1e-9)
