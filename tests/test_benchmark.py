@@ -133,3 +133,28 @@ def test_zoo_plugins_run_on_python_or_hybrid_and_are_refused_by_the_compiled_bac
     assert select_loop(loop, "auto", steps=100)[1] in ("python", "hybrid")
     with pytest.raises(Exception, match="backend=compiled has no kernel for controller"):
         select_loop(loop, "compiled")
+
+
+def test_an_entry_with_failed_runs_ranks_last_in_its_grade():
+    """The grade table's mean is over the runs that did not fail: an entry whose one ok run
+    is the best (1 mrad) but whose other run diverged ranks after one at 5 mrad without
+    failures, and its cell says so."""
+    from flexbed.studies.benchmark_report import leaderboard
+
+    def agg(values, failed):
+        rows = [
+            {"status": "ok", "metrics": {"tail_rms_error": v, "saturated": 0.0}} for v in values
+        ]
+        rows += [{"status": "diverged", "metrics": {}}] * failed
+        return aggregate(rows)
+
+    entries = {e: {"overrides": {}, "observer": None, "plugin": False} for e in ("good", "flaky")}
+    results = {
+        "suite_version": "t", "quick": True, "duration": 0.3, "versions": {"flexbed": "t"},
+        "grades": {"ideal": {"overrides": {}, "description": "exact"}},
+        "entries": entries,
+        "scores": {"vts.x": {"ideal": {"good": agg([5e-3, 5e-3], 0), "flaky": agg([1e-3], 1)}}},
+    }  # fmt: skip
+    table = leaderboard(results).split("## 3.")[1].split("##")[0]
+    rows = [r for r in table.splitlines() if r.startswith("| `")]
+    assert rows == ["| `good` | 5 (1) |", "| `flaky` | 1 (2; 1 of 2 failed) |"]

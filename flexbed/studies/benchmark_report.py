@@ -8,7 +8,7 @@ One table per question, best first:
    RMS over the second half and its worst case over payload and seeds, final), settling, peak
    torsion, effort, chattering, failures; ranked by the worst-case second-half RMS;
 3. **Under which sensing grade?** every joint entry's mean second-half RMS link error and its
-   rank, per grade;
+   rank, per grade (an entry with failed runs in a grade ranks after those without);
 
 then the arm, and one detail table per scenario × grade.
 """
@@ -58,10 +58,15 @@ def _pool(
     return max(vals) if stat == "worst" else math.fsum(vals) / len(vals)
 
 
-def _failures(results: dict[str, Any], entry: str) -> tuple[int, int, int]:
+def _failures(
+    results: dict[str, Any], entry: str, grade: str | None = None
+) -> tuple[int, int, int]:
+    """``(runs, failed, saturated)`` of an entry over the joint cases (of one grade)."""
     runs = failed = sat = 0
     for grades in _joint(results).values():
-        for ents in grades.values():
+        for g, ents in grades.items():
+            if grade is not None and g != grade:
+                continue
             a = ents.get(entry)
             if a:
                 runs += a["runs"]
@@ -151,14 +156,21 @@ def leaderboard(results: dict[str, Any]) -> str:
         "",
         "## 3. Under which sensing grade? Mean 2nd-half RMS link error [mrad] (rank in grade)",
         "",
+        "The mean is over the runs that did not fail; an entry with failed runs in a grade "
+        "ranks after those without.",
+        "",
     ]
-    per = {g: sorted(joint_entries, key=lambda e, g=g: (_key(_pool(results, e, g, None,
-           "tail_rms_error")), e)) for g in grades}  # fmt: skip
+    # an entry with a failed run in a grade ranks after those without (its mean is over the
+    # runs that did not fail only)
+    per = {g: sorted(joint_entries, key=lambda e, g=g: (_failures(results, e, g)[1] > 0,
+           _key(_pool(results, e, g, None, "tail_rms_error")), e)) for g in grades}  # fmt: skip
     order = per[grades[-1]]
 
     def cell(e: str, g: str) -> str:
         v = _pool(results, e, g, None, "tail_rms_error")
-        return f"{_fmt(v, MRAD)} ({per[g].index(e) + 1})" if v is not None else "–"
+        runs, failed, _ = _failures(results, e, g)
+        rank = f"{per[g].index(e) + 1}" + (f"; {failed} of {runs} failed" if failed else "")
+        return f"{_fmt(v, MRAD)} ({rank})" if v is not None else "–"
 
     lines += _table(["entry", *grades], [[f"`{e}`"] + [cell(e, g) for g in grades] for e in order])
     lines += ["", "## The 2-joint arm (ideal sensing)", ""]
