@@ -23,12 +23,12 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("controllers",),
     # what the simulation itself records into and raises, below it (leaves)
     ("flexbed.errors", "flexbed.signals", "flexbed.limits", "flexbed.traces.recording",
-     "flexbed.traces.channels"),
+     "flexbed.traces.channels", "flexbed.deprecation"),
     ("flexbed.sim",),
     # scenarios, their runs (runner, plugins) and what is built on runs
     ("flexbed.traces", "flexbed.analysis", "flexbed.studies", "flexbed.scenarios",
      "flexbed.overrides", "flexbed.vts_table", "flexbed.glossary", "flexbed.runner",
-     "flexbed.plugins"),
+     "flexbed.plugins", "flexbed.resolve"),
     ("flexbed",),  # the front ends: cli, api, entry, gym_env, viewers, the pytest plugin
 )  # fmt: skip
 

@@ -14,7 +14,7 @@ from controllers.vts import TorsionInverse, VTSObserver
 from flexbed.analysis.identify.laws import LAWS
 from flexbed.analysis.identify.report import FORMAT
 from flexbed.scenarios.robot import RobotParams, build_robot, build_setup, robot_roles
-from flexbed.sim.robot_actuators import ActuatorFileError, load_actuators
+from flexbed.scenarios.robot_actuators import ActuatorFileError, load_actuators
 from flexbed.sim.robot_dynamics import link_inertia
 from flexbed.sim.robot_sensing import PerJointSensing
 from flexbed.sim.sensing import SensingLayer

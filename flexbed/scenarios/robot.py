@@ -3,7 +3,7 @@
 The model (``model=PATH.xml``, default ``mjcf/arm3``) is made compliant by
 :mod:`flexbed.sim.robot_transform` on the selected joints (``joints=a,b,…``, default every
 hinge driven by exactly one actuator). Each joint gets a torsion law, a motor inertia and a
-motor friction from ``actuators=FILE.toml`` (:mod:`flexbed.sim.robot_actuators`) or from the
+motor friction from ``actuators=FILE.toml`` (:mod:`flexbed.scenarios.robot_actuators`) or from the
 **default rule**, scaled to the robot from its own mass matrix at the start posture:
 
 * link inertia ``H_j = M_jj(q_start) − armature_j`` (every other joint held);
@@ -53,7 +53,7 @@ from flexbed.scenarios.base import Metrics, Scenario, Setup, Uncertainty
 from flexbed.scenarios.metrics import time_to_band
 from flexbed.sim.models import INTEGRATORS, Integrator
 from flexbed.sim.plant import CompliantJoint, Plant
-from flexbed.sim.robot_actuators import LAWS, JointActuator, load_actuators, make_law, sensing_of
+from flexbed.scenarios.robot_actuators import LAWS, JointActuator, load_actuators, make_law, sensing_of
 from flexbed.sim.robot_dynamics import holding_torque, inverse_dynamics, link_inertia
 from flexbed.sim.robot_sensing import PerJointSensing, joint_seed
 from flexbed.sim.robot_transform import (

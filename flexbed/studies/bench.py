@@ -29,7 +29,6 @@ Timings are wall-clock on a shared machine: read the ratios, not the microsecond
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import json
 import time
@@ -39,57 +38,11 @@ from typing import Any
 import mujoco
 
 from flexbed import scenarios
+from flexbed.studies.bench_timing import bare_model, best_of, time_bare, time_loop
 from flexbed.traces.golden import paper_scenarios
 from hysteresis.kernels import cubic_inverse
 
 __all__ = ["bench_params", "bench_scenario", "run_bench", "unmet_targets"]
-
-
-def _best(fn, repeats: int) -> float:
-    return min(fn() for _ in range(repeats))
-
-
-def _linear_stiffness(op) -> float:
-    parts = getattr(op, "parts", (op,))
-    return float(sum(getattr(p, "k", 0.0) for p in parts)) or 1.0
-
-
-def _bare_model(setup) -> mujoco.MjModel:
-    """The scenario's model with each compliant hinge as a native linear spring–damper."""
-    m = copy.copy(setup.plant.model)
-    for cj in setup.plant.joints:
-        jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, cj.joint)
-        m.jnt_stiffness[jid] = _linear_stiffness(cj.law.torsion_map)
-        m.dof_damping[m.jnt_dofadr[jid]] = cj.law.damping
-    return m
-
-
-def _time_bare(model: mujoco.MjModel, n: int, clock: bool = True) -> float:
-    """Per-step wall time of a bare ``mj_step`` loop, with or without the profiling clock."""
-    from contextlib import nullcontext
-
-    from flexbed.sim.callbacks import profiling_timers_off
-
-    d = mujoco.MjData(model)
-    step = mujoco.mj_step
-    with nullcontext() if clock else profiling_timers_off():
-        t0 = time.perf_counter()
-        for _ in range(n):
-            step(model, d)
-        return (time.perf_counter() - t0) / n
-
-
-def _time_loop(name: str, params, n: int, backend: str, record: bool) -> float:
-    from flexbed.runner import active_loop
-
-    setup = scenarios.get(name).build(params, 0)
-    loop = active_loop(setup.loop, backend)
-    rec = setup.loop.new_recorder() if record else None
-    with loop.callback_installed():
-        loop.start()
-        t0 = time.perf_counter()
-        loop.run(n, rec)
-        return (time.perf_counter() - t0) / n
 
 
 def _time_callback(name: str, params, n: int) -> float:
@@ -197,14 +150,14 @@ def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str
     params = bench_params(name, steps)
     n = steps
     setup = scenario.build(params, 0)
-    bare_model = _bare_model(setup)
+    bare = bare_model(setup)
     from flexbed.sim.backends import UnsupportedBackendError, select_loop
 
     ok = {}
     for backend in ("hybrid", "compiled"):
         try:
             select_loop(setup.loop, backend)
-            _time_loop(name, dataclasses.replace(params), 10, backend, True)  # JIT warm-up
+            time_loop(name, dataclasses.replace(params), 10, backend, True)  # JIT warm-up
             ok[backend] = True
         except UnsupportedBackendError:
             ok[backend] = False
@@ -212,17 +165,17 @@ def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str
         k: [] for k in ("bare", "bare_off", "python", "python_norec", "cb", "hybrid", "compiled")
     }
     for _ in range(repeats):
-        rows["bare"].append(_time_bare(bare_model, n))
-        rows["bare_off"].append(_time_bare(bare_model, n, clock=False))
-        rows["python"].append(_time_loop(name, params, n, "python", True))
-        rows["python_norec"].append(_time_loop(name, params, n, "python", False))
+        rows["bare"].append(time_bare(bare, n))
+        rows["bare_off"].append(time_bare(bare, n, clock=False))
+        rows["python"].append(time_loop(name, params, n, "python", True))
+        rows["python_norec"].append(time_loop(name, params, n, "python", False))
         rows["cb"].append(_time_callback(name, params, n))
         for backend in ("hybrid", "compiled"):
             if ok[backend]:
-                rows[backend].append(_time_loop(name, params, n, backend, True))
+                rows[backend].append(time_loop(name, params, n, backend, True))
     best = {k: min(v) if v else None for k, v in rows.items()}
-    ctl = _best(lambda: _time_controller(name, params, min(n, 5000)), repeats)
-    rerun_cost = _best(lambda: _time_rerun(name, params, n), repeats)
+    ctl = best_of(lambda: _time_controller(name, params, min(n, 5000)), repeats)
+    rerun_cost = best_of(lambda: _time_rerun(name, params, n), repeats)
     bare, bare_off = best["bare"], best["bare_off"]
 
     def ratios(key: str) -> dict[str, float | None]:
