@@ -270,7 +270,28 @@ ELECTRIC_SLOTS = 2
 COMMANDS = ("current", "torque")
 
 
-class ActuatorPlant(StickingMotorPlant):
+class _WithActuatorBias:
+    """A plant whose motor torque reaches MuJoCo as a user actuator bias
+    (``actuator_bias``): its callbacks are the plant's plus ``mjcb_act_bias``."""
+
+    def callback_installed(self):
+        from contextlib import ExitStack, contextmanager
+
+        from flexbed.sim.callbacks import installed_act_bias
+
+        base = super().callback_installed
+
+        @contextmanager
+        def both():
+            with ExitStack() as stack:
+                stack.enter_context(base())
+                stack.enter_context(installed_act_bias(self.model, self.actuator_bias))
+                yield
+
+        return both()
+
+
+class ActuatorPlant(_WithActuatorBias, StickingMotorPlant):
     """The chain of :class:`ActuatorSpec` with electrics: ``ctrl[motor]`` is the current
     reference [A] (or the voltage [V] with ``current_bandwidth = 0``); the actuator delivers
     ``N τ_m(i, θ_m)`` through its user bias (the ``motor_torque`` sensor reports it)."""
@@ -301,22 +322,6 @@ class ActuatorPlant(StickingMotorPlant):
 
     def actuator_bias(self, m: mujoco.MjModel, d: mujoco.MjData, aid: int) -> float:
         return self.motor_torque() if aid == self._aid else 0.0
-
-    def callback_installed(self):
-        from contextlib import ExitStack, contextmanager
-
-        from flexbed.sim.callbacks import installed_act_bias
-
-        base = super().callback_installed
-
-        @contextmanager
-        def both():
-            with ExitStack() as stack:
-                stack.enter_context(base())
-                stack.enter_context(installed_act_bias(self.model, self.actuator_bias))
-                yield
-
-        return both()
 
     def step(self) -> None:
         self._speed0 = float(self._qvel[self._md])
@@ -408,7 +413,7 @@ class ElectricDrive:
     command: str = "torque"
 
 
-class DrivenPlant(Plant):
+class DrivenPlant(_WithActuatorBias, Plant):
     """A :class:`Plant` whose motor actuators are :class:`ElectricDrive` s (no motor dry
     friction: the exact stick of :class:`ActuatorPlant` needs the single-joint topology).
     Electric state ``[i, ∫e]`` per drive in ``userdata`` after the laws' memory."""
@@ -446,22 +451,6 @@ class DrivenPlant(Plant):
     def actuator_bias(self, m: mujoco.MjModel, d: mujoco.MjData, aid: int) -> float:
         _, qadr, _, slot, N, _, e = self._by_aid[aid]
         return N * e.torque(self._userdata[slot], N * self._qpos[qadr])
-
-    def callback_installed(self):
-        from contextlib import ExitStack, contextmanager
-
-        from flexbed.sim.callbacks import installed_act_bias
-
-        base = super().callback_installed
-
-        @contextmanager
-        def both():
-            with ExitStack() as stack:
-                stack.enter_context(base())
-                stack.enter_context(installed_act_bias(self.model, self.actuator_bias))
-                yield
-
-        return both()
 
     def step(self) -> None:
         for k, b in enumerate(self._drives):

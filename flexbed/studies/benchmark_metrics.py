@@ -103,6 +103,7 @@ def score(traj, params: Mapping[str, Any]) -> dict[str, float | None]:
 def bench_sample(scenario: str, base: Mapping[str, str], sample, duration: float | None):
     """Campaign task: run one sample and score it (a row of :mod:`flexbed.studies.campaign`)."""
     from flexbed.runner import evaluate
+    from flexbed.studies.campaign_pool import sample_row
 
     t0 = time.perf_counter()
     metrics: dict[str, Any] = {}
@@ -114,14 +115,4 @@ def bench_sample(scenario: str, base: Mapping[str, str], sample, duration: float
                 metrics = score(ev.trajectory, ev.parameters)
     except Exception as exc:  # a plug-in that does not fit this plant, a build error
         status, error = "failed", f"{type(exc).__name__}: {exc}"
-    return {
-        "sample": sample.id,
-        "kind": sample.kind,
-        "name": sample.name,
-        "seed": sample.seed,
-        "overrides": dict(sample.overrides),
-        "status": status,
-        "error": error,
-        "metrics": metrics,
-        "wall_s": time.perf_counter() - t0,
-    }
+    return sample_row(sample, status, error, metrics, time.perf_counter() - t0)

@@ -60,6 +60,21 @@ def _stop_workers(pool: cf.ProcessPoolExecutor) -> None:
         pool.shutdown(wait=False, cancel_futures=True)
 
 
+def sample_row(sample: Sample, status: str, error: str | None, metrics, wall_s: float) -> Row:
+    """The result row of one sample (one line of ``results.jsonl``)."""
+    return {
+        "sample": sample.id,
+        "kind": sample.kind,
+        "name": sample.name,
+        "seed": sample.seed,
+        "overrides": dict(sample.overrides),
+        "status": status,
+        "error": error,
+        "metrics": metrics,
+        "wall_s": wall_s,
+    }
+
+
 def run_sample(
     scenario: str,
     base: Mapping[str, str],
@@ -75,17 +90,7 @@ def run_sample(
         status, error, metrics = ev.status, ev.error, ev.metrics
     except Exception as exc:  # a drawn value the scenario rejects, or a build error
         status, error, metrics = "failed", f"{type(exc).__name__}: {exc}", {}
-    return {
-        "sample": sample.id,
-        "kind": sample.kind,
-        "name": sample.name,
-        "seed": sample.seed,
-        "overrides": dict(sample.overrides),
-        "status": status,
-        "error": error,
-        "metrics": metrics,
-        "wall_s": time.perf_counter() - t0,
-    }
+    return sample_row(sample, status, error, metrics, time.perf_counter() - t0)
 
 
 def _died_row(scenario: str, sample: Sample, why: str) -> Row:
