@@ -94,17 +94,8 @@ def run_sample(
 
 
 def _died_row(scenario: str, sample: Sample, why: str) -> Row:
-    return {
-        "sample": sample.id,
-        "kind": sample.kind,
-        "name": sample.name,
-        "seed": sample.seed,
-        "overrides": dict(sample.overrides),
-        "status": "failed",
-        "error": f"worker process died running {scenario} ({why})",
-        "metrics": {},
-        "wall_s": None,
-    }
+    error = f"worker process died running {scenario} ({why})"
+    return {**sample_row(sample, "failed", error, {}, 0.0), "wall_s": None}
 
 
 Task = Callable[[str, Mapping[str, str], Sample, "float | None"], Row]
