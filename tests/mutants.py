@@ -99,9 +99,9 @@ MUTANTS: list[tuple[str, str, str, str]] = [
      "            o += PART"),
     ("link_noise_from_motor_stream", SE, 'source_of = {"motor": 0, "link": 1}',
      'source_of = {"motor": 0, "link": 0}'),
-    ("fs_zero_drops_coulomb", FR, "return self.fs if self.fs > 0.0 else self.fc",
-     "return self.fs if self.fs > 0.0 else 0.0"),
-    ("fit_dof_n", FI, "    dof = max(n - p, 1)", "    dof = max(n, 1)"),
+    ("fs_zero_drops_coulomb", FR, "return fc, (fs if fs > 0.0 else fc), B",
+     "return fc, (fs if fs > 0.0 else 0.0), B"),
+    ("fit_dof_n", FI, "    return max(n - p, 1)", "    return max(n, 1)"),
     ("kernel_literal_offset", CK, "    e = p[VTS_THETA_REF] - theta", "    e = p[12] - theta"),
 ]  # fmt: skip
 

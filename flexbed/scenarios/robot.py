@@ -51,9 +51,15 @@ from controllers.vts import TorsionInverse
 from flexbed.scenarios.arm import Feedback, Law, blend9
 from flexbed.scenarios.base import Metrics, Scenario, Setup, Uncertainty
 from flexbed.scenarios.metrics import time_to_band
-from flexbed.sim.models import INTEGRATORS, Integrator
+from flexbed.scenarios.robot_actuators import (
+    LAWS,
+    JointActuator,
+    load_actuators,
+    make_law,
+    sensing_of,
+)
+from flexbed.sim.models import INTEGRATORS, Integrator, require_time_step
 from flexbed.sim.plant import CompliantJoint, Plant
-from flexbed.scenarios.robot_actuators import LAWS, JointActuator, load_actuators, make_law, sensing_of
 from flexbed.sim.robot_dynamics import holding_torque, inverse_dynamics, link_inertia
 from flexbed.sim.robot_sensing import PerJointSensing, joint_seed
 from flexbed.sim.robot_transform import (
@@ -134,13 +140,14 @@ class RobotParams(SensingParams):
         self.validate_sensing()
         for name in (
             "locked_rotor_hz", "kp_ratio", "stiffness_scale", "damping_ratio",
-            "observer_ratio", "dt", "duration", "move_time", "settle_band",
+            "observer_ratio", "duration", "move_time", "settle_band",
         ):  # fmt: skip
             v = getattr(self, name)
             require(math.isfinite(v) and v > 0, f"need {name} > 0, got {name}={v}")
         for name in ("coulomb_torsion", "joint_damping_ratio"):
             v = getattr(self, name)
             require(math.isfinite(v) and v >= 0, f"need {name} >= 0, got {name}={v}")
+        require_time_step(self.dt)
         require(self.control_every >= 1, f"need control_every >= 1, got {self.control_every}")
         require(self.integrator in INTEGRATORS, f"unknown integrator {self.integrator!r}")
         if self.gravity != "model":
