@@ -81,6 +81,7 @@ def test_arm_refuses_a_gearbox_it_cannot_lump(tmp_path):
         resolve("arm.regulate", {"actuator_1": str(bad)})
 
 
+@pytest.mark.slow
 def test_identify_fits_the_hysteretic_gearbox_law_from_an_actuator_trace(tmp_path):
     """joint.sine through the Orange chain with a hysteretic gearbox (k = 16000, c = 3 N m,
     k_stick = 1.6e6, D = 100): `flexbed identify` on the trace's gearbox deflection and torque
