@@ -372,18 +372,26 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
             info["error"] = error
             info["stopped_at_time"] = float(traj.time[-1]) if len(traj) else 0.0
             info["stopped_at_step"] = int(traj.step[-1]) if len(traj) else 0
-        try:
-            outcome = run_outcome(scenario, params, setup, traj, info, metrics)
-            writer.log_outcome(outcome, traj, info)  # verdict, targets, limits, status
-            writer.close()
-        except Exception as exc:
-            why = f"closing {out / 'trace.rrd'} failed ({type(exc).__name__}: {one_line(exc)})"
+        def failed_while(what: str, exc: Exception) -> None:
+            nonlocal status, error, late
+            why = f"{what} {out / 'trace.rrd'} failed ({type(exc).__name__}: {one_line(exc)})"
             late = late or why
             if status == "ok":
                 status, error = "failed", why
                 info.update(status=status, error=error, stopped_at_time=float(traj.time[-1])
                             if len(traj) else 0.0,
                             stopped_at_step=int(traj.step[-1]) if len(traj) else 0)  # fmt: skip
+
+        try:  # the verdict of a failed run shows no metrics (metrics.json is removed too)
+            shown = metrics if status == "ok" else None
+            outcome = run_outcome(scenario, params, setup, traj, info, shown)
+            writer.log_outcome(outcome, traj, info)  # verdict, targets, limits, status
+        except Exception as exc:
+            failed_while("writing the verdict panel into", exc)
+        try:  # closed whatever happened above: the trace keeps its footer
+            writer.close()
+        except Exception as exc:
+            failed_while("closing", exc)
         if status != "ok":
             (out / "metrics.json").unlink(missing_ok=True)  # a failed run has no metrics
             files[:] = [f for f in files if f != "metrics.json"]

@@ -307,3 +307,24 @@ def test_campaign_workers_exit_after_kill_9_of_the_campaign(tmp_path):
         assert _gone_within(tmp_path, 10), "campaign workers outlived their campaign"
     finally:
         _kill_all_in(tmp_path)
+
+
+def test_a_failing_verdict_panel_still_closes_the_trace(tmp_path, monkeypatch, capsys):
+    """The verdict is written before the trace is closed: if it fails, the run is failed, says
+    so, has no metrics, and the trace still gets its footer (a closed, readable file)."""
+    import flexbed.analysis.diagnosis
+    from flexbed.traces.replay import FOOTER_MAGIC
+
+    def broken(*args, **kwargs):
+        raise ValueError("no verdict")
+
+    monkeypatch.setattr(flexbed.analysis.diagnosis, "run_outcome", broken)
+    out = tmp_path / "r"
+    assert main([*RUN, "--out", str(out)]) == 1
+    assert "no verdict" in _one_line(capsys)
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "failed" and "verdict panel" in info["error"]
+    assert not (out / "metrics.json").exists()
+    assert FOOTER_MAGIC in (out / "trace.rrd").read_bytes()[-64:]
+    meta, groups = read_trace(out / "trace.rrd")
+    assert meta["scenario"] == "joint.pd" and groups
