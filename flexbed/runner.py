@@ -372,10 +372,12 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
             info["error"] = error
             info["stopped_at_time"] = float(traj.time[-1]) if len(traj) else 0.0
             info["stopped_at_step"] = int(traj.step[-1]) if len(traj) else 0
+
         def failed_while(what: str, exc: Exception) -> None:
             nonlocal status, error, late
             why = f"{what} {out / 'trace.rrd'} failed ({type(exc).__name__}: {one_line(exc)})"
             late = late or why
+            info["trace_error"] = why  # also when the run had failed before
             if status == "ok":
                 status, error = "failed", why
                 info.update(status=status, error=error, stopped_at_time=float(traj.time[-1])
@@ -398,9 +400,11 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
         info["files"] = files
         if writer.live_errors:
             info["viewer_error"] = writer.live_errors[0]
-        _write_run_json(out, info)
-        if spill is not None:  # the mapped arrays stay readable until released
-            shutil.rmtree(spill, ignore_errors=True)
+        try:
+            _write_run_json(out, info)
+        finally:
+            if spill is not None:  # the mapped arrays stay readable until released
+                shutil.rmtree(spill, ignore_errors=True)
         return late
 
     session = nullcontext(tick) if live is None else live.session(active, writer, tick, plant)

@@ -324,6 +324,7 @@ def test_a_failing_verdict_panel_still_closes_the_trace(tmp_path, monkeypatch, c
     assert "no verdict" in _one_line(capsys)
     info = json.loads((out / "run.json").read_text())
     assert info["status"] == "failed" and "verdict panel" in info["error"]
+    assert info["trace_error"] == info["error"]
     assert not (out / "metrics.json").exists()
     assert FOOTER_MAGIC in (out / "trace.rrd").read_bytes()[-64:]
     meta, groups = read_trace(out / "trace.rrd")
