@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from flexbed.errors import FlexbedError
+from flexbed.errors import FlexbedError, one_line
 from flexbed.traces.rrd import CHANNELS_ENTITY, DISPLAY_ONLY, METADATA_ENTITY
 
 __all__ = ["TraceReadError", "read_trace"]
@@ -27,10 +27,22 @@ def read_trace(
     Returns ``(metadata, groups)`` where ``groups[entity] = (names, time_ns, step, values)``,
     rows sorted by step (Rerun does not guarantee chunk order).
     """
+    try:
+        return _read(Path(path))
+    except FlexbedError:
+        raise
+    except (ValueError, AttributeError, TypeError, KeyError, IndexError) as exc:
+        raise TraceReadError(
+            f"{path} has corrupt flexbed metadata ({type(exc).__name__}: {one_line(exc)}); "
+            "re-record it with flexbed run"
+        ) from None
+
+
+def _read(path: Path):
+    """:func:`read_trace` without the refusal of corrupt metadata."""
     import pyarrow as pa
     from rerun.chunk import RrdReader
 
-    path = Path(path)
     if not path.is_file():
         raise TraceReadError(f"no such trace file: {path}")
     try:
@@ -66,6 +78,11 @@ def read_trace(
     if metadata is None:
         raise TraceReadError(
             f"{path} is a Rerun recording but not a flexbed trace (no run/metadata)"
+        )
+    if not isinstance(metadata, dict):
+        raise TraceReadError(
+            f"{path} has corrupt flexbed metadata (run/metadata is a {type(metadata).__name__}, "
+            "not an object); re-record it with flexbed run"
         )
     series = {}
     for entity, pieces in parts.items():

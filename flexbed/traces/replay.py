@@ -27,8 +27,7 @@ from flexbed.errors import CheckFailed, FlexbedError, one_line
 from flexbed.overrides import apply_overrides
 from flexbed.plugins import OVERRIDE_KEY, recorded_plugin, with_plugin
 from flexbed.traces.channels import COMMAND_GROUP
-from flexbed.traces.trace import POSE_GROUP, TIME_ENTITY, TraceReadError
-from flexbed.traces.trace import read_trace as _read_trace
+from flexbed.traces.trace import POSE_GROUP, TIME_ENTITY, read_trace
 
 __all__ = [
     "Deviation",
@@ -68,25 +67,6 @@ class Deviation:
     def ok(self) -> bool:
         return self.max_abs <= self.limit
 
-
-def read_trace(path: str | Path):
-    """:func:`flexbed.traces.trace.read_trace`, with a trace whose metadata is corrupt (not
-    JSON, not an object) refused as :class:`TraceReadError` naming the file."""
-    try:
-        meta, groups = _read_trace(path)
-    except FlexbedError:
-        raise
-    except (ValueError, AttributeError, TypeError, KeyError, IndexError) as exc:
-        raise TraceReadError(
-            f"{path} has corrupt flexbed metadata ({type(exc).__name__}: {one_line(exc)}); "
-            "re-record it with flexbed run"
-        ) from None
-    if not isinstance(meta, dict):
-        raise TraceReadError(
-            f"{path} has corrupt flexbed metadata (run/metadata is a {type(meta).__name__}, not "
-            "an object); re-record it with flexbed run"
-        )
-    return meta, groups
 
 
 def incomplete(path: str | Path, meta: Mapping[str, Any], groups: Groups) -> str | None:

@@ -67,16 +67,9 @@ class Series:
 
 def _columns_from_trace(path: Path) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], np.ndarray]:
     """``{entity/channel: (step, values)}`` and the ``(step, t)`` time table of a trace."""
-    from flexbed.traces.trace import TIME_ENTITY, TraceReadError, read_trace
+    from flexbed.traces.trace import TIME_ENTITY, read_trace
 
-    try:
-        _, groups = read_trace(path)
-    except TraceReadError:
-        raise
-    except (ValueError, AttributeError, TypeError, KeyError, IndexError) as exc:
-        raise IdentifyInputError(
-            f"{path} has corrupt flexbed metadata ({type(exc).__name__}: {exc}); re-record it"
-        ) from None
+    _, groups = read_trace(path)  # corrupt metadata: TraceReadError naming the file
     if not groups:
         raise IdentifyInputError(f"{path} holds no recorded channels")
     out: dict[str, tuple[np.ndarray, np.ndarray]] = {}
