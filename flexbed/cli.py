@@ -355,18 +355,11 @@ def _live_summary(live) -> str:
 
 
 def _print_settling(name: str, result) -> None:
+    """The run's notes as ``run.json`` stores them (the verdict panel shows the same)."""
     import json
 
-    from flexbed.analysis.diagnosis import run_notes
-
     info = json.loads((result.out / "run.json").read_text())
-    for line in run_notes(
-        name,
-        info["parameters"],
-        result.metrics or {},
-        info["simulated_duration"],
-        scenarios.get(name).tags,
-    ):
+    for line in info.get("notes", []):
         print(f"note: {line}")
 
 

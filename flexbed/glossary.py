@@ -243,6 +243,11 @@ METRICS: dict[str, Term] = {
     "saturated_fraction": T(
         "1", "", "share of applied commands clamped by the actuator's ctrlrange or u_max"
     ),
+    # robot.posture, robot.track (per MJCF joint: q_error_final_<joint>, …)
+    "q_error_final": T("rad", "", "link angle − reference at the end"),
+    "q_error_final_max": T("rad", "", "largest |link angle − reference| at the end, over joints"),
+    "settling_time_max": T("s", "", "latest settling time over the joints (None: one did not)"),
+    "stall_bound": T("rad", "", "c/k: the torsion a stuck Coulomb element hides (predicted stall)"),
     # open-loop excitation (joint.sine, joint.excite)
     "u_range": T("N·m", "", "max − min of the motor command"),
     "u_rms": T("N·m", "", "RMS of the motor command"),

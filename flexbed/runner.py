@@ -3,7 +3,9 @@
 A run directory holds:
 
 * ``run.json`` – scenario, resolved parameters, seed, versions, status (``ok``, ``diverged``,
-  ``interrupted``, ``failed``) and, if it stopped early, where (``stopped_at_time``);
+  ``interrupted``, ``failed``), the run's ``notes`` (did not settle, saturated: the lines
+  ``flexbed run`` prints and the verdict panel shows) and, if it stopped early, where
+  (``stopped_at_time``);
 * ``metrics.json`` – a flat JSON object of named numbers (``null`` where undefined),
   written for a completed run;
 * ``trace.rrd`` – every recorded signal (see :mod:`flexbed.traces.trace`); always a valid, closed
@@ -387,6 +389,7 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
         try:  # the verdict of a failed run shows no metrics (metrics.json is removed too)
             shown = metrics if status == "ok" else None
             outcome = run_outcome(scenario, params, setup, traj, info, shown)
+            info["notes"] = list(outcome.notes)  # computed once: the verdict's, the console's
             writer.log_outcome(outcome, traj, info)  # verdict, targets, limits, status
         except Exception as exc:
             failed_while("writing the verdict panel into", exc)

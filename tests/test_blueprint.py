@@ -9,6 +9,7 @@ group cannot silently empty a view.
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 from rerun.chunk import RrdReader
@@ -42,7 +43,16 @@ FAMILIES = {
     "arm.regulate": {
         "overview": {"torques, joint 1 [N·m]", "torques, joint 2 [N·m]", "angles [rad]"}
     },
+    "robot.posture": {
+        "overview": {
+            "torsion [rad]",
+            "end-effector position [m]",
+            "motor command ctrl = u_c / (gear·gain) [ctrl]",
+        }
+    },
 }
+#: a robot's views of joint angles and commands (mjcf/arm3: joints and actuators)
+ARM3_JOINTS = ("base_yaw", "shoulder", "elbow")
 
 
 def _contents(path):
@@ -79,7 +89,7 @@ def _contents(path):
 @pytest.fixture(scope="module", params=sorted(FAMILIES))
 def family(request, tmp_path_factory):
     out = tmp_path_factory.mktemp(request.param)
-    result = run_scenario(request.param, {}, out_dir=out, duration=0.02)
+    result = run_scenario(request.param, {}, out=out, duration=0.02)
     return request.param, result, _contents(out / "trace.rrd")
 
 
@@ -104,7 +114,8 @@ def test_opens_on_sim_time_with_every_view_populated(family):
                 elif view["kind"] == "3d":
                     assert any(e.startswith("world/") for e in columns), "no bodies"
             if view["kind"] == "timeseries":
-                assert "[" in view["name"] and view["name"].endswith("]"), view["name"]
+                # the unit in the title (a split view ends with its part: "angles [rad] (1/2)")
+                assert re.search(r"\[[^\]]+\]( \(\d+/\d+\))?$", view["name"]), view["name"]
                 data = [e for e in view["entities"] if not e.startswith(DISPLAY_ONLY)]
                 assert sum(series[e] for e in data) <= MAX_SERIES, view["name"]
                 lo, hi = view["range"]
@@ -120,7 +131,7 @@ def test_opens_on_sim_time_with_every_view_populated(family):
 
 def test_figures_tab_shows_every_png(family):
     _, result, (spec, _, _) = family
-    pngs = sorted(p.stem for p in result.out_dir.glob("*.png"))
+    pngs = sorted(p.stem for p in result.out.glob("*.png"))
     tabs = dict((title, views) for title, views in spec["tabs"])
     if pngs:
         assert sorted(v["name"] for v in tabs["figures"]) == pngs
@@ -199,6 +210,11 @@ def test_targets_and_limits_are_drawn_in_the_views_of_their_channels(family):
             "torques, joint 1 [N·m]": "limits/motor_1",
             "torques, joint 2 [N·m]": "limits/motor_2",
         },
+        "robot.posture": {
+            "angles [rad] (1/2)": "targets/plant/sensors/link_angle_base_yaw",
+            "end-effector position [m]": "targets/plant/sensors/end_effector_2",
+            "motor command ctrl = u_c / (gear·gain) [ctrl]": "limits/motor_elbow",
+        },
     }[name]
     for view, entity in expected.items():
         assert entity in overview[view], (view, overview[view])
@@ -210,6 +226,19 @@ def test_targets_and_limits_are_drawn_in_the_views_of_their_channels(family):
         assert "motor_1 ∈ [-300, 300] N·m" in columns["run/verdict#text"]
     if name == "joint.sine":
         assert "open-loop excitation" in columns["run/verdict#text"]
+    if name == "robot.posture":
+        ctrl_view = overview["motor command ctrl = u_c / (gear·gain) [ctrl]"]
+        assert {f"limits/motor_{j}" for j in ARM3_JOINTS} <= set(ctrl_view)
+        assert {f"targets/plant/sensors/link_angle_{j}" for j in ARM3_JOINTS} <= {
+            e for ents in overview.values() for e in ents
+        }
+        # the limit is in ctrl units (arm3: ctrlrange ±1.5, gear 100) and the verdict gives
+        # the torque at the gear output; no torque limit is drawn on a ctrl axis
+        verdict = columns["run/verdict#text"]
+        assert "motor_base_yaw: ctrl ∈ [-1.5, 1.5] = [-150, 150] N·m at the gear output" in verdict
+        assert "motor_elbow: ctrl ∈ [-0.8, 0.8] = [-80, 80] N·m" in verdict
+        assert "every joint's link angle" in verdict  # settling over the joints
+        assert "| `peak_abs_x_shoulder` | " in verdict and "| rad |" in verdict
 
 
 def test_series_draw_true_peaks_and_labels_render(family):
@@ -261,7 +290,7 @@ def sensed(tmp_path_factory):
     out = tmp_path_factory.mktemp("sensed")
     overrides = {"counts_motor": "16384", "counts_link": "16384", "torque_noise": "10",
                  "delay": "2"}  # fmt: skip
-    result = run_scenario("vts.hyst_grav", overrides, out_dir=out, duration=0.02)
+    result = run_scenario("vts.hyst_grav", overrides, out=out, duration=0.02)
     return result, _contents(out / "trace.rrd")
 
 
@@ -272,12 +301,12 @@ def test_a_sensing_layer_gets_measured_minus_true_views(sensed):
     assert overview["measured − true: torques [N·m]"] == ["sensing/error/torques"]
     assert "actuation/applied/torques" in overview["torques [N·m]"]
     assert columns["actuation/applied/torques#names"] == ["applied motor torque u_a"]
-    _, groups = read_trace(result.out_dir / "trace.rrd")
+    _, groups = read_trace(result.out / "trace.rrd")
     assert not any(g.startswith(DISPLAY_ONLY) for g in groups)  # display only, not recorded
     # the error entity holds measured − true, row by row
     from rerun.chunk import RrdReader
 
-    err = [c for c in RrdReader(result.out_dir / "trace.rrd").stream().to_chunks()
+    err = [c for c in RrdReader(result.out / "trace.rrd").stream().to_chunks()
            if c.entity_path == "/sensing/error/torques"]  # fmt: skip
     import numpy as np
 
@@ -294,3 +323,77 @@ def test_a_sensing_layer_gets_measured_minus_true_views(sensed):
 def test_a_clean_run_has_no_error_views(family):
     _, _, (spec, _, _) = family
     assert not any(v["name"].startswith("measured − true") for v in _views(spec, "overview"))
+
+
+def _series_values(path, entity):
+    """``(step, values)`` of a Scalars entity of the file, rows by step."""
+    import numpy as np
+
+    rows = []
+    for c in RrdReader(path).stream().to_chunks():
+        if c.entity_path == f"/{entity}":
+            rb = c.to_record_batch()
+            if "Scalars:scalars" not in rb.schema.names:
+                continue
+            steps = rb.column("step").to_numpy()
+            vals = np.array(rb.column("Scalars:scalars").to_pylist(), dtype=float)
+            rows += list(zip(steps, vals, strict=True))
+    rows.sort(key=lambda r: r[0])
+    return np.array([r[0] for r in rows]), np.array([r[1] for r in rows])
+
+
+@pytest.mark.parametrize("family", ["robot.posture"], indirect=True)
+def test_robot_targets_are_the_keyframe_and_its_forward_kinematics(family):
+    """robot.posture's targets against MuJoCo itself: the link references are arm3's first
+    keyframe, the end-effector target is the site of the rigid arm3 posed at that keyframe."""
+    _, result, _ = family
+    import mujoco
+    import numpy as np
+
+    from mjcf import model_path
+
+    m = mujoco.MjModel.from_xml_path(str(model_path("arm3")))
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    mujoco.mj_forward(m, d)
+    site = d.site("end_effector").xpos
+    path = result.out / "trace.rrd"
+    for k, j in enumerate(ARM3_JOINTS):
+        _, v = _series_values(path, f"targets/plant/sensors/link_angle_{j}")
+        assert np.all(v == m.key_qpos[0][k]), j
+    for c in range(3):
+        _, v = _series_values(path, f"targets/plant/sensors/end_effector_{c}")
+        np.testing.assert_allclose(v, site[c], rtol=0, atol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def sensed_robot(tmp_path_factory):
+    """robot.posture with 2^14-count encoders and 5 N·m torque noise."""
+    out = tmp_path_factory.mktemp("sensed_robot")
+    overrides = {"counts_motor": "16384", "counts_link": "16384", "torque_noise": "5"}
+    result = run_scenario("robot.posture", overrides, out=out, duration=0.02)
+    return result, _contents(out / "trace.rrd")
+
+
+def test_a_robot_with_a_sensing_layer_gets_measured_minus_true_views(sensed_robot):
+    import numpy as np
+
+    result, (spec, columns, _) = sensed_robot
+    overview = {v["name"]: v["entities"] for v in _views(spec, "overview")}
+    errors = {k: v for k, v in overview.items() if k.startswith("measured − true")}
+    assert {"measured − true: angles [rad]", "measured − true: torques [N·m]"} <= set(errors)
+    assert columns["sensing/error/torques#names"] == [
+        f"delivered motor torque u[{j}] (error)" for j in ARM3_JOINTS
+    ]
+    assert "`torque_noise` = 5" in columns["run/verdict#text"]
+    _, groups = read_trace(result.out / "trace.rrd")
+    names, _, steps, measured = groups["controller/measured"]
+    true_names, _, _, true = groups["plant/sensors"]
+    step, values = _series_values(result.out / "trace.rrd", "sensing/error/angles")
+    k = np.searchsorted(steps, step)
+    for c, j in enumerate(ARM3_JOINTS):
+        n = f"motor_angle_{j}"
+        expected = measured[k, names.index(n)] - true[k, true_names.index(n)]
+        assert np.array_equal(values[:, c], expected)
+    half_count = np.pi / 16384  # the quantisation alone, before the motion within a period
+    assert np.all(np.abs(values[0]) <= half_count + 1e-15)

@@ -4,8 +4,9 @@
   scenario knows it;
 * :func:`saturated` – a run whose commands were clamped by the actuator's range or the
   sensing layer's saturation for more than :data:`SATURATION_NOTE_FRACTION` of its steps;
-* :func:`run_notes` – every note of a run (printed by ``flexbed run``, shown in the trace's
-  verdict panel).
+* :func:`run_notes` – every note of a run, computed once when the run ends: stored in
+  ``run.json`` (``notes``), printed by ``flexbed run`` and shown in the trace's verdict panel;
+* :func:`settled_line` – the verdict's "settled" line from the same settling metrics.
 
 A run can be numerically fine (status ``ok``) and still not do what a regulation scenario is
 for: reach its target and stay there. :func:`not_settled` reads the run's settling metrics
@@ -18,13 +19,26 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-__all__ = ["OPEN_LOOP_TAG", "SATURATION_NOTE_FRACTION", "not_settled", "run_notes", "saturated"]
+__all__ = [
+    "OPEN_LOOP_TAG",
+    "SATURATION_NOTE_FRACTION",
+    "not_settled",
+    "run_notes",
+    "saturated",
+    "settled_line",
+]
 
-#: settling metric -> (what did not settle, final-value metric, band)
+#: settling metric -> (what did not settle, final-value metric, band); ``{settle_band}`` is
+#: the run's parameter of that name
 SETTLING: dict[str, tuple[str, str, str]] = {
     "settling_time_q": ("link angle q", "q_final", "1e-3 rad of the target"),
     "time_to_band": ("link angle x1", "x1_final", "1e-2 rad of 0"),
     "ee_settling_time": ("end effector", "ee_error_final", "1 mm of the reference"),
+    "settling_time_max": (
+        "every joint's link angle",
+        "q_error_final_max",
+        "settle_band = {settle_band} rad of its reference",
+    ),
 }
 
 #: The scenario tag of runs without a target to settle at (open-loop excitation).
@@ -73,6 +87,7 @@ def not_settled(
         if key in metrics and metrics[key] is None:
             end = metrics.get(final)
             at = f" (ends at {final} = {end:.4g})" if isinstance(end, float) else ""
+            band = band.format(settle_band=params.get("settle_band"))
             line = f"{what} did not settle within {band} in {duration:g} s{at}"
             reason = _reason(scenario, params)
             return line + (f"; likely reason: {reason}" if reason else "")
@@ -104,6 +119,21 @@ def run_notes(
     return [line for line in lines if line]
 
 
+def settled_line(metrics: Mapping[str, Any] | None, notes, open_loop: bool = False) -> str:
+    """The verdict's answer to "did it settle, and if not why" (``notes``: :func:`run_notes`)."""
+    if open_loop:
+        return "open-loop excitation: no target to settle at (excitation metrics below)"
+    metrics = metrics or {}
+    for key, (what, _, _) in SETTLING.items():
+        if key in metrics:
+            t = metrics[key]
+            if t is None:
+                why = next((n for n in notes if "did not settle" in n), "")
+                return f"**no** — {why or what + ' did not settle'}"
+            return f"yes — {what} settled at t = {t:.4g} s (`{key}`)"
+    return "no settling criterion for this scenario"
+
+
 def overrides_of(defaults: Any, params: Any) -> dict[str, tuple[Any, Any]]:
     """``{key: (value, default)}`` for the parameters of ``params`` that differ from
     ``defaults`` (both the scenario's parameter dataclass)."""
@@ -117,7 +147,9 @@ def overrides_of(defaults: Any, params: Any) -> dict[str, tuple[Any, Any]]:
 
 def run_outcome(scenario, params: Any, setup, traj, info: Mapping[str, Any], metrics):
     """The :class:`~flexbed.traces.verdict.Outcome` of a finished run (for the verdict panel):
-    status, metrics, notes, overrides, the scenario's targets and the actuator limits."""
+    status, metrics, notes (:func:`run_notes`, the ones ``run.json`` stores), the settled line,
+    overrides, the scenario's targets and the actuator limits (``setup.limits``, else
+    :func:`~flexbed.scenarios.metrics.command_limits`)."""
     from flexbed.scenarios.metrics import command_limits
     from flexbed.traces.verdict import Outcome
 
@@ -133,6 +165,10 @@ def run_outcome(scenario, params: Any, setup, traj, info: Mapping[str, Any], met
             targets = dict(setup.targets(traj))
         except KeyError:  # a target of a channel this run does not record
             targets = {}
+    limits = setup.limits
+    if limits is None:
+        limits = command_limits(setup.plant.model, params)
+    open_loop = OPEN_LOOP_TAG in scenario.tags
     return Outcome(
         scenario=scenario.name,
         status=str(info.get("status", "ok")),
@@ -141,7 +177,9 @@ def run_outcome(scenario, params: Any, setup, traj, info: Mapping[str, Any], met
         notes=tuple(notes),
         overrides=overrides_of(scenario.defaults, params),
         targets=targets,
-        limits=command_limits(setup.plant.model, params),
-        open_loop=OPEN_LOOP_TAG in scenario.tags,
+        limits=dict(limits),
+        torque_per_command=dict(setup.torque_per_command),
+        open_loop=open_loop,
         duration=duration,
+        settled=settled_line(metrics, notes, open_loop),
     )

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -29,6 +29,10 @@ class Setup:
     returns their paths; the runner also embeds them in the trace under ``figures/<stem>``.
     ``targets(trajectory)`` (optional) gives what a recorded channel should follow,
     ``{(group, name): reference per row}``: drawn in the channel's view, used by the verdict.
+    ``limits`` (optional) ``{actuator: (lo, hi)}`` in the command's units where it is clamped
+    (default :func:`~flexbed.scenarios.metrics.command_limits` of the model and parameters);
+    ``torque_per_command[actuator]`` the torque on the joint per unit of command (gear · gain,
+    for a robot whose ``ctrl`` acts before a gear; 1 when left out).
     """
 
     loop: ClosedLoop
@@ -37,6 +41,8 @@ class Setup:
     figures: Callable[[Trajectory, Path], list[Path]] | None = None
     loops: tuple[Loop2D, ...] = ()
     targets: Callable[[Trajectory], Targets] | None = None
+    limits: Mapping[str, tuple[float, float]] | None = None
+    torque_per_command: Mapping[str, float] = field(default_factory=dict)
 
     @property
     def plant(self) -> Plant:

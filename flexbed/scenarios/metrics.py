@@ -52,21 +52,27 @@ def recorded(out: dict[str, Any], *keys: str) -> Iterator[None]:
             out[k] = None
 
 
-def command_limits(model, params: Any = None) -> dict[str, tuple[float, float]]:
-    """``{actuator: (lo, hi)}`` [its unit, N·m for the motors] where a command is clamped:
-    the MuJoCo actuator's ``ctrlrange`` when limited, narrowed to ``±u_max`` of the sensing
-    layer when ``params.u_max > 0``. Actuators without a limit are left out."""
+def command_limits(
+    model, params: Any = None, u_max: Mapping[str, float] | None = None
+) -> dict[str, tuple[float, float]]:
+    """``{actuator: (lo, hi)}`` in the units of the actuator's command (``ctrl``) where it is
+    clamped: the MuJoCo actuator's ``ctrlrange`` when limited, narrowed to ``±u_max`` of the
+    sensing layer when ``params.u_max > 0``. ``u_max[actuator]`` (optional) replaces
+    ``params.u_max`` for that actuator, already in ``ctrl`` units (a robot divides its output
+    torque limit by gear · gain, :func:`flexbed.scenarios.robot.robot_limits`). Actuators
+    without a limit are left out."""
     import mujoco
 
-    u_max = float(getattr(params, "u_max", 0.0) or 0.0)
+    default = float(getattr(params, "u_max", 0.0) or 0.0)
     out = {}
     for i in range(model.nu):
         name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) or f"actuator{i}"
         lo, hi = -math.inf, math.inf
         if model.actuator_ctrllimited[i]:
             lo, hi = (float(v) for v in model.actuator_ctrlrange[i])
-        if u_max > 0:
-            lo, hi = max(lo, -u_max), min(hi, u_max)
+        cap = float((u_max or {}).get(name, default))
+        if cap > 0:
+            lo, hi = max(lo, -cap), min(hi, cap)
         if math.isfinite(lo) or math.isfinite(hi):
             out[name] = (lo, hi)
     return out

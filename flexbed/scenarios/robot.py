@@ -32,7 +32,16 @@ from the start to that posture in ``move_time``, then holds.
 Metrics per joint: ``q_error_final_<joint>`` (link angle − reference at the end),
 ``peak_abs_x_<joint>``, ``x_final_<joint>``, ``settling_time_<joint>`` (``settle_band``), and
 ``stall_bound_<joint>`` = c_j / k_j (the torsion a stuck Coulomb element can hide from the
-memoryless VTS inverse: the predicted stall); ``q_error_final_max`` over the joints.
+memoryless VTS inverse: the predicted stall); ``q_error_final_max`` and ``settling_time_max``
+(None if a joint did not settle) over the joints; ``saturated_fraction``.
+
+Units of the limits: the controller writes ``ctrl = τ_m / (gear · gain)`` (for mjcf/arm3 the
+motor torque before the gear), so a command is clamped in ``ctrl`` units: the actuator's
+``ctrlrange`` narrowed by the sensing layer's ``u_max`` [N m at the gear output] divided by
+gear · gain (:func:`robot_limits`; the layer itself acts the same way, :func:`robot_sensing`).
+The trace shows the commands in ``ctrl`` units with those limits and the verdict gives them
+as torques at the gear output too. Targets in the trace: every joint's link reference and the
+reference of each ``framepos`` sensor (the end effector), from the rigid model's kinematics.
 """
 
 from __future__ import annotations
@@ -50,7 +59,7 @@ from controllers.robot import RobotJointGains, robot_controller
 from controllers.vts import TorsionInverse
 from flexbed.scenarios.arm import Feedback, Law, blend9
 from flexbed.scenarios.base import Metrics, Scenario, Setup, Uncertainty
-from flexbed.scenarios.metrics import time_to_band
+from flexbed.scenarios.metrics import command_limits, saturated_fraction, time_to_band
 from flexbed.scenarios.robot_actuators import (
     LAWS,
     JointActuator,
@@ -445,11 +454,17 @@ def make_controller(built: BuiltRobot, params: RobotParams, kind: str):
     )
 
 
-def robot_metrics(traj: Trajectory, built: BuiltRobot, params: RobotParams, kind: str) -> Metrics:
+def robot_metrics(
+    traj: Trajectory,
+    built: BuiltRobot,
+    params: RobotParams,
+    kind: str,
+    limits: dict[str, tuple[float, float]] | None = None,
+) -> Metrics:
     t = traj.time
     q_ref, _, _ = reference(built, params, t, kind)
     out: Metrics = {}
-    finals = []
+    finals, settled = [], []
     for i, d in enumerate(built.designs):
         q = traj.channel("plant/sensors", f"link_angle_{d.name}")
         x = traj.channel("plant/sensors", f"torsion_{d.name}")
@@ -460,7 +475,48 @@ def robot_metrics(traj: Trajectory, built: BuiltRobot, params: RobotParams, kind
         out[f"settling_time_{d.name}"] = time_to_band(t, err, params.settle_band)
         out[f"stall_bound_{d.name}"] = d.c / d.k if d.hysteretic else 0.0
         finals.append(abs(float(err[-1])))
+        settled.append(out[f"settling_time_{d.name}"])
     out["q_error_final_max"] = max(finals)
+    out["settling_time_max"] = None if None in settled else max(settled)  # type: ignore[type-var]
+    out["saturated_fraction"] = saturated_fraction(traj, limits or {})
+    return out
+
+
+def robot_targets(
+    traj: Trajectory, built: BuiltRobot, params: RobotParams, kind: str
+) -> dict[tuple[str, str], np.ndarray]:
+    """What the recorded channels should follow (``Setup.targets``): each link angle its
+    reference q_r,j(t) [rad], each component of a ``framepos`` sensor (the end effector) its
+    position [m] on the rigid model at the reference (the other joints at the start)."""
+    q_ref, _, _ = reference(built, params, traj.time, kind)
+    out = {
+        ("plant/sensors", f"link_angle_{n}"): q_ref[:, i] for i, n in enumerate(built.names)
+    }
+    rigid = built.robot.rigid
+    frames = [
+        i for i in range(rigid.nsensor)
+        if int(rigid.sensor_type[i]) == int(mujoco.mjtSensor.mjSENS_FRAMEPOS)
+        and mujoco.mj_id2name(rigid, mujoco.mjtObj.mjOBJ_SENSOR, i)
+    ]  # fmt: skip
+    if not frames:
+        return out
+    qadr = np.array([j.rigid_qadr for j in built.robot.joints])
+    rows, inverse = np.unique(q_ref, axis=0, return_inverse=True)  # a posture: one row
+    d = mujoco.MjData(rigid)
+    pos = np.empty((len(rows), len(frames), 3))
+    for k, row in enumerate(rows):
+        d.qpos[:] = built.qpos0
+        d.qpos[qadr] = row
+        mujoco.mj_fwdPosition(rigid, d)
+        mujoco.mj_sensorPos(rigid, d)
+        for f, i in enumerate(frames):
+            adr = int(rigid.sensor_adr[i])
+            pos[k, f] = d.sensordata[adr : adr + 3]
+    pos = pos[np.ravel(inverse)]
+    for f, i in enumerate(frames):
+        name = mujoco.mj_id2name(rigid, mujoco.mjtObj.mjOBJ_SENSOR, i)
+        for c in range(3):
+            out[("plant/sensors", f"{name}[{c}]")] = pos[:, f, c]
     return out
 
 
@@ -472,19 +528,42 @@ def _loops(names: tuple[str, ...]) -> tuple[Loop2D, ...]:
     )  # fmt: skip
 
 
+def joint_sensing(params: RobotParams, built: BuiltRobot) -> tuple[SensingParams, ...]:
+    """Each joint's sensing parameters (the scenario's, then the actuators file's) as the layer
+    applies them to ``ctrl``: ``u_max`` [N m] and ``u_rate`` [N m/s], torques at the gear
+    output as everywhere, divided by the joint's gear · gain."""
+    out = []
+    for name, joint in zip(built.names, built.robot.joints, strict=True):
+        p = replace(params.sensing_params, **built.sensing.get(name, {}))
+        p.validate_sensing()
+        G = abs(torque_per_ctrl(built.robot.rigid, joint))
+        out.append(replace(p, u_max=p.u_max / G, u_rate=p.u_rate / G))
+    return tuple(out)
+
+
+def robot_limits(
+    params: RobotParams, built: BuiltRobot
+) -> tuple[dict[str, tuple[float, float]], dict[str, float]]:
+    """``(limits, torque_per_ctrl)``: where each actuator's ``ctrl`` is clamped (its
+    ``ctrlrange`` narrowed by the joint's ``u_max`` / (gear · gain), :func:`joint_sensing`) and
+    the torque at the gear output per unit ``ctrl`` (gear · gain)."""
+    acts = [j.actuator for j in built.robot.joints]
+    caps = {a: p.u_max for a, p in zip(acts, joint_sensing(params, built), strict=True)}
+    per_ctrl = {
+        j.actuator: abs(torque_per_ctrl(built.robot.rigid, j)) for j in built.robot.joints
+    }
+    return command_limits(built.robot.model, None, caps), per_ctrl
+
+
 def robot_sensing(params: RobotParams, built: BuiltRobot, seed: int):
     """One layer for the robot when every joint's sensing is the same, else one per joint
     (:mod:`flexbed.sim.robot_sensing`); the scenario's sensing parameters, then the file's.
 
     ``u_max`` [N m] and ``u_rate`` [N m/s] are torques at the gear output, as everywhere; the
-    layer acts on ``ctrl`` = torque / (gear · gain), so they are divided by that per joint.
+    layer acts on ``ctrl`` = torque / (gear · gain), so they are divided by that per joint
+    (:func:`joint_sensing`).
     """
-    per_joint = []
-    for name, joint in zip(built.names, built.robot.joints, strict=True):
-        p = replace(params.sensing_params, **built.sensing.get(name, {}))
-        p.validate_sensing()
-        G = abs(torque_per_ctrl(built.robot.rigid, joint))
-        per_joint.append(replace(p, u_max=p.u_max / G, u_rate=p.u_rate / G))
+    per_joint = joint_sensing(params, built)
     if all(p == per_joint[0] for p in per_joint):
         return SensingLayer(per_joint[0], robot_roles(built.names), seed)
     return PerJointSensing(
@@ -507,11 +586,15 @@ def build_setup(params: RobotParams, seed: int, kind: str) -> Setup:
     plant = make_plant(built, params.stiffness_scale)
     ctl = make_controller(built, params, kind)
     layer = robot_sensing(params, built, seed)
+    limits, per_ctrl = robot_limits(params, built)
     return Setup(
         ClosedLoop(plant, ctl, params.control_every, layer),
         params.duration,
-        lambda tr: robot_metrics(tr, built, params, kind),
+        lambda tr: robot_metrics(tr, built, params, kind, limits),
         loops=_loops(built.names),
+        targets=lambda tr: robot_targets(tr, built, params, kind),
+        limits=limits,
+        torque_per_command=per_ctrl,
     )
 
 

@@ -63,6 +63,8 @@ QUANTITIES: dict[str, Quantity] = {
     "torques": Quantity("torques", "N·m"),
     "position": Quantity("end-effector position", "m"),
     "actuator": Quantity("actuator: command v, output u", "N·m"),
+    # a robot's MJCF actuators: ctrl acts before the gear (torque at the output = gear·gain·ctrl)
+    "ctrl": Quantity("motor command ctrl = u_c / (gear·gain)", "ctrl"),
     "surface": Quantity("sliding surface", "rad/s"),
     "gains": Quantity("switching σ and gain Θ", "1"),
     "bounds": Quantity("drift w, bound ρ̄, margin f", "N·m"),
@@ -174,13 +176,24 @@ _PER_JOINT = (
 )  # fmt: skip
 
 
+#: A robot's commands are its MJCF actuators' ``ctrl`` (before the gear), not output torques.
+_ROBOT_CTRL: dict[tuple[str, str], tuple[str, str]] = {
+    (COMMAND_GROUP, "motor"): ("motor command ctrl{j}", "ctrl"),
+    ("actuation/applied", "motor"): ("applied ctrl_a{j}", "ctrl"),
+}
+
+
 def _named_joint(group: str, base: str) -> tuple[tuple[str, str] | None, str]:
     """``(description, "[joint]")`` of a per-joint channel named after its joint, else None."""
     for key in _PER_JOINT:
         if key in ("x_hat", "r", "e") and group != "controller/internals":
             continue
         if base.startswith(key + "_") and len(base) > len(key) + 1:
-            found = _BY_GROUP.get((group, key)) or _BY_NAME.get(key)
+            found = (
+                _ROBOT_CTRL.get((group, key))
+                or _BY_GROUP.get((group, key))
+                or _BY_NAME.get(key)
+            )
             if found is not None:
                 return found, f"[{base[len(key) + 1 :]}]"
     return None, ""

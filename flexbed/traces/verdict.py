@@ -1,10 +1,12 @@
 """What a run was asked and whether it achieved it, as text for the trace's verdict panel.
 
-:class:`Outcome` gathers what the verdict needs (status, metrics, notes, overrides, targets,
-actuator limits); :func:`verdict_markdown` renders it: status, settled or not and why, the
-steady-state error of every target, saturation, the overrides and the metrics with their
-units (:func:`metric_unit`). :func:`run_markdown` renders the run's metadata (scenario,
-parameters, versions) as readable text instead of JSON.
+:class:`Outcome` gathers what the verdict needs (status, metrics, notes, the settled line,
+overrides, targets, actuator limits; the notes and the settled line are computed once, by
+:func:`flexbed.analysis.diagnosis.run_outcome`, and ``run.json`` stores the same notes);
+:func:`verdict_markdown` renders it: status, settled or not and why, the steady-state error of
+every target, saturation, the overrides and the metrics with their units (:func:`metric_unit`).
+:func:`run_markdown` renders the run's metadata (scenario, parameters, versions) as readable
+text instead of JSON.
 """
 
 from __future__ import annotations
@@ -23,20 +25,18 @@ __all__ = ["Outcome", "metric_unit", "run_markdown", "verdict_markdown"]
 #: Metrics that describe the drawn model rather than the run (listed apart).
 MODEL_VALUES = ("actual_", "H_min", "H_max")
 
-#: settling metric -> what settles
-SETTLING_KEYS = {
-    "settling_time_q": "link angle q",
-    "time_to_band": "link angle x1",
-    "ee_settling_time": "end effector",
-}
-
 def metric_unit(key: str) -> str:
     """The unit of metric ``key`` from the glossary (:func:`flexbed.glossary.metric`); ""
-    when the glossary does not describe it."""
+    when the glossary does not describe it. A metric named after an MJCF joint
+    (``peak_abs_x_shoulder``) has the unit of its stem (``peak_abs_x``)."""
     from flexbed.glossary import metric
 
-    term = metric(key)
-    return term.unit if term is not None else ""
+    parts = key.split("_")
+    for n in range(len(parts), 0, -1):
+        term = metric("_".join(parts[:n]))
+        if term is not None:
+            return term.unit
+    return ""
 
 
 @dataclass(frozen=True)
@@ -44,8 +44,11 @@ class Outcome:
     """A finished run as the verdict panel tells it.
 
     ``targets[(group, name)]``: what that channel should follow, per row of ``trajectory``;
-    ``limits[actuator] = (lo, hi)`` where its command is clamped; ``overrides``: the
-    parameters that differ from the scenario's defaults, ``{key: (value, default)}``.
+    ``limits[actuator] = (lo, hi)`` where its command is clamped, in the command's units;
+    ``torque_per_command[actuator]``: the torque at the gear output per unit of command (a
+    robot's gear · gain; absent: the command is that torque); ``overrides``: the parameters
+    that differ from the scenario's defaults, ``{key: (value, default)}``; ``settled``: the
+    settled line (:func:`flexbed.analysis.diagnosis.settled_line`).
     """
 
     scenario: str
@@ -58,6 +61,8 @@ class Outcome:
     limits: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     open_loop: bool = False
     duration: float | None = None
+    settled: str | None = None
+    torque_per_command: Mapping[str, float] = field(default_factory=dict)
 
 
 def _num(v: Any) -> str:
@@ -87,18 +92,13 @@ def _steady_state(outcome: Outcome, traj) -> list[str]:
     return lines
 
 
-def _settled(outcome: Outcome) -> str:
-    if outcome.open_loop:
-        return "open-loop excitation: no target to settle at (excitation metrics below)"
-    metrics = outcome.metrics or {}
-    for key, what in SETTLING_KEYS.items():
-        if key in metrics:
-            t = metrics[key]
-            if t is None:
-                why = next((n for n in outcome.notes if "did not settle" in n), "")
-                return f"**no** — {why or what + ' did not settle'}"
-            return f"yes — {what} settled at t = {t:.4g} s (`{key}`)"
-    return "no settling criterion for this scenario"
+def _limit(actuator: str, lo: float, hi: float, per: float | None) -> str:
+    if per is None or per == 1:
+        return f"{actuator} ∈ [{lo:.4g}, {hi:.4g}] N·m"
+    return (
+        f"{actuator}: ctrl ∈ [{lo:.4g}, {hi:.4g}] = [{lo * per:.4g}, {hi * per:.4g}] N·m at "
+        f"the gear output (gear · gain = {per:.4g})"
+    )
 
 
 def verdict_markdown(outcome: Outcome, traj=None) -> str:
@@ -111,15 +111,20 @@ def verdict_markdown(outcome: Outcome, traj=None) -> str:
         lines += [f"**error**: {outcome.error}", ""]
     if outcome.duration is not None:
         lines += [f"**simulated**: {outcome.duration:.4g} s", ""]
-    lines += [f"**settled**: {_settled(outcome)}", ""]
+    settled = outcome.settled or "no settling criterion for this scenario"
+    lines += [f"**settled**: {settled}", ""]
     if traj is not None and outcome.targets:
         lines += ["**steady-state error**:", *_steady_state(outcome, traj), ""]
     others = [n for n in outcome.notes if "did not settle" not in n]
     for note in others:
         lines += [f"**note**: {note}", ""]
     if outcome.limits:
-        lim = ", ".join(f"{a} ∈ [{lo:.4g}, {hi:.4g}] N·m" for a, (lo, hi) in outcome.limits.items())
-        lines += [f"**actuator limits**: {lim}", ""]
+        per = outcome.torque_per_command
+        lim = [_limit(a, lo, hi, per.get(a)) for a, (lo, hi) in outcome.limits.items()]
+        if len(lim) > 1 and per:
+            lines += ["**actuator limits**:", *(f"- {x}" for x in lim), ""]
+        else:
+            lines += [f"**actuator limits**: {', '.join(lim)}", ""]
     else:
         lines += ["**actuator limits**: none (unlimited commands)", ""]
     if outcome.overrides:

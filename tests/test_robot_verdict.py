@@ -1,0 +1,76 @@
+"""The robot family's limits, saturation and notes, in consistent units.
+
+A robot's controller writes ``ctrl`` = torque / (gear · gain) (mjcf/arm3: the motor torque
+before a gear of 100), the sensing layer's ``u_max`` is a torque at the gear output. The
+limits flexbed reports and draws are in ``ctrl`` units; they are checked here against
+MuJoCo's own clamp, seen through the ``jointactuatorfrc`` sensor (``motor_torque_<joint>``,
+gear × actuator force, N·m at the gear output). Real runs of 0.4 s (the default design
+saturates in its first 0.3 s).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from flexbed.cli import main
+from flexbed.runner import run_scenario
+
+JOINTS = ("base_yaw", "shoulder", "elbow")
+GEAR = 100.0  # mjcf/arm3: gear="100", <motor> gain 1
+CTRLRANGE = {"base_yaw": 1.5, "shoulder": 1.5, "elbow": 0.8}  # mjcf/arm3 ctrlrange
+
+
+def _at_limit(traj, limit: dict[str, float]) -> np.ndarray:
+    """Rows where some joint's delivered torque sits at ± its limit [N·m at the output]."""
+    hit = np.zeros(len(traj), dtype=bool)
+    for j in JOINTS:
+        tau = traj.channel("plant/sensors", f"motor_torque_{j}")
+        hit |= np.abs(tau) >= limit[j] * (1 - 1e-12)
+    return hit
+
+
+def _verdict(out) -> str:
+    from rerun.chunk import RrdReader
+
+    for chunk in RrdReader(out / "trace.rrd").stream().to_chunks():
+        if chunk.entity_path == "/run/verdict":
+            text = chunk.to_record_batch().column("TextDocument:text")[0].as_py()
+            return text[0] if isinstance(text, list) else text
+    raise AssertionError("no verdict in the trace")
+
+
+def test_saturated_fraction_is_what_mujoco_clamps_and_the_note_is_stored_once(tmp_path, capsys):
+    out = tmp_path / "r"
+    assert main(["run", "robot.posture", "--duration", "0.4", "--out", str(out)]) == 0
+    printed = [ln[len("note: ") :] for ln in capsys.readouterr().out.splitlines()
+               if ln.startswith("note: ")]  # fmt: skip
+    info = json.loads((out / "run.json").read_text())
+    metrics = json.loads((out / "metrics.json").read_text())
+    frac = metrics["saturated_fraction"]
+    # the command row k is applied over step k: MuJoCo's clamp shows in the sensor of row k+1
+    r = run_scenario("robot.posture", {}, out=tmp_path / "again", duration=0.4)
+    delivered = _at_limit(r.trajectory, {j: GEAR * CTRLRANGE[j] for j in JOINTS})[1:]
+    assert 0.05 < frac == pytest.approx(float(np.mean(delivered)), abs=1e-12)
+    assert r.metrics["saturated_fraction"] == frac
+    # one list of notes: run.json, the console and the verdict panel say the same
+    assert info["notes"] == printed and len(printed) == 1
+    assert "clamped at the actuator's limit" in printed[0]
+    verdict = _verdict(out)
+    assert f"**note**: {printed[0]}" in verdict and verdict.startswith("# ⚠ robot.posture: ok")
+
+
+def test_u_max_is_a_torque_at_the_gear_output_in_the_limits_too(tmp_path):
+    """u_max = 50 N·m: the layer clamps ctrl at 50 / 100 = 0.5, MuJoCo delivers at most 50 N·m,
+    and the reported limits are that (not the ctrlrange ±1.5 = 150 N·m)."""
+    r = run_scenario("robot.posture", {"u_max": "50"}, out=tmp_path / "u", duration=0.4)
+    peak = {j: float(np.max(np.abs(r.trajectory.channel("plant/sensors", f"motor_torque_{j}"))))
+            for j in JOINTS}  # fmt: skip
+    assert all(p == pytest.approx(50.0, rel=1e-12) for p in peak.values()), peak
+    delivered = _at_limit(r.trajectory, dict.fromkeys(JOINTS, 50.0))[1:]
+    assert r.metrics["saturated_fraction"] == pytest.approx(float(np.mean(delivered)), abs=1e-12)
+    verdict = _verdict(r.out)
+    for j in JOINTS:
+        assert f"motor_{j}: ctrl ∈ [-0.5, 0.5] = [-50, 50] N·m at the gear output" in verdict
