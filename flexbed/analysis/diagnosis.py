@@ -54,7 +54,8 @@ def _reason(scenario: str, params: Mapping[str, Any]) -> str | None:
         return None
     laws = [params.get(k) for k in ("law", "law_1", "law_2") if k in params]
     sticking = any(law in ("hysteretic", "dahl") for law in laws)
-    feedback = params.get("torsion_feedback")
+    # joint.pd is a plain motor-side PD: no torsion feedback
+    feedback = params.get("torsion_feedback", "none" if scenario == "joint.pd" else None)
     if sticking and feedback == "vts":
         return (
             "the sticking Coulomb term holds torque at rest and the torsion estimate "
@@ -130,6 +131,8 @@ def settled_line(metrics: Mapping[str, Any] | None, notes, open_loop: bool = Fal
             if t is None:
                 why = next((n for n in notes if "did not settle" in n), "")
                 return f"**no** — {why or what + ' did not settle'}"
+            if t == 0:
+                return f"yes — {what} stayed in its band from the start (`{key}` = 0)"
             return f"yes — {what} settled at t = {t:.4g} s (`{key}`)"
     return "no settling criterion for this scenario"
 

@@ -74,3 +74,17 @@ def test_u_max_is_a_torque_at_the_gear_output_in_the_limits_too(tmp_path):
     verdict = _verdict(r.out)
     for j in JOINTS:
         assert f"motor_{j}: ctrl ∈ [-0.5, 0.5] = [-50, 50] N·m at the gear output" in verdict
+
+
+def test_settled_line_and_the_motor_pd_reason():
+    from flexbed.analysis.diagnosis import not_settled, settled_line
+
+    metrics = {"settling_time_max": 0.0, "q_error_final_max": 1e-5}
+    assert "stayed in its band from the start" in settled_line(metrics, [])
+    assert "settled at t = 0.39 s" in settled_line({"settling_time_max": 0.39}, [])
+    line = not_settled("robot.track", {"settle_band": 0.002}, {"settling_time_max": None,
+                       "q_error_final_max": 0.01}, 3.0)  # fmt: skip
+    assert line.startswith("every joint's link angle did not settle within settle_band = 0.002")
+    # joint.pd is a motor PD without torsion feedback: the sticking joint's torsion stays
+    pd = not_settled("joint.pd", {"law": "hysteretic"}, {"settling_time_q": None}, 2.0)
+    assert "without torsion feedback the motor PD leaves the link" in pd
