@@ -198,7 +198,7 @@ def test_overview_has_a_verdict_panel_with_status_settling_and_metrics(family):
 
 
 def test_targets_and_limits_are_drawn_in_the_views_of_their_channels(family):
-    name, _, (spec, columns, _) = family
+    name, result, (spec, columns, _) = family
     overview = {v["name"]: v["entities"] for v in _views(spec, "overview")}
     expected = {
         "joint.sine": {},  # open loop: no target
@@ -238,6 +238,16 @@ def test_targets_and_limits_are_drawn_in_the_views_of_their_channels(family):
         assert "motor_base_yaw: ctrl ∈ [-1.5, 1.5] = [-150, 150] N·m at the gear output" in verdict
         assert "motor_elbow: ctrl ∈ [-0.8, 0.8] = [-80, 80] N·m" in verdict
         assert "every joint's link angle" in verdict  # settling over the joints
+        # and the same limits as torques at the gear output, where the delivered torque is
+        for j, lim in (("base_yaw", 150.0), ("elbow", 80.0)):
+            entity = f"limits/motor_{j}_torque"
+            views = [v for v, ents in overview.items() if entity in ents]
+            assert views and all(v.startswith("torques [N·m]") for v in views), views
+            assert columns[f"{entity}#names"] == [
+                f"motor_{j} limit × gear·gain (max)", f"motor_{j} limit × gear·gain (min)"
+            ]
+            _, values = _series_values(result.out / "trace.rrd", entity)
+            assert values.tolist() == [[lim, -lim]] * 2
         assert "| `peak_abs_x_shoulder` | " in verdict and "| rad |" in verdict
 
 

@@ -182,6 +182,7 @@ def run_outcome(scenario, params: Any, setup, traj, info: Mapping[str, Any], met
         targets=targets,
         limits=dict(limits),
         torque_per_command=dict(setup.torque_per_command),
+        delivered_torque=dict(setup.delivered_torque),
         open_loop=open_loop,
         duration=duration,
         settled=settled_line(metrics, notes, open_loop),

@@ -32,7 +32,9 @@ class Setup:
     ``limits`` (optional) ``{actuator: (lo, hi)}`` in the command's units where it is clamped
     (default :func:`~flexbed.scenarios.metrics.command_limits` of the model and parameters);
     ``torque_per_command[actuator]`` the torque on the joint per unit of command (gear · gain,
-    for a robot whose ``ctrl`` acts before a gear; 1 when left out).
+    for a robot whose ``ctrl`` acts before a gear; 1 when left out); ``delivered_torque[actuator]``
+    the ``(group, name)`` of the channel recording the torque it delivers at the gear output
+    (the limit times ``torque_per_command`` is drawn there too).
     """
 
     loop: ClosedLoop
@@ -43,6 +45,7 @@ class Setup:
     targets: Callable[[Trajectory], Targets] | None = None
     limits: Mapping[str, tuple[float, float]] | None = None
     torque_per_command: Mapping[str, float] = field(default_factory=dict)
+    delivered_torque: Mapping[str, tuple[str, str]] = field(default_factory=dict)
 
     @property
     def plant(self) -> Plant:

@@ -39,8 +39,9 @@ Units of the limits: the controller writes ``ctrl = τ_m / (gear · gain)`` (for
 motor torque before the gear), so a command is clamped in ``ctrl`` units: the actuator's
 ``ctrlrange`` narrowed by the sensing layer's ``u_max`` [N m at the gear output] divided by
 gear · gain (:func:`robot_limits`; the layer itself acts the same way, :func:`robot_sensing`).
-The trace shows the commands in ``ctrl`` units with those limits and the verdict gives them
-as torques at the gear output too. Targets in the trace: every joint's link reference and the
+The trace shows the commands in ``ctrl`` units with those limits, the delivered torque
+``motor_torque_<joint>`` [N m] with the same limits times gear · gain, and the verdict gives
+both. Targets in the trace: every joint's link reference and the
 reference of each ``framepos`` sensor (the end effector), from the rigid model's kinematics.
 """
 
@@ -595,6 +596,9 @@ def build_setup(params: RobotParams, seed: int, kind: str) -> Setup:
         targets=lambda tr: robot_targets(tr, built, params, kind),
         limits=limits,
         torque_per_command=per_ctrl,
+        delivered_torque={
+            j.actuator: ("plant/sensors", f"motor_torque_{j.name}") for j in built.robot.joints
+        },
     )
 
 

@@ -46,9 +46,10 @@ class Outcome:
     ``targets[(group, name)]``: what that channel should follow, per row of ``trajectory``;
     ``limits[actuator] = (lo, hi)`` where its command is clamped, in the command's units;
     ``torque_per_command[actuator]``: the torque at the gear output per unit of command (a
-    robot's gear · gain; absent: the command is that torque); ``overrides``: the parameters
-    that differ from the scenario's defaults, ``{key: (value, default)}``; ``settled``: the
-    settled line (:func:`flexbed.analysis.diagnosis.settled_line`).
+    robot's gear · gain; absent: the command is that torque); ``delivered_torque[actuator]``:
+    the ``(group, name)`` recording that torque (its limit is drawn there); ``overrides``: the
+    parameters that differ from the scenario's defaults, ``{key: (value, default)}``;
+    ``settled``: the settled line (:func:`flexbed.analysis.diagnosis.settled_line`).
     """
 
     scenario: str
@@ -63,6 +64,7 @@ class Outcome:
     duration: float | None = None
     settled: str | None = None
     torque_per_command: Mapping[str, float] = field(default_factory=dict)
+    delivered_torque: Mapping[str, tuple[str, str]] = field(default_factory=dict)
 
 
 def _num(v: Any) -> str:

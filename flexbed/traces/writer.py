@@ -294,6 +294,38 @@ class TraceWriter:
                 columns=rr.Scalars.columns(scalars=values),
             )
             self.overlays.setdefault(shown, []).append(entity)
+        self._log_torque_limits(outcome, t[ends], step[ends])
+
+    def _log_torque_limits(self, outcome: Outcome, t: np.ndarray, step: np.ndarray) -> None:
+        """A command limit in torque at the gear output (limit × ``torque_per_command``) in
+        the view of the channel recording the delivered torque (a robot's gear)."""
+        for actuator, (group, name) in outcome.delivered_torque.items():
+            per = outcome.torque_per_command.get(actuator)
+            if actuator not in outcome.limits or per is None:
+                continue
+            try:
+                shown = self.layout.entity_of(group, name)
+            except KeyError:
+                continue
+            lo, hi = outcome.limits[actuator]
+            sides = [(v * per, s) for v, s in ((hi, "max"), (lo, "min")) if np.isfinite(v)]
+            entity = f"limits/{entity_leaf(actuator)}_torque"
+            self.rec.log(
+                entity,
+                rr.SeriesLines(
+                    names=[f"{actuator} limit × gear·gain ({s})" for _, s in sides],
+                    colors=[LIMIT_COLOR] * len(sides),
+                    widths=[1.5] * len(sides),
+                    aggregation_policy=AGGREGATION,
+                ),
+                static=True,
+            )
+            self.rec.send_columns(
+                entity,
+                indexes=time_indexes(t, step),
+                columns=rr.Scalars.columns(scalars=np.tile([v for v, _ in sides], (2, 1))),
+            )
+            self.overlays.setdefault(shown, []).append(entity)
 
     def log_markdown(self, entity: str, text: str) -> None:
         self.rec.log(entity, rr.TextDocument(text, media_type="text/markdown"), static=True)
