@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pytest
+
 from flexbed.studies.campaign import CampaignSpec, rerun_command, run_campaign
 from flexbed.studies.campaign_report import split_columns, worst_cases
 
@@ -46,3 +48,24 @@ def test_report_of_a_real_campaign(tmp_path):
     assert "flexbed run vts.hyst_nograv --seed" in report
     for png in ("histograms.png", "sensitivity.png"):
         assert (tmp_path / png).stat().st_size > 10_000
+
+
+def test_ranks_with_many_ties_match_scipy_and_both_paths_of_sensitivity_agree():
+    import numpy as np
+    from scipy import stats
+
+    from flexbed.studies.campaign_report import Columns, rank_correlation, sensitivity_pairs
+
+    rng = np.random.default_rng(5)
+    x = rng.integers(0, 7, 500).astype(float)  # runs of ties of every length
+    y = x + rng.integers(0, 3, 500)
+    expected = stats.spearmanr(x, y).statistic
+    assert rank_correlation(list(x), list(y)) == pytest.approx(expected, abs=1e-12)
+    gaps = [None if i % 7 == 0 else v for i, v in enumerate(y)]  # ranked pair by pair
+    cols = Columns({"x": list(x)}, {"y": list(y), "gaps": gaps})
+    got = {o: rho for _, o, rho in sensitivity_pairs(cols)}
+    assert got["y"] == pytest.approx(expected, abs=1e-12)
+    keep = [i % 7 != 0 for i in range(500)]
+    assert got["gaps"] == pytest.approx(
+        stats.spearmanr(x[keep], y[keep]).statistic, abs=1e-12
+    )

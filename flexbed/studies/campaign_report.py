@@ -189,7 +189,7 @@ def plot_outcomes(rows: Sequence[Row], cols: Columns, path: Path, title: str) ->
             finite = [v for v in rnd if v is not None]
             if finite:
                 ax.hist(finite, bins=min(30, max(5, len(finite) // 5)), color="tab:blue",
-                        alpha=0.75)  # fmt: skip
+                        alpha=0.75, histtype="stepfilled")  # one polygon, not a patch per bin
             undefined = len(rnd) - len(finite)
             for r, v in zip(rows, col, strict=True):
                 if r["kind"] == "corner" and v is not None:
@@ -219,32 +219,47 @@ def rank_correlation(x: Sequence[float | None], y: Sequence[float | None]) -> fl
     pairs = [(a, b) for a, b in zip(x, y, strict=True) if a is not None and b is not None]
     if len(pairs) < 3:
         return None
-
-    def ranks(v: np.ndarray) -> np.ndarray:
-        order = np.argsort(v, kind="stable")
-        r = np.empty(len(v))
-        r[order] = np.arange(len(v), dtype=float)
-        for value in np.unique(v):  # ties: mean rank
-            tie = v == value
-            r[tie] = r[tie].mean()
-        return r
-
-    a, b = (ranks(np.array(c, dtype=float)) for c in zip(*pairs, strict=True))
+    a, b = (_ranks(np.array(c, dtype=float)) for c in zip(*pairs, strict=True))
     if np.ptp(a) == 0 or np.ptp(b) == 0:
         return None
     return float(np.corrcoef(a, b)[0, 1])
 
 
+def _ranks(v: np.ndarray) -> np.ndarray:
+    """0-based ranks of ``v``, ties sharing their mean rank ``(first + last) / 2``
+    (O(n log n): one sort, no pass per distinct value)."""
+    order = np.argsort(v, kind="stable")
+    s = v[order]
+    starts = np.flatnonzero(np.r_[True, s[1:] != s[:-1]])  # first index of each run of ties
+    ends = np.r_[starts[1:], len(s)] - 1
+    r = np.empty(len(v))
+    r[order] = np.repeat((starts + ends) / 2.0, ends - starts + 1)
+    return r
+
+
 def sensitivity_pairs(cols: Columns) -> list[tuple[str, str, float]]:
     """``(input, outcome, ρ)`` for every drawn input and shown outcome, strongest |ρ| first
-    (Spearman's ρ over the samples where both are defined)."""
+    (Spearman's ρ over the samples where both are defined; a column defined everywhere is
+    ranked once)."""
+    arrays = {n: _array(c) for n, c in (*cols.inputs.items(), *cols.outcomes.items())}
+    whole = {n: _ranks(a) for n, a in arrays.items() if not np.isnan(a).any()}
     out = []
     for outcome in shown_outcomes(cols):
-        for inp, x in cols.inputs.items():
-            rho = rank_correlation(x, cols.outcomes[outcome])
+        for inp in cols.inputs:
+            if inp in whole and outcome in whole:
+                a, b = whole[inp], whole[outcome]
+                rho = None if len(a) < 3 or np.ptp(a) == 0 or np.ptp(b) == 0 else float(
+                    np.corrcoef(a, b)[0, 1]
+                )  # fmt: skip
+            else:
+                rho = rank_correlation(cols.inputs[inp], cols.outcomes[outcome])
             if rho is not None:
                 out.append((inp, outcome, rho))
     return sorted(out, key=lambda t: (-abs(t[2]), t[0], t[1]))
+
+
+def _array(col: Sequence[float | None]) -> np.ndarray:
+    return np.array([np.nan if v is None else v for v in col], dtype=float)
 
 
 #: Sensitivity: bars for this many strongest pairs, scatter panels for the first few.
@@ -252,12 +267,17 @@ MAX_BARS, MAX_SCATTER = 12, 6
 
 
 def plot_sensitivity(
-    rows: Sequence[Row], cols: Columns, worst: Sequence[tuple[Row, str]], path: Path, title: str
+    rows: Sequence[Row],
+    cols: Columns,
+    worst: Sequence[tuple[Row, str]],
+    path: Path,
+    title: str,
+    pairs: Sequence[tuple[str, str, float]] | None = None,
 ) -> Path | None:
     """The strongest input–outcome pairs first: a bar per pair (Spearman's ρ, the
     :data:`MAX_BARS` strongest) and a scatter of the :data:`MAX_SCATTER` strongest, the
-    worst cases circled."""
-    pairs = sensitivity_pairs(cols)
+    worst cases circled; ``pairs``: :func:`sensitivity_pairs` if already computed."""
+    pairs = sensitivity_pairs(cols) if pairs is None else pairs
     if not pairs:
         return None
     worst_ids = {r["sample"] for r, _ in worst}
@@ -327,10 +347,13 @@ def write_report(
     cols = split_columns(rows)
     worst = worst_cases(rows, cols)
     title = f"{spec.scenario}: {summary['samples_done']} samples"
+    pairs = sensitivity_pairs(cols)
     written = []
     for p in (
         plot_outcomes(rows, cols, out / "histograms.png", f"{title}: outcomes"),
-        plot_sensitivity(rows, cols, worst, out / "sensitivity.png", f"{title}: sensitivity"),
+        plot_sensitivity(
+            rows, cols, worst, out / "sensitivity.png", f"{title}: sensitivity", pairs
+        ),
     ):
         if p is not None:
             written.append(p)
@@ -359,7 +382,6 @@ def write_report(
     flat = [n for n, c in cols.outcomes.items() if n != "success" and round_off(c)]
     if flat:
         md += ["", "Constant up to round-off (no panel): " + ", ".join(f"`{n}`" for n in flat)]
-    pairs = sensitivity_pairs(cols)
     if pairs:
         md += ["", "## Sensitivity (strongest first)", ""]
         md += _table(
