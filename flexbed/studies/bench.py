@@ -21,7 +21,8 @@ so machine load affects all variants alike):
   comparable to the testbed's (rtol 1e-8).
 
 With ``--campaign N`` it also times whole ``flexbed campaign`` processes (``backend=auto`` and
-``backend=python``, alternated), and with ``--fresh`` whole ``flexbed run`` processes (a
+``backend=python``, one after the other) against the campaign's physics floor (runs × steps ×
+bare† ÷ workers), and with ``--fresh`` whole ``flexbed run`` processes (a
 compiled run after a first one has filled the kernel cache, against a Python run).
 
 Timings are wall-clock on a shared machine: read the ratios, not the microseconds.
@@ -42,7 +43,7 @@ from flexbed.studies.bench_timing import bare_model, best_of, time_bare, time_lo
 from flexbed.traces.golden import paper_scenarios
 from hysteresis.kernels import cubic_inverse
 
-__all__ = ["bench_params", "bench_scenario", "run_bench", "unmet_targets"]
+__all__ = ["bench_params", "bench_scenario", "run_bench", "summary", "unmet_targets"]
 
 
 def _time_callback(name: str, params, n: int) -> float:
@@ -223,10 +224,28 @@ def _wall(cmd: list[str]) -> float:
     return time.perf_counter() - t0
 
 
+def campaign_floor_step(name: str, steps: int = 20_000, repeats: int = 3) -> float:
+    """bare† per step of ``name``'s model [s] (the physics floor's unit; best of ``repeats``)."""
+    scenario = scenarios.get(name)
+    bare = bare_model(scenario.build(scenario.defaults, 0))
+    return best_of(lambda: time_bare(bare, steps, clock=False), repeats)
+
+
 def bench_campaign(out_dir: Path, name: str, samples: int, workers: int = 2) -> dict[str, Any]:
-    """Whole-process wall time of ``flexbed campaign`` with ``backend=auto`` and ``python``."""
+    """Whole-process wall time of ``flexbed campaign`` with ``backend=auto`` and ``python``,
+    against the **physics floor**: runs × steps a run × bare† per step ÷ workers (bare† of the
+    scenario's model measured before, between and after the two campaigns; the best of those).
+
+    Also times the report of the auto campaign in this process (``report_s``: the figures and
+    ``report.md`` of its rows, matplotlib's import included)."""
     import shutil
 
+    from flexbed.studies.campaign_plan import CampaignSpec
+
+    scenario = scenarios.get(name)
+    runs = len(CampaignSpec(name, samples).plan())  # the corners run too
+    steps = round(scenario.defaults.duration / scenario.defaults.dt)
+    bare = [campaign_floor_step(name)]
     times: dict[str, float] = {}
     for backend in ("auto", "python"):  # one after the other, in the same bench run
         out = out_dir / f"campaign-{backend}"
@@ -235,12 +254,40 @@ def bench_campaign(out_dir: Path, name: str, samples: int, workers: int = 2) -> 
             "campaign", name, "--samples", str(samples), "--workers", str(workers),
             "--set", f"backend={backend}", "--out", str(out),
         ])  # fmt: skip
+        bare.append(campaign_floor_step(name))
     same = (out_dir / "campaign-auto" / "results.csv").read_text() == (
         out_dir / "campaign-python" / "results.csv"
     ).read_text()
-    return {"scenario": name, "samples": samples, "workers": workers, "auto_s": times["auto"],
-            "python_s": times["python"], "ratio": times["auto"] / times["python"],
+    floor = runs * steps * min(bare) / workers
+    return {"scenario": name, "samples": samples, "runs": runs, "steps_per_run": steps,
+            "workers": workers, "auto_s": times["auto"], "python_s": times["python"],
+            "ratio": times["auto"] / times["python"],
+            "python_over_auto": times["python"] / times["auto"],
+            "bare_clock_off_us": min(bare) * 1e6, "floor_s": floor,
+            "auto_over_floor": times["auto"] / floor,
+            "report_s": _report_time(out_dir / "campaign-auto", name, samples),
             "tables_equal": same}  # fmt: skip
+
+
+def _report_time(out: Path, name: str, samples: int) -> float:
+    """Wall time of writing a finished campaign's report again (into a scratch directory)."""
+    import tempfile
+
+    from flexbed.studies.campaign import rerun_command, success_criterion, summarize
+    from flexbed.studies.campaign_log import _read_log
+    from flexbed.studies.campaign_plan import CampaignSpec
+    from flexbed.studies.campaign_report import write_report
+    from flexbed.studies.campaign_table import _scored
+
+    spec = CampaignSpec(name, samples)
+    done = _read_log(out / "results.jsonl")
+    crit = success_criterion(spec.target())
+    rows = [_scored(done[s.id], crit) for s in spec.plan() if s.id in done]
+    counts = summarize(spec, rows, len(rows))
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        write_report(spec, rows, counts, Path(tmp), rerun_command)
+        return time.perf_counter() - t0
 
 
 def bench_fresh(out_dir: Path, name: str, repeats: int = 3) -> dict[str, Any]:
@@ -295,24 +342,101 @@ def run_bench(
         report["campaign"] = bench_campaign(out_dir, "smc.fig3", campaign)
     if fresh:
         report["fresh"] = [bench_fresh(out_dir, n) for n in ("smc.fig3", "vts.hyst_grav")]
+    report["summary"] = summary(report)
     (out_dir / "bench.json").write_text(json.dumps(report, indent=2) + "\n")
     return report
 
 
 #: The per-step targets ``flexbed bench`` checks (docs/performance.md): backend -> at most ×bare.
 TARGETS = {"compiled": 1.10, "hybrid": 3.0}
+#: Writing the trace (``rrd``) costs at most this many bare† steps a step.
+RRD_TARGET = 1.0
+#: The ``--campaign`` targets: its wall time at most this many physics floors, and at least
+#: this many times faster than the same campaign with ``backend=python``.
+CAMPAIGN_FLOOR_TARGET, CAMPAIGN_SPEEDUP_TARGET = 1.5, 8.0
+
+
+def summary(report: dict) -> dict[str, Any]:
+    """The three ratios of the targets, from one report: the campaign's wall time ÷ its
+    physics floor and python ÷ auto (with ``--campaign``), and per scenario ``rrd`` ÷ bare† and
+    compiled ÷ bare† (each with its target and whether it is met)."""
+    out: dict[str, Any] = {}
+    if "campaign" in report:
+        c = report["campaign"]
+        out["campaign_over_floor"] = _verdict(c["auto_over_floor"], CAMPAIGN_FLOOR_TARGET, "≤")
+        out["campaign_python_over_auto"] = _verdict(
+            c["python_over_auto"], CAMPAIGN_SPEEDUP_TARGET, "≥"
+        )
+        out["campaign_tables_equal"] = c["tables_equal"]
+    out["rrd_over_bare_clock_off"] = {
+        r["scenario"]: _verdict(r["split_us"]["rerun_file"] / r["bare_clock_off_us"], RRD_TARGET)
+        for r in report["results"]
+    }
+    out["compiled_over_bare_clock_off"] = {
+        r["scenario"]: _verdict(r["compiled_ratio_clock_off"], TARGETS["compiled"])
+        for r in report["results"] if r.get("compiled_ratio_clock_off") is not None
+    }  # fmt: skip
+    return out
+
+
+def _verdict(value: float, target: float, sense: str = "≤") -> dict[str, Any]:
+    met = value <= target if sense == "≤" else value >= target
+    return {"value": value, "target": f"{sense} {target:g}", "met": bool(met)}
 
 
 def unmet_targets(report: dict) -> list[str]:
-    """The :data:`TARGETS` a report misses (against the bare loop as flexbed runs it, with the
-    profiling clock off), one phrase each; empty when all are met."""
+    """The targets a report misses, one phrase each; empty when all are met: :data:`TARGETS`
+    (against the bare loop as flexbed runs it, with the profiling clock off), ``rrd`` ≤ bare†,
+    and with ``--campaign`` the campaign's ratios to its floor and to ``backend=python`` and
+    its identical tables."""
     out = []
     for key, limit in TARGETS.items():
         for r in report["results"]:
             ratio = r.get(f"{key}_ratio_clock_off")
             if ratio is not None and ratio > limit:
                 out.append(f"{key} on {r['scenario']} ×{ratio:.2f} > {limit:.2f}")
+    got = summary(report)
+    for name, v in got["rrd_over_bare_clock_off"].items():
+        if not v["met"]:
+            out.append(f"rrd on {name} ×{v['value']:.2f} bare† > {RRD_TARGET:.2f}")
+    if "campaign" in report:
+        c = report["campaign"]
+        if not got["campaign_over_floor"]["met"]:
+            out.append(f"campaign {c['scenario']} ×{c['auto_over_floor']:.2f} its physics floor "
+                       f"> {CAMPAIGN_FLOOR_TARGET:.2f}")  # fmt: skip
+        if not got["campaign_python_over_auto"]["met"]:
+            out.append(f"campaign {c['scenario']} python ÷ auto ×{c['python_over_auto']:.2f} "
+                       f"< {CAMPAIGN_SPEEDUP_TARGET:.2f}")  # fmt: skip
+        if not c["tables_equal"]:
+            out.append(f"campaign {c['scenario']}: the auto and python tables differ")
     return out
+
+
+def format_summary(report: dict) -> list[str]:
+    """The summary block: the targets' three ratios as measured in this run."""
+    got = summary(report)
+    ok = {True: "met", False: "NOT met"}
+    lines = ["summary (measured in this run; ratios, not microseconds, are comparable):"]
+    if "campaign_over_floor" in got:
+        c, f, sp = report["campaign"], got["campaign_over_floor"], got["campaign_python_over_auto"]
+        lines += [
+            f"  campaign {c['scenario']} ÷ physics floor: ×{f['value']:.2f} (target "
+            f"{f['target']}: {ok[f['met']]})",
+            f"  campaign python ÷ auto: ×{sp['value']:.2f} (target {sp['target']}: "
+            f"{ok[sp['met']]}); tables equal: {c['tables_equal']}",
+        ]
+    for key, what in (("rrd_over_bare_clock_off", "rrd ÷ bare† a step"),
+                      ("compiled_over_bare_clock_off", "compiled ÷ bare†")):  # fmt: skip
+        per = got[key]
+        if per:
+            target = next(iter(per.values()))["target"]
+            worst = max(per, key=lambda n: per[n]["value"])
+            each = ", ".join(f"{n} {v['value']:.2f}" for n, v in per.items())
+            lines.append(
+                f"  {what} (target {target}): worst ×{per[worst]['value']:.2f} on {worst} "
+                f"({ok[all(v['met'] for v in per.values())]}); {each}"
+            )
+    return lines
 
 
 def _pair(r: dict, key: str) -> str:
@@ -363,9 +487,13 @@ def format_table(report: dict) -> str:
     if "campaign" in report:
         c = report["campaign"]
         lines.append(
-            f"campaign {c['scenario']} --samples {c['samples']} --workers {c['workers']}: "
-            f"auto {c['auto_s']:.1f} s, python {c['python_s']:.1f} s (×{c['ratio']:.2f}), "
-            f"tables equal: {c['tables_equal']}"
+            f"campaign {c['scenario']} --samples {c['samples']} ({c['runs']} runs with the "
+            f"corners) --workers {c['workers']}: auto {c['auto_s']:.1f} s, python "
+            f"{c['python_s']:.1f} s (python ÷ auto ×{c['python_over_auto']:.2f}), tables equal: "
+            f"{c['tables_equal']}; physics floor {c['floor_s']:.1f} s ({c['runs']} × "
+            f"{c['steps_per_run']} steps × {c['bare_clock_off_us']:.2f} µs bare† ÷ "
+            f"{c['workers']}): auto ÷ floor ×{c['auto_over_floor']:.2f}; its report alone "
+            f"{c['report_s']:.1f} s"
         )
     for f in report.get("fresh", []):
         lines.append(
@@ -373,4 +501,5 @@ def format_table(report: dict) -> str:
             f"install {f['compiled_first_s']:.2f} s), python {f['python_s']:.2f} s "
             f"(×{f['ratio']:.2f}); auto {f['auto_s']:.2f} s (ran {f['auto_ran']})"
         )
+    lines += format_summary(report)
     return "\n".join(lines)
