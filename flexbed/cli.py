@@ -156,7 +156,7 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--out", default="runs/bench", help="output directory (bench.json)")
     bench.add_argument(
         "--check", action="store_true",
-        help="exit 1 if a per-step target (docs/performance.md) is not met",
+        help="exit 1 if a target (docs/performance.md) is not met: per step, rrd, campaign",
     )  # fmt: skip
     bench.add_argument(
         "--campaign", type=_COUNT, metavar="SAMPLES",
