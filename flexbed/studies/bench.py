@@ -370,8 +370,8 @@ def summary(report: dict) -> dict[str, Any]:
         out["campaign_tables_equal"] = c["tables_equal"]
     out["rrd_over_bare_clock_off"] = {
         r["scenario"]: _verdict(r["split_us"]["rerun_file"] / r["bare_clock_off_us"], RRD_TARGET)
-        for r in report["results"]
-    }
+        for r in report["results"] if "split_us" in r  # a row without the split has no rrd
+    }  # fmt: skip
     out["compiled_over_bare_clock_off"] = {
         r["scenario"]: _verdict(r["compiled_ratio_clock_off"], TARGETS["compiled"])
         for r in report["results"] if r.get("compiled_ratio_clock_off") is not None
