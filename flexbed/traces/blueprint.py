@@ -139,37 +139,53 @@ def build_blueprint(spec: dict[str, Any], camera=None):
     """The Rerun blueprint of ``spec`` (:func:`blueprint_spec`); ``camera`` frames the 3D view."""
     import rerun.blueprint as rrb
 
-    def view(v: dict[str, Any]):
-        kind, name, ents = v["kind"], v["name"], v["entities"]
-        if kind == "timeseries":
-            lo, hi = v["range"]
+    shared: dict[Any, Any] = {}  # the same range, axis and legend objects in every view
+
+    def timing(lo: float, hi: float | None):
+        """The visible time ranges and the time axis of a plot of [lo, hi] (built once per
+        range: converting them is most of the cost of a blueprint)."""
+        if (lo, hi) not in shared:
             end = (
                 rrb.TimeRangeBoundary.absolute(seconds=hi)
                 if hi
                 else (rrb.TimeRangeBoundary.infinite())
             )
-            return rrb.TimeSeriesView(
-                name=name,
-                origin="/",
-                contents=[f"+ /{e}" for e in ents],
-                time_ranges=[
-                    rrb.VisibleTimeRange(
-                        "sim_time",
-                        start=rrb.TimeRangeBoundary.absolute(seconds=lo),
-                        end=end,
-                    ),
-                    rrb.VisibleTimeRange(
-                        "step",
-                        start=rrb.TimeRangeBoundary.infinite(),
-                        end=rrb.TimeRangeBoundary.infinite(),
-                    ),
-                ],
-                axis_x=rrb.TimeAxis(
+            shared[lo, hi] = (
+                rrb.archetypes.VisibleTimeRanges(
+                    [
+                        rrb.VisibleTimeRange(
+                            "sim_time",
+                            start=rrb.TimeRangeBoundary.absolute(seconds=lo),
+                            end=end,
+                        ),
+                        rrb.VisibleTimeRange(
+                            "step",
+                            start=rrb.TimeRangeBoundary.infinite(),
+                            end=rrb.TimeRangeBoundary.infinite(),
+                        ),
+                    ]
+                ),
+                rrb.TimeAxis(
                     view_range=rr.TimeRange(
                         start=rrb.TimeRangeBoundary.absolute(seconds=lo), end=end
                     )
                 ),
-                plot_legend=rrb.PlotLegend(corner="RightBottom"),
+            )
+        return shared[lo, hi]
+
+    legend = rrb.PlotLegend(corner="RightBottom")
+
+    def view(v: dict[str, Any]):
+        kind, name, ents = v["kind"], v["name"], v["entities"]
+        if kind == "timeseries":
+            ranges, axis = timing(*v["range"])
+            return rrb.TimeSeriesView(
+                name=name,
+                origin="/",
+                contents=[f"+ /{e}" for e in ents],
+                time_ranges=ranges,
+                axis_x=axis,
+                plot_legend=legend,
             )
         if kind == "loop":
             (x, y) = LOOP_BOUNDS

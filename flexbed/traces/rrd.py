@@ -8,8 +8,11 @@ own; a ``RUST_LOG`` set by the user wins).
 from __future__ import annotations
 
 import os
+from collections.abc import Iterable
+from functools import lru_cache
 
 import numpy as np
+import pyarrow as pa
 
 os.environ.setdefault("RUST_LOG", "off")
 import rerun as rr
@@ -27,6 +30,7 @@ __all__ = [
     "SUMMARY_ENTITY",
     "TIME_ENTITY",
     "VERDICT_ENTITY",
+    "ColumnBatch",
     "rr",
     "sim_time_ns",
     "time_indexes",
@@ -58,3 +62,78 @@ def time_indexes(time_s: np.ndarray, step: np.ndarray) -> list:
         rr.TimeColumn("sim_time", duration=sim_time_ns(time_s)),
         rr.TimeColumn("step", sequence=np.asarray(step, dtype=np.int64)),
     ]
+
+
+#: The timelines of every recorded chunk, in the order :func:`time_indexes` gives them.
+TIMELINES = ("sim_time", "step")
+
+
+@lru_cache(maxsize=64)
+def _row_offsets(rows: int, width: int) -> pa.Array:
+    """List offsets that cut ``rows * width`` values into rows of ``width`` (cached: every
+    chunk of a run has the same shape)."""
+    return pa.array(np.arange(0, rows * width + 1, width, dtype=np.int32))
+
+
+def _field(entity: str, descriptor, dtype: pa.DataType) -> pa.Field:
+    """An Arrow field that Rerun reads as component ``descriptor`` of ``entity``."""
+    meta = {
+        b"rerun:kind": b"data",
+        b"rerun:entity_path": f"/{entity}".encode(),
+        b"rerun:archetype": str(descriptor.archetype).encode(),
+        b"rerun:component": str(descriptor.component).encode(),
+        b"rerun:component_type": str(descriptor.component_type).encode(),
+    }
+    return pa.field(f"/{entity}:{descriptor.component}", dtype, metadata=meta)
+
+
+_SCALARS = rr.Scalars.descriptor_scalars()
+_SCALAR_LIST = pa.list_(pa.float64())
+
+
+class ColumnBatch:
+    """The columns of several entities on the two timelines of one chunk, sent to Rerun as
+    one Arrow record batch, which Rerun splits into one chunk per entity.
+
+    The chunks are the same as one ``send_columns`` per entity would give (same components,
+    types and timelines; :func:`flexbed.traces.reader.read_trace` cannot tell them apart),
+    for one call into Rerun per recorded chunk instead of one per entity, and without
+    Rerun's per-call Python conversions: a ``(rows, k)`` float64 block becomes a
+    ``list<float64>`` column over its own memory.
+    """
+
+    def __init__(self, time_s: np.ndarray, step: np.ndarray) -> None:
+        self.rows = len(time_s)
+        ns = np.round(np.asarray(time_s) * 1e9).astype(np.int64)
+        self._fields = [
+            pa.field(TIMELINES[0], pa.duration("ns")),
+            pa.field(TIMELINES[1], pa.int64()),
+        ]
+        self._arrays = [
+            pa.array(ns, pa.duration("ns")),
+            pa.array(np.asarray(step, dtype=np.int64), pa.int64()),
+        ]
+
+    def scalars(self, entity: str, values: np.ndarray) -> None:
+        """``Scalars`` of ``entity``: one row per step, one series per column."""
+        v = np.ascontiguousarray(values, dtype=np.float64)
+        rows, width = v.shape
+        assert rows == self.rows, (entity, rows, self.rows)
+        self._fields.append(_field(entity, _SCALARS, _SCALAR_LIST))
+        self._arrays.append(pa.ListArray.from_arrays(_row_offsets(rows, width), v.reshape(-1)))
+
+    def columns(self, entity: str, columns: Iterable) -> None:
+        """Rerun ``ComponentColumn`` s of ``entity`` (e.g. ``rr.Transform3D.columns(...)``)."""
+        for col in columns:
+            array = col.as_arrow_array()
+            self._fields.append(_field(entity, col.component_descriptor(), array.type))
+            self._arrays.append(array)
+
+    def send(self, rec) -> None:
+        """Everything added, in one call (``rec``: a ``RecordingStream`` or ``LiveTee``)."""
+        from rerun.chunk import Chunk
+
+        if self.rows == 0 or len(self._arrays) == len(TIMELINES):
+            return
+        batch = pa.RecordBatch.from_arrays(self._arrays, schema=pa.schema(self._fields))
+        rec.send_chunks(Chunk.from_record_batch(batch, index=list(TIMELINES)))

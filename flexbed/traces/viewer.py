@@ -72,6 +72,10 @@ class LiveTee:
         self.primary.send_columns(*args, **kwargs)
         self._live("send_columns", *args, **kwargs)
 
+    def send_chunks(self, chunks) -> None:
+        self.primary.send_chunks(chunks)
+        self._live("send_chunks", chunks)
+
     def send_blueprint(self, blueprint) -> None:
         self.primary.send_blueprint(blueprint)
         self._live("send_blueprint", blueprint)
@@ -87,9 +91,10 @@ def open_streams(
     primary: rr.RecordingStream, path: str | Path | None, viewer: Viewer | None, blueprint
 ) -> LiveTee:
     """The file stream ``primary`` (saved to ``path`` when given) and the live sinks of
-    ``viewer``, both with ``blueprint`` as their default layout."""
+    ``viewer``, the live ones with ``blueprint`` as their layout (the file gets its own when
+    it is closed)."""
     if path is not None:
-        primary.save(Path(path), default_blueprint=blueprint)
+        primary.save(Path(path))
     viewer = viewer or Viewer()
     live, live_error = None, None
     if viewer.spawn or viewer.connect or viewer.serve:
@@ -114,7 +119,8 @@ def open_streams(
                 # the blueprint is sent, not given to set_sinks: with a viewer that cannot be
                 # reached, set_sinks(default_blueprint=...) of a large layout never returns
                 live.set_sinks(*sinks)
-                live.send_blueprint(blueprint)
+                if blueprint is not None:
+                    live.send_blueprint(blueprint)
             else:
                 live = None
         except Exception as exc:

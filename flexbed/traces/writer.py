@@ -32,7 +32,7 @@ from flexbed.traces.blueprint import (
 )
 from flexbed.traces.channels import COMMAND_GROUP, Layout, describe, plan
 from flexbed.traces.colors import LIMIT_COLOR, TARGET_COLOR, series_colors
-from flexbed.traces.geometry import camera, log_geometry, send_poses
+from flexbed.traces.geometry import camera, log_geometry, xyzw
 from flexbed.traces.loops import log_loops
 from flexbed.traces.recording import Chunk, Loop2D
 from flexbed.traces.rrd import (
@@ -47,6 +47,7 @@ from flexbed.traces.rrd import (
     SUMMARY_ENTITY,
     TIME_ENTITY,
     VERDICT_ENTITY,
+    ColumnBatch,
     rr,
     time_indexes,
 )
@@ -85,6 +86,17 @@ def _thinned(ref: np.ndarray) -> np.ndarray:
     if n < 3 or np.all(ref == ref[0]):
         return np.unique([0, n - 1])
     return np.unique(np.append(np.arange(0, n, max(1, n // TARGET_POINTS)), n - 1))
+
+
+def pose_columns(bodies: tuple[str, ...], pose: np.ndarray):
+    """``(world/<body>, Transform3D columns)`` of each body (7 columns per body in ``pose``:
+    position, wxyz quaternion)."""
+    for i, body in enumerate(bodies):
+        p = pose[:, 7 * i : 7 * i + 7]
+        yield (
+            f"world/{body}",
+            rr.Transform3D.columns(translation=p[:, :3], quaternion=xyzw(p[:, 3:])),
+        )
 
 
 class TraceWriter:
@@ -132,12 +144,16 @@ class TraceWriter:
         self._t_end: float | None = metadata.get("simulated_duration")
         self._camera = camera(model) if model is not None else None
         columns_of = {**groups, ERROR_GROUP: both}
-        self._columns = {
-            path: (g, np.array([columns_of[g].index(n) for n in names], dtype=np.intp))
+        self._columns = {  # display entity -> (group, its columns, whether all in order)
+            path: (g, cols, cols.tolist() == list(range(len(columns_of[g]))))
             for path, (g, names, _) in self.layout.entities.items()
+            for cols in [np.array([columns_of[g].index(n) for n in names], dtype=np.intp)]
         }
         self._has_bodies = model is not None and POSE_GROUP in groups
-        self.rec = open_streams(primary, path, viewer, self.blueprint())
+        # The file gets its blueprint once, when it is closed (building and encoding one costs
+        # as much as writing thousands of steps); a live viewer also gets it now.
+        watched = viewer is not None and bool(viewer.spawn or viewer.connect or viewer.serve)
+        self.rec = open_streams(primary, path, viewer, self.blueprint() if watched else None)
         self.rec.log(
             METADATA_ENTITY,
             rr.TextDocument(
@@ -200,30 +216,28 @@ class TraceWriter:
 
     # -- data ------------------------------------------------------------------------------------
     def send(self, chunk: Chunk) -> None:
-        indexes = time_indexes(chunk.time, chunk.step)
+        """One recorded chunk: every entity's columns in one record batch (one call into
+        Rerun; :class:`~flexbed.traces.rrd.ColumnBatch`)."""
+        batch = ColumnBatch(chunk.time, chunk.step)
         # The float time itself, so that replay feeds controllers the exact t_k.
-        self.rec.send_columns(
-            TIME_ENTITY, indexes=indexes, columns=rr.Scalars.columns(scalars=chunk.time)
-        )
+        batch.scalars(TIME_ENTITY, np.asarray(chunk.time).reshape(-1, 1))
         if len(chunk.time):
             self._t_end = float(chunk.time[-1])
         pose = chunk.values.get(POSE_GROUP)
         if pose is not None and pose.shape[1] and self._bodies:
-            send_poses(self.rec, self._bodies, pose, indexes)
+            for entity, columns in pose_columns(self._bodies, pose):
+                batch.columns(entity, columns)
         groups = chunk.values
         seen, true = chunk.values.get(MEASURED_GROUP), chunk.values.get(SENSOR_GROUP)
         if len(self._error_cols[0]) and seen is not None and true is not None:
             im, it = self._error_cols
             groups = {**chunk.values, ERROR_GROUP: seen[:, im] - true[:, it]}
-        for path, (group, cols) in self._columns.items():
+        for path, (group, cols, whole) in self._columns.items():
             values = groups.get(group)
             if values is None or values.shape[1] == 0:
                 continue
-            self.rec.send_columns(
-                path,
-                indexes=indexes,
-                columns=rr.Scalars.columns(scalars=np.ascontiguousarray(values[:, cols])),
-            )
+            batch.scalars(path, values if whole else values[:, cols])
+        batch.send(self.rec)
 
     def log_loops(self, traj) -> None:
         """Each :class:`Loop2D` as a static strip in a box with ticked, labelled axes (real
