@@ -81,22 +81,14 @@ def _time_controller(name: str, params, n: int) -> float:
     return (time.perf_counter() - t0) / len(ys)
 
 
-def _time_rerun(name: str, params, n: int) -> float:
-    """Per-step cost of streaming a recorded run into an .rrd file (send_columns + flush)."""
-    import tempfile
-
-    from flexbed.traces.trace import TraceWriter
+def _time_rerun(name: str, params, n: int):
+    """The cost of streaming a recorded run into an .rrd file: the whole, and its fixed part
+    per file (:func:`flexbed.traces.rrd_cost.trace_write_cost`)."""
+    from flexbed.traces.rrd_cost import trace_write_cost
 
     setup, rec = _recorded(name, params, n)
-    chunks = list(rec._done)
-    with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        writer = TraceWriter(Path(tmp) / "t.rrd", rec.all_groups, {"scenario": name},
-                             model=setup.plant.model, loops=setup.loops)  # fmt: skip
-        for c in chunks:
-            writer.send(c)
-        writer.close()
-        return (time.perf_counter() - t0) / (n + 1)
+    return trace_write_cost(list(rec._done), rec.all_groups, {"scenario": name},
+                            model=setup.plant.model, loops=setup.loops)  # fmt: skip
 
 
 def _scipy_vts(params) -> tuple[float, float]:
@@ -175,7 +167,8 @@ def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str
                 rows[backend].append(time_loop(name, params, n, backend, True))
     best = {k: min(v) if v else None for k, v in rows.items()}
     ctl = best_of(lambda: _time_controller(name, params, min(n, 5000)), repeats)
-    rerun_cost = best_of(lambda: _time_rerun(name, params, n), repeats)
+    rerun = [_time_rerun(name, params, n) for _ in range(repeats)]
+    rerun_cost = min(c.mean_s for c in rerun)
     bare, bare_off = best["bare"], best["bare_off"]
 
     def ratios(key: str) -> dict[str, float | None]:
@@ -199,6 +192,8 @@ def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str
             "controller": ctl * 1e6,
             "logging": max(best["python"] - best["python_norec"], 0.0) * 1e6,
             "rerun_file": rerun_cost * 1e6,
+            "rerun_file_per_step": min(c.per_step_s for c in rerun) * 1e6,
+            "rerun_file_fixed_ms": min(c.fixed_s for c in rerun) * 1e3,
         },
     }
     if name.startswith("vts.nohyst"):
@@ -350,6 +345,15 @@ def format_table(report: dict) -> str:
                 f"target {key} ≤ {limit:.2f}× bare: worst ×{worst:.2f} "
                 f"({'met' if worst <= limit else 'NOT met'}); against bare†: worst "
                 f"×{worst_off:.2f} on {off_name} ({'met' if worst_off <= limit else 'NOT met'})"
+            )
+    for r in report["results"]:
+        s = r["split_us"]
+        if "rerun_file_per_step" in s:
+            lines.append(
+                f"{r['scenario']}: rrd {s['rerun_file']:.2f} µs/step = "
+                f"{s['rerun_file_per_step']:.2f} µs per step + {s['rerun_file_fixed_ms']:.1f} ms "
+                f"per file (blueprint, geometry, metadata) over {r['steps']} steps; "
+                f"bare† {r['bare_clock_off_us']:.2f} µs"
             )
     for r in report["results"]:
         if "scenario_wall_s" in r:
