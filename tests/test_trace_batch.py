@@ -83,3 +83,20 @@ def test_a_selection_of_columns_is_sent_as_its_own_rows(tmp_path):
     rec.disconnect()
     back = _chunks(tmp_path / "sel.rrd")["/a/b"]["Scalars:scalars"][2]
     np.testing.assert_array_equal(np.array(back), values)
+
+
+def test_the_cost_split_writes_the_run_again_after_itself():
+    """The long file of ``flexbed bench``'s per-step part: the recorded rows again and
+    again, each copy after the previous one on both timelines, the values unchanged."""
+    from flexbed.traces.recording import Chunk
+    from flexbed.traces.rrd_cost import _repeated
+
+    v = np.arange(8.0).reshape(4, 2)
+    chunks = [Chunk(np.array([0.0, 0.1]), np.array([0, 1]), {"g": v[:2]}),
+              Chunk(np.array([0.2, 0.3]), np.array([2, 3]), {"g": v[2:]})]  # fmt: skip
+    out = _repeated(chunks, 3)
+    t = np.concatenate([c.time for c in out])
+    step = np.concatenate([c.step for c in out])
+    np.testing.assert_array_equal(step, np.arange(12))
+    np.testing.assert_allclose(t, np.arange(12) * 0.1, atol=1e-12)
+    np.testing.assert_array_equal(np.concatenate([c.values["g"] for c in out]), np.tile(v, (3, 1)))

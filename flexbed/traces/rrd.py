@@ -118,7 +118,8 @@ class ColumnBatch:
         """``Scalars`` of ``entity``: one row per step, one series per column."""
         v = np.ascontiguousarray(values, dtype=np.float64)
         rows, width = v.shape
-        assert rows == self.rows, (entity, rows, self.rows)
+        if rows != self.rows:
+            raise ValueError(f"{entity}: {rows} rows in a batch of {self.rows}")
         self._fields.append(_field(entity, _SCALARS, _SCALAR_LIST))
         self._arrays.append(pa.ListArray.from_arrays(_row_offsets(rows, width), v.reshape(-1)))
 
