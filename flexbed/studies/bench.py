@@ -167,8 +167,8 @@ def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str
                 rows[backend].append(time_loop(name, params, n, backend, True))
     best = {k: min(v) if v else None for k, v in rows.items()}
     ctl = best_of(lambda: _time_controller(name, params, min(n, 5000)), repeats)
-    rerun = [_time_rerun(name, params, n) for _ in range(repeats)]
-    rerun_cost = min(c.mean_s for c in rerun)
+    rerun = min((_time_rerun(name, params, n) for _ in range(repeats)), key=lambda c: c.total_s)
+    rerun_cost = rerun.mean_s
     bare, bare_off = best["bare"], best["bare_off"]
 
     def ratios(key: str) -> dict[str, float | None]:
@@ -192,8 +192,8 @@ def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str
             "controller": ctl * 1e6,
             "logging": max(best["python"] - best["python_norec"], 0.0) * 1e6,
             "rerun_file": rerun_cost * 1e6,
-            "rerun_file_per_step": min(c.per_step_s for c in rerun) * 1e6,
-            "rerun_file_fixed_ms": min(c.fixed_s for c in rerun) * 1e3,
+            "rerun_file_per_step": rerun.per_step_s * 1e6,  # of the best whole write
+            "rerun_file_fixed_ms": rerun.fixed_s * 1e3,
         },
     }
     if name.startswith("vts.nohyst"):
