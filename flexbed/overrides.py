@@ -2,7 +2,9 @@
 
 Each value is parsed by the field's annotated type (float, int, bool, str, ``Literal``
 choices); an unknown key or an unparsable value raises :class:`OverrideError` naming the valid
-keys or values, and the dataclass's own validation then runs on the result.
+keys or values, and the dataclass's own validation then runs on the result. ``control_period``
+and ``record_period`` [s] set the step counts ``control_every`` and ``record_every``
+(:mod:`flexbed.sim.timing`, after ``dt`` is applied).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from collections.abc import Iterable, Mapping
 from typing import Any, Literal, TypeVar
 
 from flexbed.errors import OverrideError
+from flexbed.sim.timing import PERIOD_KEYS, periods_to_steps
 
 __all__ = ["apply_overrides", "parse_assignments"]
 
@@ -86,12 +89,23 @@ def apply_overrides(params: T, overrides: Mapping[str, str]) -> T:
     """A copy of ``params`` with ``overrides`` parsed and applied (validation included)."""
     types = field_types(type(params))
     changes = {}
+    periods: dict[str, float] = {}
     for key, text in overrides.items():
+        if key in PERIOD_KEYS and key not in types:  # a clock given in seconds (timing.py)
+            periods[key] = _parse(key, text, float)
+            continue
         if key not in types and keyword.iskeyword(key) and f"{key}_" in types:
             key = f"{key}_"  # a Python keyword (e.g. lambda) is spelled lambda_ in the dataclass
         if key not in types:
             raise OverrideError(
-                f"unknown parameter '{key}'; valid keys: {', '.join(sorted(types))}"
+                f"unknown parameter '{key}'; valid keys: {', '.join(sorted(valid_keys(types)))}"
             )
         changes[key] = _parse(key, text, types[key])
+    changes.update(periods_to_steps(params, periods, changes))
     return dataclasses.replace(params, **changes)
+
+
+def valid_keys(types: Mapping[str, Any]) -> list[str]:
+    """The override keys of a parameter type: its fields and the period spellings of its step
+    counts (:data:`~flexbed.sim.timing.PERIOD_KEYS`)."""
+    return [*types, *(p for p, f in PERIOD_KEYS.items() if f in types and p not in types)]

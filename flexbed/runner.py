@@ -61,6 +61,7 @@ from flexbed.scenarios import Metrics
 from flexbed.sim.backends import select_loop
 from flexbed.sim.mjwarnings import raise_on_warnings
 from flexbed.sim.sensing import check_backend
+from flexbed.sim.timing import timing_info
 from flexbed.traces.recording import Trajectory
 from flexbed.traces.rundir import (
     claim_run_dir,
@@ -142,6 +143,7 @@ def build(
             warnings.simplefilter("error", RuntimeWarning)  # numpy overflow while deriving
             warnings.simplefilter("error", UserWarning)  # MuJoCo's compile-time warnings
             setup = scenario.build(params, seed)
+        setup.loop.record_every = getattr(params, "record_every", 1)  # flexbed.sim.timing
         check_inertia(setup.plant.model, scenario.name, given)
         return setup
     except ValueError as exc:
@@ -333,6 +335,7 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
         "backend": backend,
         "steps": n_steps,
         "dt": dt,
+        **timing_info(params, dt),  # the control and record periods, in s and in steps
         "simulated_duration": n_steps * dt,  # the duration rounded to whole steps
         "versions": versions(),
     }

@@ -48,6 +48,7 @@ from flexbed.sim.arm_dynamics import (
 )
 from flexbed.sim.plant import CompliantJoint, Plant
 from flexbed.sim.simulation import ClosedLoop
+from flexbed.sim.timing import LoopTiming
 from flexbed.traces.recording import Loop2D, Trajectory
 from hysteresis import Dahl, JointTorqueLaw, Parallel, Polynomial, require
 
@@ -78,7 +79,7 @@ def blend9(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 @dataclass(frozen=True)
-class ArmParams(Arm2Params):
+class ArmParams(Arm2Params, LoopTiming):
     """Scenario parameters (physical ones inherited from :class:`Arm2Params`).
 
     Per joint j: law_j (linear|cubic|hysteretic|dahl), k_j, p_j (h = k x + p x³), c_j (Coulomb

@@ -31,6 +31,7 @@ from flexbed.sim.models import (
 from flexbed.sim.plant import CompliantJoint, Plant
 from flexbed.sim.sensing import SensingLayer, SensingParams, SensorRoles
 from flexbed.sim.simulation import ClosedLoop
+from flexbed.sim.timing import LoopTiming
 from flexbed.traces.recording import Loop2D, Trajectory
 from flexbed.vts_table import TABLE_I
 from hysteresis import JointTorqueLaw, require
@@ -50,7 +51,7 @@ Law = Literal["linear", "cubic", "hysteretic"]
 
 
 @dataclass(frozen=True)
-class JointPlantParams(SensingParams, FrictionLoadParams):
+class JointPlantParams(SensingParams, FrictionLoadParams, LoopTiming):
     """One flexible joint and its torsion–torque law (see :mod:`hysteresis.joint_law`), with
     the sensing/actuation layer and the motor friction and link load (docs/sensing.md)."""
 

@@ -73,6 +73,7 @@ from flexbed.sim.robot_transform import (
 )
 from flexbed.sim.sensing import SensingLayer, SensingParams, SensorRoles
 from flexbed.sim.simulation import ClosedLoop
+from flexbed.sim.timing import LoopTiming
 from flexbed.traces.recording import Loop2D, Trajectory
 from hysteresis import Polynomial, require
 from mjcf import model_path
@@ -97,7 +98,7 @@ def _floats(name: str, text: str) -> tuple[float, ...]:
 
 
 @dataclass(frozen=True)
-class RobotParams(SensingParams):
+class RobotParams(SensingParams, LoopTiming):
     """Scenario parameters (see the module doc for the default rule).
 
     model: MJCF path ('' = mjcf/arm3); joints: comma-separated joint names ('' = every hinge

@@ -59,6 +59,7 @@ from flexbed.sim.models import Integrator, build_one_link, require_time_step
 from flexbed.sim.plant import ForcedPlant, GeneralizedForce, HystereticActuator
 from flexbed.sim.sensing import SensingLayer, SensingParams, SensorRoles
 from flexbed.sim.simulation import ClosedLoop
+from flexbed.sim.timing import LoopTiming
 from flexbed.traces.channels import COMMAND_GROUP
 from flexbed.traces.recording import Loop2D, Trajectory
 from hysteresis import ExtendedHysteresis, Segment, require
@@ -107,7 +108,7 @@ _PAPER = ExtendedHysteresis()  # default parameters = the paper's reading
 
 
 @dataclass(frozen=True)
-class SMCParams(SensingParams):
+class SMCParams(SensingParams, LoopTiming):
     """Section 5 of the SMC paper; every field is a ``--set`` override.
 
     Controller: ``controller``, ``lambda_`` (surface slope λ), ``epsilon`` (boundary layer; 0 =

@@ -4,7 +4,8 @@ The controller sees ``y_meas = measure(y_true)`` instead of the true sensors and
 ``u_c`` reaches the actuator as ``u_a = actuate(u_c)``. Both are explicit-state maps; the
 controller classes do not know the layer exists.
 
-**Measurement** at control update n (period T = control_every · dt):
+**Measurement** at control update n (period T = control_every · dt, the control period of
+:mod:`flexbed.sim.timing`):
 
 * encoder angle ``θ_m = Δ · round((θ + σ_θ n_θ) / Δ)``, Δ = 2π / counts (counts = 0: no
   quantisation), σ_θ the angle noise (rad), ``n_θ`` a standard normal draw;
@@ -15,12 +16,15 @@ controller classes do not know the layer exists.
 
 **Actuation**, every physics step k (commands arrive at the control updates):
 
-* delay of d whole control periods: the target at update n is ``u_c,n−d`` (before that, the
-  initial command);
+* delay of d whole control periods (d·T = d·control_every·dt, not d physics steps): the
+  target at update n is ``u_c,n−d`` (before that, the initial command);
 * saturation ``u_s = clip(target, −u_max, u_max)`` (u_max = 0: none);
 * rate limit ``u_r,k = u_r,k−1 + clip(u_s − u_r,k−1, −R dt, R dt)`` (R = 0: none);
-* first-order lag ``u_a,k = u_a,k−1 + (1 − e^{−dt/τ_a}) (u_r,k − u_a,k−1)`` (τ_a = 0: none),
-  applied over [t_k, t_k + dt).
+* first-order lag τ_a ẋ = u_r − x (τ_a = 0: none), exact for its zero-order-held input u_r,k
+  (constant over [t_k, t_k + dt)): the state at the step boundaries is the continuous response
+  sampled, ``x_k+1 = u_r,k + (x_k − u_r,k) e^{−dt/τ_a}``, and the torque applied over
+  [t_k, t_k + dt) is the continuous output's mean over that interval,
+  ``u_a,k = u_r,k + (x_k − u_r,k) (τ_a/dt)(1 − e^{−dt/τ_a})``, so its impulse is exact.
 
 **Random draws** are made before the loop, never inside it: noise source s (0 motor encoder,
 1 link encoder, 2 torque) has its own child seed; row j (control update j) of source s is
@@ -192,7 +196,8 @@ class BoundLayer:
     """The layer wired to a controller's sensor order and actuator count.
 
     State vector: ``[velocity estimators (θ_m⁻, v̂⁻, started) …, held y_meas …,
-    delay buffer (d × n_act), target, u_r, u_a]``.
+    delay buffer (d × n_act), target, u_r, x]``, x the lag's state at the next step boundary
+    (u_a itself without a lag).
     """
 
     def __init__(
@@ -228,7 +233,11 @@ class BoundLayer:
             self.velocities = tuple(vel)
         self.torques = tuple(index[s] for s in layer.roles.torques if s in index)
         self.filter_a = math.exp(-p.velocity_cutoff * period) if p.velocity == "filtered" else 0.0
-        self.lag_alpha = 1.0 - math.exp(-dt / p.u_lag) if p.u_lag > 0 else 1.0
+        # the lag's exact discretisation (ZOH input): decay e^{−h} and interval mean
+        # (1 − e^{−h})/h of the response, h = dt/τ_a (expm1: no cancellation for small h)
+        h = dt / p.u_lag if p.u_lag > 0 else 0.0
+        self.lag_decay = math.exp(-h) if h else 0.0
+        self.lag_mean = -math.expm1(-h) / h if h else 0.0
         self.sources = tuple(
             s for s, std in ((0, p.noise_motor), (1, p.noise_link), (2, p.torque_noise)) if std
         )
@@ -253,9 +262,6 @@ class BoundLayer:
 
     def held_measurement(self, state: np.ndarray) -> np.ndarray:
         return state[self._y]
-
-    def applied(self, state: np.ndarray) -> np.ndarray:
-        return state[self._ua]
 
     # -- draws ----------------------------------------------------------------------------------
     def noise(self, start: int, stop: int) -> np.ndarray:
@@ -314,10 +320,14 @@ class BoundLayer:
             u_r = u_r + np.clip(target - u_r, -step, step)
         else:
             u_r = target
-        u_a = state[self._ua]
-        u_a = u_a + self.lag_alpha * (u_r - u_a) if p.u_lag else u_r
-        new[self._ur], new[self._ua] = u_r, u_a
-        return new[self._ua].copy(), new
+        if p.u_lag:
+            x = state[self._ua] - u_r  # the lag state at t_k, relative to its held input
+            u_a = u_r + self.lag_mean * x
+            new[self._ur], new[self._ua] = u_r, u_r + self.lag_decay * x
+        else:
+            u_a = u_r
+            new[self._ur], new[self._ua] = u_r, u_r
+        return np.array(u_a, dtype=float), new
 
 
 def check_backend(loop, backend: str) -> str:

@@ -3,7 +3,9 @@
 Row ``k`` of the record holds the plant at ``t_k`` (sensors, joint coordinates, joint torques,
 hysteresis memory) and the command the controller computed from those sensors, which is then
 held over ``[t_k, t_k + control_every·dt)``. A run of ``n`` steps has ``n + 1`` rows; the last
-row is the state reached and the command that would follow it.
+row is the state reached and the command that would follow it. With ``record_every = r > 1``
+(:mod:`flexbed.sim.timing`) only the rows of steps ``k ≡ 0 (mod r)`` and the final row are
+kept; the physics and the controller still run every step and every control period.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from flexbed.errors import InvalidParameterError
 from flexbed.sim.plant import Plant
 from flexbed.sim.plant_kernels import joint_torques
 from flexbed.sim.sensing import SensingLayer
+from flexbed.sim.timing import check_timing
 from flexbed.traces.channels import COMMAND_GROUP
 from flexbed.traces.recording import Derivation, Recorder
 
@@ -101,6 +104,7 @@ class ClosedLoop:
         self.plant = plant
         self.controller = controller
         self.control_every = control_every
+        self._record_every = 1
         self._gather = np.array(gather, dtype=np.intp)
         self._act = np.array(act, dtype=np.intp)
         self._tau_idx = np.array(
@@ -124,6 +128,17 @@ class ClosedLoop:
         self._k = 0
 
     # -- what is recorded ----------------------------------------------------------------------
+    @property
+    def record_every(self) -> int:
+        """Keep the row of every ``record_every``-th step (and the final row); a whole multiple
+        of :attr:`control_every` (1: every step)."""
+        return self._record_every
+
+    @record_every.setter
+    def record_every(self, every: int) -> None:
+        check_timing(self.control_every, every)
+        self._record_every = every
+
     def channel_groups(self) -> dict[str, tuple[str, ...]]:
         m = self.plant.model
         sensor_names: list[str] = []
@@ -269,7 +284,7 @@ class ClosedLoop:
         tau_idx = self._tau_idx
         mem_n = plant.memory_size
         has_int = bool(ctl.internal_names)
-        every = self.control_every
+        every, keep = self.control_every, self._record_every
         xpos, xquat = d.xpos[1:], d.xquat[1:]
         n_bodies = plant.model.nbody - 1
         state, u, w = self._state, self._u, self._w
@@ -300,7 +315,7 @@ class ClosedLoop:
                     else:
                         io_new = io_state
                     applied, io_new = io.actuate(command, io_new)
-                if recorder is not None:
+                if recorder is not None and ((k0 + k) % keep == 0 or k == n_steps):
                     i = recorder.row()
                     if i == 0 or b_sens is None:  # a new chunk: new buffers
                         b_sens, b_qpos, b_qvel, b_tau, b_cmd, b_pose = (

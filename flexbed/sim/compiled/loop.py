@@ -208,10 +208,11 @@ def _advance(ctx, u):
 
 
 @njit(cache=True)
-def _hybrid_row(ctx, i, t, k, u, w, last):
-    """One step of the hybrid loop: :func:`_record` row ``i``, then (unless ``last``)
-    :func:`_advance`. Returns the status of :func:`_advance` (0 for the last row)."""
-    _record(ctx, i, t, k, u, w)
+def _hybrid_row(ctx, i, t, k, u, w, keep, last):
+    """One step of the hybrid loop: :func:`_record` row ``i`` if ``keep``, then (unless
+    ``last``) :func:`_advance`. Returns the status of :func:`_advance` (0 for the last row)."""
+    if keep:
+        _record(ctx, i, t, k, u, w)
     if last:
         return 0
     return _advance(ctx, u)
@@ -225,20 +226,26 @@ def _borrow(a):
 
 
 @njit(cache=True)
-def _run(ctx, n_rows, k0, every, dt, t0, ckind, csub, cpar, ctab, crise, cfall, cstate, u, w,
-         scratch, last):  # fmt: skip
-    """Record ``n_rows`` rows, running the controller's kernel every ``every`` steps; step after
-    every row except, if ``last``, the final one. ``scratch``: ``(y, state, u, w)`` buffers of
-    the sensor, state, command and internals sizes. Returns ``(rows written, status)``; status
-    1: MuJoCo flagged a bad state in the step after the last row written."""
+def _run(ctx, n_rows, k0, k_end, every, keep, dt, t0, ckind, csub, cpar, ctab, crise, cfall,
+         cstate, u, w, scratch):  # fmt: skip
+    """From step ``k0`` on, run the controller's kernel every ``every`` steps and step, keeping
+    the row of every step ``k ≡ 0 (mod keep)`` and of ``k_end``; stop at ``k_end`` (recorded,
+    not applied) or before the step whose row would be the ``n_rows + 1``-th. ``scratch``:
+    ``(y, state, u, w)`` buffers of the sensor, state, command and internals sizes. Returns
+    ``(rows written, step reached, its time, status)``; status 1: MuJoCo flagged a bad state
+    in the step from the step reached."""
     sens, gather = _f64(ctx, _SENS, ctx[_NS]), _i64(ctx, _GATHER, ctx[_NG])
     cpar, ctab, crise, cfall = _borrow(cpar), _borrow(ctab), _borrow(crise), _borrow(cfall)
     cstate, u, w = _borrow(cstate), _borrow(u), _borrow(w)
     y, new_state = _borrow(scratch[0]), _borrow(scratch[1])
     new_u, new_w = _borrow(scratch[2]), _borrow(scratch[3])
     t = t0
-    for i in range(n_rows):
-        k = k0 + i
+    k = k0
+    i = 0
+    while True:
+        kept = k % keep == 0 or k == k_end
+        if kept and i == n_rows:
+            return i, k, t, 0
         new_state[:] = cstate
         new_u[:] = u
         new_w[:] = w
@@ -246,17 +253,19 @@ def _run(ctx, n_rows, k0, every, dt, t0, ckind, csub, cpar, ctab, crise, cfall, 
             for j in range(len(gather)):
                 y[j] = sens[gather[j]]
             control(ckind, csub, cpar, ctab, crise, cfall, t, y, cstate, new_state, new_u, new_w)
-        _record(ctx, i, t, k, new_u, new_w)
-        if last and i == n_rows - 1:
-            return i + 1, 0
+        if kept:
+            _record(ctx, i, t, k, new_u, new_w)
+            i += 1
+        if k == k_end:
+            return i, k, t, 0
         cstate[:] = new_state
         u[:] = new_u
         w[:] = new_w
         status = _advance(ctx, u)
-        t = t + dt
         if status:
-            return i + 1, 1
-    return n_rows, 0
+            return i, k, t, 1
+        t = t + dt
+        k += 1
 
 
 _OUT_GROUPS = (
@@ -343,9 +352,6 @@ class _Wiring:
             values["controller/internals"] = out["out_int"][:rows, : self.n_int]
         recorder.extend(out["out_t"][:rows], out["out_k"][:rows], values)
 
-    def last_time(self, rows: int) -> float:
-        return float(self.out["out_t"][rows - 1])
-
 
 class _CompiledPlant:
     """Shared by both loops: the plant's program, the compiled callbacks and the chunked run."""
@@ -383,55 +389,58 @@ class _CompiledPlant:
         plant.refresh()
         wiring = _Wiring(loop, self.plant_program)
         chunk = recorder.chunk_size if recorder is not None else 10_000
-        rows_total = n_steps + 1
         k0 = start.step
-        done, status, rows = 0, 0, 0
+        k_end = k0 + n_steps
+        keep = loop.record_every
+        rows_total = kept_rows(k0, k_end, keep)
+        done, status = 0, 0
         carry = self._begin(start, wiring)
+        carry.k = k0  # the loop's step index after the rows done so far
         release = None
-        next_k = k0  # the loop's step index after the rows done so far
         try:
             while done < rows_total:
                 n = min(chunk, rows_total - done)
-                final = done + n == rows_total
                 wiring.new_chunk(n)
                 # A signal must not land between the chunk's physics and its recording: the
                 # loop state would count rows the trace does not hold.
                 release = signals.hold()
                 try:
-                    self._chunk(wiring, carry, n, k0 + done, final)
+                    self._chunk(wiring, carry, n, k_end, keep)
                 finally:
                     rows, status = carry.rows, carry.status
                     done += rows
-                    # Every row was followed by a step except the final row of the run and a
-                    # row whose step diverged: those leave the index on themselves.
-                    ended = (final and rows == n) or status
-                    next_k = k0 + done - 1 if ended and not carry.failed else k0 + done
                     if recorder is not None and rows:
                         wiring.to_recorder(recorder, rows)
                 release()
                 if status:  # the step's own error (below), as Plant.step raises it
                     break
                 if progress is not None:
-                    progress(done - 1)
+                    progress(carry.k - k0)
         finally:
-            loop.set_loop_state(carry.loop_state(next_k, LoopState))
+            loop.set_loop_state(carry.loop_state(carry.k, LoopState))
             if recorder is not None:
                 recorder.flush()
             if release is not None:
                 release()  # idempotent; raises a signal deferred by an exception's path
         if status:
-            raise DivergenceError.in_step(wiring.last_time(rows), next_k, plant.last_warning())
-        return LoopResult(steps=done - 1, time=float(plant.data.time))
+            raise DivergenceError.in_step(carry.t, carry.k, plant.last_warning())
+        return LoopResult(steps=carry.k - k0, time=float(plant.data.time))
+
+
+def kept_rows(k0: int, k_end: int, keep: int) -> int:
+    """The rows a run from step ``k0`` to ``k_end`` keeps: steps ``k ≡ 0 (mod keep)`` and
+    ``k_end``."""
+    return k_end // keep - (k0 - 1) // keep + (k_end % keep != 0)  # floor division
 
 
 class _Carry:
     """What a chunk leaves to the next: the controller state, the command applied and the
-    internals of the last step, the rows it wrote, its status, and whether it ended on an
-    exception (the failing row unrecorded)."""
+    internals of the last step, the rows it wrote, the step index ``k`` and time ``t`` it
+    reached (the step it stopped before, or the final or failing one), its status."""
 
     def __init__(self, state, u, w, n_int: int) -> None:
         self.state, self.u, self.w, self.n_int = state, u, w, n_int
-        self.rows, self.status, self.failed = 0, 0, False
+        self.rows, self.status, self.k, self.t = 0, 0, 0, 0.0
 
     def loop_state(self, step: int, cls):
         return cls(self.state, self.u.copy(), self.w[: self.n_int].copy(), step)
@@ -466,7 +475,7 @@ class HybridLoop(_CompiledPlant):
         return _Carry(start.controller, _floats(start.command), _floats(start.internals),
                       wiring.n_int)  # fmt: skip
 
-    def _chunk(self, wiring, carry: _Carry, n: int, k: int, final: bool) -> None:
+    def _chunk(self, wiring, carry: _Carry, n: int, k_end: int, keep: int) -> None:
         loop = self.loop
         ctl, every = loop.controller, loop.control_every
         d = loop.plant.data
@@ -474,30 +483,32 @@ class HybridLoop(_CompiledPlant):
         ctx, row = wiring.ctx, _hybrid_row
         n_act, n_int = len(loop.actuator_index), wiring.n_int
         state, u, w = carry.state, carry.u, carry.w
+        k, i = carry.k, 0
         carry.rows = carry.status = 0
-        carry.failed = False
         try:
-            for i in range(n):
+            while True:
                 t = d.time
+                kept = k % keep == 0 or k == k_end
+                if kept and i == n:  # the chunk is full: stop before this step
+                    break
                 new_state, new_u, new_w = state, u, w
                 if k % every == 0:
                     new_u, new_state, new_w = ctl.step(t, sensordata[gather], state)
                     new_u, new_w = _floats(new_u, n_act), _floats(new_w, n_int)
-                last = final and i == n - 1
-                status = row(ctx, i, t, k, new_u, new_w, last)
-                carry.rows = i + 1
+                last = k == k_end
+                status = row(ctx, i, t, k, new_u, new_w, kept, last)
+                if kept:
+                    i += 1
+                    carry.rows = i
                 if last:  # recorded, not applied (as ClosedLoop.run)
                     break
                 state, u, w = new_state, new_u, new_w
-                k += 1
                 if status:
                     carry.status = 1
                     break
-        except BaseException:
-            carry.failed = True
-            raise
-        finally:
-            carry.state, carry.u, carry.w = state, u, w
+                k += 1
+        finally:  # on an exception from the controller, the loop state stays on step k
+            carry.state, carry.u, carry.w, carry.k, carry.t = state, u, w, k, t
 
 
 def _floats(a, n: int | None = None) -> np.ndarray:
@@ -527,14 +538,14 @@ class CompiledLoop(_CompiledPlant):
         return _Carry(np.array(start.controller, dtype=float),
                       np.array(start.command, dtype=float), w, n_int)  # fmt: skip
 
-    def _chunk(self, wiring, carry: _Carry, n: int, k: int, final: bool) -> None:
+    def _chunk(self, wiring, carry: _Carry, n: int, k_end: int, keep: int) -> None:
         loop, cp = self.loop, self.controller_program
         d = loop.plant.data
         scratch = (np.empty(len(loop.sensor_index)), np.empty_like(carry.state),
                    np.empty_like(carry.u), np.empty_like(carry.w))  # fmt: skip
-        rows, status = _run(
-            wiring.ctx, n, k, loop.control_every, loop.plant.model.opt.timestep, d.time,
-            cp.kind, cp.sub, cp.par, cp.table, cp.rise, cp.fall, carry.state, carry.u,
-            carry.w, scratch, final,
+        rows, k, t, status = _run(
+            wiring.ctx, n, carry.k, k_end, loop.control_every, keep,
+            loop.plant.model.opt.timestep, d.time, cp.kind, cp.sub, cp.par, cp.table, cp.rise,
+            cp.fall, carry.state, carry.u, carry.w, scratch,
         )  # fmt: skip
-        carry.rows, carry.status = rows, status
+        carry.rows, carry.k, carry.t, carry.status = rows, k, t, status
