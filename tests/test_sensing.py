@@ -98,14 +98,15 @@ def test_saturation_rate_limit_and_lag_follow_their_definitions(tmp_path):
     cmd, applied = traj.channel(CMD, "motor"), traj.channel(APPLIED, "motor")
     assert np.max(np.abs(cmd)) > 2 * u_max  # the bound is active
     assert np.max(np.abs(applied)) <= u_max
-    alpha = 1 - math.exp(-dt / lag)
-    u_r = u_a = 0.0
+    # the lag, exact for its held input: state sampled, the interval's mean applied
+    decay, mean = math.exp(-dt / lag), (1 - math.exp(-dt / lag)) * lag / dt
+    u_r = x = 0.0
     expected = np.empty_like(cmd)
     for k, c in enumerate(cmd):
         target = min(max(c, -u_max), u_max)
         u_r += min(max(target - u_r, -rate * dt), rate * dt)
-        u_a += alpha * (u_r - u_a)
-        expected[k] = u_a
+        expected[k] = u_r + (x - u_r) * mean
+        x = u_r + (x - u_r) * decay
     np.testing.assert_allclose(applied, expected, rtol=1e-12, atol=1e-9)
 
 

@@ -5,9 +5,13 @@ For each of the four Table I cases (VTS feedback, memoryless inverse, 5 s) this 
 reference's q(2 s), q∞ = q(5 s) and peak |x|, and the errors (flexbed − continuous) of flexbed
 runs that separate the causes: the default (dt = T = 10⁻⁴, k_stick = 10⁷), a finer physics step
 with the control period held (dt = 10⁻⁵, T = 10⁻⁴), control at every fine step (dt = T = 10⁻⁵),
-and a stiffer stick (k_stick = 10⁸) at dt = T = 10⁻⁴ and 10⁻⁵. Results: docs/vts-claims.md.
+and a stiffer stick (k_stick = 10⁸) at dt = T = 10⁻⁴ and 10⁻⁵; for the hysteresis cases also
+the continuous limit, k_stick = 10⁹ at dt = 10⁻⁶ with the control period held at T = 10⁻⁴ and
+with T = dt = 10⁻⁶ (``control_period``; one row kept every 10⁻⁵ s in both, ``record_period``: the
+peak of x, a smooth maximum, is then off by ≤ ½·max|ẍ|·(5·10⁻⁶)² < 10⁻⁷). Results:
+docs/vts-claims.md.
 
-Usage: python tools/vts_continuous_check.py   (about a CPU-minute with the compiled backend)
+Usage: python tools/vts_continuous_check.py   (a few CPU-minutes with the compiled backend)
 """
 
 from __future__ import annotations
@@ -29,7 +33,11 @@ RUNS = {
     "dt=T=1e-5": {"dt": "1e-05", "control_every": "1"},
     "k_stick=1e8, dt=T=1e-4": {"k_stick": "1e8"},
     "k_stick=1e8, dt=T=1e-5": {"k_stick": "1e8", "dt": "1e-05", "control_every": "1"},
-}
+    "k_stick=1e9, dt=1e-6, T=1e-4": {"k_stick": "1e9", "dt": "1e-06",
+                                     "control_period": "1e-4", "record_period": "1e-5"},
+    "k_stick=1e9, dt=T=1e-6": {"k_stick": "1e9", "dt": "1e-06", "control_period": "1e-6",
+                               "record_period": "1e-5"},
+}  # fmt: skip
 
 
 def main() -> None:
