@@ -165,3 +165,17 @@ def test_the_delay_counts_control_periods():
     assert np.all(traj.step % every == 0)  # one row per control period
     np.testing.assert_array_equal(applied[delay:], cmd[:-delay])  # d rows = d periods
     np.testing.assert_array_equal(applied[:delay], 0.0)
+
+
+def test_replay_needs_every_control_update(tmp_path):
+    from flexbed.traces.replay import ReplayError, replay_controller
+
+    every_update = tmp_path / "a"
+    run_scenario(CASE, {"control_period": "3e-4", "record_period": "3e-4"}, out=every_update,
+                 duration=0.05)  # fmt: skip
+    deviations, _ = replay_controller(every_update / "trace.rrd")
+    assert deviations and all(d.ok and d.max_abs == 0.0 for d in deviations)
+    sparse = tmp_path / "b"
+    run_scenario(CASE, SLOW, out=sparse, duration=0.05)
+    with pytest.raises(ReplayError, match="keeps one row every 12 steps"):
+        replay_controller(sparse / "trace.rrd")

@@ -8,7 +8,7 @@ with the control period held (dt = 10⁻⁵, T = 10⁻⁴), control at every fin
 and a stiffer stick (k_stick = 10⁸) at dt = T = 10⁻⁴ and 10⁻⁵; for the hysteresis cases also
 the continuous limit, k_stick = 10⁹ at dt = 10⁻⁶ with the control period held at T = 10⁻⁴ and
 with T = dt = 10⁻⁶ (``control_period``; one row kept every 10⁻⁵ s in both, ``record_period``: the
-peak of x, a smooth maximum, is then off by ≤ ½·max|ẍ|·(5·10⁻⁶)² < 10⁻⁷). Results:
+peak of x, a smooth maximum, is then short by ≤ ½·max|ẍ|·(5·10⁻⁶)² < 2·10⁻⁷). Results:
 docs/vts-claims.md.
 
 Usage: python tools/vts_continuous_check.py   (a few CPU-minutes with the compiled backend)

@@ -52,7 +52,8 @@ def steps_of(period: float, dt: float, key: str) -> int:
     ratio = period / dt if dt > 0 else math.nan
     n = round(ratio) if math.isfinite(ratio) else 0
     if n < 1 or abs(ratio - n) > MULTIPLE_RTOL * max(ratio, 1.0):
-        near = f"e.g. {key}={max(n, 1) * dt:g}" if n >= 1 else f"at least dt = {dt:g} s"
+        lo = math.floor(ratio) if math.isfinite(ratio) else 0
+        near = f"e.g. {key}={lo * dt:g} or {(lo + 1) * dt:g}" if lo >= 1 else f"≥ dt={dt:g} s"
         raise OverrideError(
             f"{key}={period:g} s is not a whole multiple of dt={dt:g} s (ratio {ratio:.6g}); "
             f"choose a whole multiple ({near}) or change dt"

@@ -216,6 +216,12 @@ def replay_controller(
     meta, groups = read_trace(path)
     meta = {**meta, "incomplete": incomplete(path, meta, groups)}
     scenario, params = _params_from_metadata(meta, overrides or {})
+    keep, every = getattr(params, "record_every", 1), getattr(params, "control_every", 1)
+    if keep > every:
+        raise ReplayError(
+            f"{path} keeps one row every {keep} steps but the controller updates every {every}: "
+            "a replay needs every update; re-record with record_period = the control period"
+        )
     scenario, _ = with_plugin(scenario, recorded_plugin(meta))
     setup = scenario.build(params, _seed(meta))
     loop = setup.loop
