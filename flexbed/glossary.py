@@ -63,6 +63,9 @@ _P: dict[str, Term] = {
         "", "", "x̃ = h⁻¹(r) ignoring (memoryless) or tracking (hysteretic) the Coulomb term"
     ),
     "control_every": T("steps", ">= 1", "control period in physics steps"),
+    "record_every": T(
+        "steps", "1 or k·control_every", "record period in physics steps (keeps the final row)"
+    ),
     # open loop
     "amplitude": T("N·m", "any", "amplitude of the open-loop motor torque (sine, chirp)"),
     "frequency": T("Hz", "any", "frequency of the sine motor torque"),
@@ -192,6 +195,12 @@ RUN_OPTIONS: dict[str, Term] = {
         "--set backend=…: auto = compiled if every part has a kernel, else hybrid (compiled "
         "plant, Python controller), else python; python for a run too short to repay "
         "loading numba (docs/kernels.md)",
+    ),
+    "control_period": T(
+        "s", "k·dt", "--set control_period=…: the control period in seconds (sets control_every)"
+    ),
+    "record_period": T(
+        "s", "k·control period", "--set record_period=…: keep one row per period (record_every)"
     ),
     "--seed": T("", "integer", "random seed of the run (noise, random perturbations)"),
     "--duration": T("s", "> 0", "simulated time, overrides the parameter duration"),

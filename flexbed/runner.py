@@ -287,9 +287,14 @@ def run_scenario(
     backend = check_backend(loop, backend)
     dt = plant.model.opt.timestep
     width = sum(len(v) for v in loop.channel_groups().values()) + 2
+    keep = loop.record_every
     n_steps = check_work(
-        setup.duration, dt, width, max_steps=max_steps, max_trace_bytes=max_trace_bytes
-    )
+        setup.duration, dt, width if keep == 1 else None, max_steps=max_steps,
+        max_trace_bytes=max_trace_bytes,
+    )  # fmt: skip
+    if keep > 1:  # a trace with a record period: its rows, not its steps, bound the file
+        check_work(setup.duration, dt * keep, width, max_steps=None,
+                   max_trace_bytes=max_trace_bytes)  # fmt: skip
     # an unsupported part is bad input: no files
     active, backend = select_loop(loop, backend, steps=n_steps)
     release = signals.hold()  # a signal from here on is raised once the trace can be closed
@@ -339,7 +344,8 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
         "simulated_duration": n_steps * dt,  # the duration rounded to whole steps
         "versions": versions(),
     }
-    spill = out / ".trajectory" if (n_steps + 1) * width * 8 > spill_bytes else None
+    rows = n_steps // loop.record_every + 2  # at most: the kept rows and the final one
+    spill = out / ".trajectory" if rows * width * 8 > spill_bytes else None
     if live is not None:  # watched live: a chunk per frame, so every backend updates it
         chunk_size = min(chunk_size, live.chunk_rows(dt))
     recorder = loop.new_recorder(chunk_size=chunk_size, spill_dir=spill)

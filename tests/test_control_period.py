@@ -179,3 +179,14 @@ def test_replay_needs_every_control_update(tmp_path):
     run_scenario(CASE, SLOW, out=sparse, duration=0.05)
     with pytest.raises(ReplayError, match="keeps one row every 12 steps"):
         replay_controller(sparse / "trace.rrd")
+
+
+def test_the_trace_size_limit_counts_the_kept_rows(tmp_path):
+    from flexbed.limits import TRACE_FIXED_BYTES, WorkLimitError
+
+    limit = TRACE_FIXED_BYTES + 200_000  # far less than 1001 rows, far more than 11
+    with pytest.raises(WorkLimitError, match="the trace could reach"):
+        run_scenario(CASE, {}, out=tmp_path / "a", duration=0.1, max_trace_bytes=limit)
+    run_scenario(CASE, {"record_period": "1e-2"}, out=tmp_path / "b", duration=0.1,
+                 max_trace_bytes=limit)  # fmt: skip
+    assert len(read_trace(tmp_path / "b" / "trace.rrd")[1]["plant/qpos"][2]) == 11

@@ -7,8 +7,9 @@ runs that separate the causes: the default (dt = T = 10⁻⁴, k_stick = 10⁷),
 with the control period held (dt = 10⁻⁵, T = 10⁻⁴), control at every fine step (dt = T = 10⁻⁵),
 and a stiffer stick (k_stick = 10⁸) at dt = T = 10⁻⁴ and 10⁻⁵; for the hysteresis cases also
 the continuous limit, k_stick = 10⁹ at dt = 10⁻⁶ with the control period held at T = 10⁻⁴ and
-with T = dt = 10⁻⁶ (``control_period``; one row kept every 10⁻⁵ s in both, ``record_period``: the
-peak of x, a smooth maximum, is then short by ≤ ½·max|ẍ|·(5·10⁻⁶)² < 2·10⁻⁷). Results:
+with T = dt = 10⁻⁶ (``control_period``; one row kept every 10⁻⁴ s and 10⁻⁵ s, ``record_period``,
+a whole number of control periods: the peak of x, a smooth maximum, is then short by
+≤ ½·max|ẍ|·(T_r/2)², < 1.5·10⁻⁵ and < 2·10⁻⁷, max|ẍ| = 1.2·10⁴ rad/s²). Results:
 docs/vts-claims.md.
 
 Usage: python tools/vts_continuous_check.py   (a few CPU-minutes with the compiled backend)
@@ -34,7 +35,7 @@ RUNS = {
     "k_stick=1e8, dt=T=1e-4": {"k_stick": "1e8"},
     "k_stick=1e8, dt=T=1e-5": {"k_stick": "1e8", "dt": "1e-05", "control_every": "1"},
     "k_stick=1e9, dt=1e-6, T=1e-4": {"k_stick": "1e9", "dt": "1e-06",
-                                     "control_period": "1e-4", "record_period": "1e-5"},
+                                     "control_period": "1e-4", "record_period": "1e-4"},
     "k_stick=1e9, dt=T=1e-6": {"k_stick": "1e9", "dt": "1e-06", "control_period": "1e-6",
                                "record_period": "1e-5"},
 }  # fmt: skip
