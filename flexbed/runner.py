@@ -347,7 +347,7 @@ def _run_in(release, out, name, scenario, plugin, params, seed, setup, active, b
     rows = n_steps // loop.record_every + 2  # at most: the kept rows and the final one
     spill = out / ".trajectory" if rows * width * 8 > spill_bytes else None
     if live is not None:  # watched live: a chunk per frame, so every backend updates it
-        chunk_size = min(chunk_size, live.chunk_rows(dt))
+        chunk_size = min(chunk_size, live.chunk_rows(dt * loop.record_every))  # kept rows
     recorder = loop.new_recorder(chunk_size=chunk_size, spill_dir=spill)
     writer = TraceWriter(
         out / "trace.rrd" if recording is None else None,
