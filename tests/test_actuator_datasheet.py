@@ -14,7 +14,7 @@ import pytest
 from scipy.linalg import eigh
 
 from actuators import ACTUATORS_DIR, actuator_names
-from flexbed.analysis.actuator_datasheet import datasheet, state_space
+from flexbed.analysis.actuator_datasheet import BODE_FILES, datasheet, state_space
 from flexbed.cli import main
 from flexbed.sim.actuator import load_actuator
 
@@ -98,3 +98,21 @@ def test_the_files_are_package_data():
     assert cfg["package-data"]["actuators"] == ["*.toml"]
     assert sorted(p.name for p in ACTUATORS_DIR.glob("*.toml")) == [f"{n}.toml" for n in NAMES]
     assert math.isfinite(load_actuator(ACTUATORS_DIR / f"{NAMES[0]}.toml").reflected_inertia)
+
+
+def test_cli_out_follows_the_run_directory_rule(tmp_path, capsys):
+    """--out holding files is refused without --overwrite; --overwrite replaces only the
+    datasheet's own plots and refuses a directory holding anything else."""
+    out = tmp_path / "ds"
+    assert main(["actuator", "tree_lemon_50", "--out", str(out)]) == 0
+    capsys.readouterr()
+    assert main(["actuator", "tree_lemon_50", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "already holds files" in err and "--overwrite" in err and "\n" not in err
+    assert main(["actuator", "tree_lemon_50", "--out", str(out), "--overwrite"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == sorted(BODE_FILES)
+    (out / "notes.txt").write_text("mine")
+    capsys.readouterr()
+    assert main(["actuator", "tree_lemon_50", "--out", str(out), "--overwrite"]) == 2
+    assert "notes.txt" in capsys.readouterr().err
+    assert (out / "notes.txt").read_text() == "mine"

@@ -154,6 +154,10 @@ def format_datasheet(d: Datasheet) -> str:
     return "\n".join(lines)
 
 
+#: The files ``flexbed actuator --out DIR`` writes (and may replace with ``--overwrite``).
+BODE_FILES = ("bode_link_angle.png", "bode_joint_torque.png")
+
+
 def write_bode(spec: ActuatorSpec, out: Path, H: float) -> list[Path]:
     """Bode plots of current → link angle (load H) and current → joint torque (locked)."""
     import control
@@ -191,6 +195,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("file", help="an actuator file: a shipped name (tree_orange_80) or a path")
     p.add_argument("--out", default="actuator_datasheet", help="directory for the Bode plots")
     p.add_argument(
+        "--overwrite", action="store_true", help="replace an earlier datasheet in --out"
+    )
+    p.add_argument(
         "--link-inertia", type=float, default=1.0,
         help="link inertia H [kg m²] on the output for current → link angle (default 1)",
     )  # fmt: skip
@@ -201,8 +208,18 @@ def run(args: argparse.Namespace) -> int:
 
     if not args.link_inertia > 0:
         raise InvalidParameterError(f"need --link-inertia > 0 kg m², got {args.link_inertia}")
+    from flexbed.traces.rundir import claim_output_dir, files_named
+
     spec = load_actuator(args.file)
     print(format_datasheet(datasheet(spec)))
-    for path in write_bode(spec, Path(args.out), args.link_inertia):
+    out = Path(args.out)
+    # the run-directory rule: a directory holding files is refused unless --overwrite, and
+    # then only this command's own files (the Bode plots) are replaced
+    held, _ = claim_output_dir(out, args.overwrite, "datasheet", files_named(*BODE_FILES))
+    try:
+        paths = write_bode(spec, out, args.link_inertia)
+    finally:
+        held.release()
+    for path in paths:
         print(f"wrote {path}")
     return 0
