@@ -29,7 +29,8 @@ import numpy as np
 from actuators import actuator_path
 from controllers.friction import StribeckFriction
 from flexbed.errors import InvalidParameterError
-from flexbed.sim.electrics import MotorElectrics
+from flexbed.sim import drive_kernels as K
+from flexbed.sim.electrics import ELECTRIC_SLOTS, MotorElectrics
 from flexbed.sim.models import INTEGRATORS
 from flexbed.sim.motor_stick import STICK_SLOTS, StickingMotorPlant
 from flexbed.sim.plant import CompliantJoint, Plant
@@ -264,7 +265,6 @@ def load_actuator(name: str | Path) -> ActuatorSpec:
 
 
 # -- the plant --------------------------------------------------------------------------------
-ELECTRIC_SLOTS = 2
 #: What ``ctrl[motor]`` means: the current reference [A] (voltage [V] without a current loop),
 #: or the output torque wanted [N m] (a drive in torque mode: i* = τ*/(N k_t)).
 COMMANDS = ("current", "torque")
@@ -306,9 +306,9 @@ class ActuatorPlant(_WithActuatorBias, StickingMotorPlant):
         # torque: ctrl is the output torque wanted, the drive's reference i* = ctrl/(N k_t).
         self._scale = 1.0 / (self._N * spec.motor.torque_constant) if command == "torque" else 1.0
         self._eslot = sum(cj.law.state_size for cj in joints) + STICK_SLOTS
-        self._speed0 = 0.0
         if self._eslot + ELECTRIC_SLOTS > model.nuserdata:
             raise InvalidParameterError("the actuator model needs more userdata; raise nuserdata")
+        self._evec = self.electrics.vector(float(model.opt.timestep))
         super().__init__(model, joints, spec.reflected_friction())
 
     def current(self) -> float:
@@ -317,27 +317,28 @@ class ActuatorPlant(_WithActuatorBias, StickingMotorPlant):
 
     def motor_torque(self) -> float:
         """``N τ_m(i, θ_m = N θ)`` at the current (trial) state."""
-        N = self._N
-        return N * self.electrics.torque(self._userdata[self._eslot], N * self._qpos[self._mq])
+        e = self._eslot
+        return K.drive_torque(self._evec, self._N, self._userdata[e], self._qpos[self._mq])
 
     def actuator_bias(self, m: mujoco.MjModel, d: mujoco.MjData, aid: int) -> float:
         return self.motor_torque() if aid == self._aid else 0.0
 
-    def step(self) -> None:
-        self._speed0 = float(self._qvel[self._md])
-        super().step()
+    def hold_speed(self) -> None:
+        self._userdata[self._eslot + K.SPEED] = self._qvel[self._md]
 
     def advance_drive(self) -> None:
         e, mem = self._eslot, self._userdata
-        mem[e : e + 2] = self.electrics.advance(
-            float(self._ctrl[self._aid]) * self._scale, self._N * self._speed0, mem[e : e + 2],
-            float(self.model.opt.timestep),
+        K.electrics_advance(
+            self._evec, self._ctrl[self._aid] * self._scale, self._N * mem[e + K.SPEED],
+            mem[e : e + ELECTRIC_SLOTS],
         )  # fmt: skip
 
     def reset(self, keyframe: str | None = None, qpos: np.ndarray | None = None) -> None:
         super().reset(keyframe, qpos)
         if hasattr(self, "electrics"):
-            self._userdata[self._eslot : self._eslot + 2] = self.electrics.initial_state()
+            self._userdata[self._eslot : self._eslot + ELECTRIC_SLOTS] = (
+                self.electrics.initial_state()
+            )
 
 
 def build_actuator_plant(
@@ -416,9 +417,7 @@ class ElectricDrive:
 class DrivenPlant(_WithActuatorBias, Plant):
     """A :class:`Plant` whose motor actuators are :class:`ElectricDrive` s (no motor dry
     friction: the exact stick of :class:`ActuatorPlant` needs the single-joint topology).
-    Electric state ``[i, ∫e]`` per drive in ``userdata`` after the laws' memory."""
-
-    has_kernel = False
+    Electric state ``[i, ∫e, ω_m held]`` per drive in ``userdata`` after the laws' memory."""
 
     def __init__(self, model: mujoco.MjModel, joints, drives) -> None:
         start = sum(cj.law.state_size for cj in joints)
@@ -435,45 +434,53 @@ class DrivenPlant(_WithActuatorBias, Plant):
             N, kt = dr.spec.gear.ratio, dr.spec.motor.torque_constant
             scale = 1.0 / (N * kt) if dr.command == "torque" else 1.0
             slot = start + ELECTRIC_SLOTS * k
+            vec = dr.spec.motor.electrics().vector(float(model.opt.timestep))
             bound.append((aid, int(model.jnt_qposadr[jid]), int(model.jnt_dofadr[jid]), slot,
-                          N, scale, dr.spec.motor.electrics()))  # fmt: skip
+                          N, scale, vec))  # fmt: skip
         require(
-            start + ELECTRIC_SLOTS * len(drives) <= model.nuserdata,
+            start + ELECTRIC_SLOTS * len(drives) <= model.nuserdata,  # [i, ∫e, ω_m] each
             f"the drives need {start + ELECTRIC_SLOTS * len(drives)} userdata slots, the model "
             f"has {model.nuserdata}",
         )
         self.drives = tuple(drives)
         self._drives = tuple(bound)
         self._by_aid = {b[0]: b for b in bound}
-        self._speed0 = np.zeros(len(bound))
         super().__init__(model, joints)
 
-    def actuator_bias(self, m: mujoco.MjModel, d: mujoco.MjData, aid: int) -> float:
-        _, qadr, _, slot, N, _, e = self._by_aid[aid]
-        return N * e.torque(self._userdata[slot], N * self._qpos[qadr])
+    def drive_addresses(self) -> list[tuple[int, int, int, int, float, float, np.ndarray]]:
+        """Per drive: actuator id, the rotor's qpos and dof addresses, its userdata slot, the
+        ratio N, the command scale and the electrics vector (the compiled program's fields)."""
+        return list(self._drives)
 
-    def step(self) -> None:
-        for k, b in enumerate(self._drives):
-            self._speed0[k] = self._qvel[b[2]]
-        super().step()
+    def actuator_bias(self, m: mujoco.MjModel, d: mujoco.MjData, aid: int) -> float:
+        _, qadr, _, slot, N, _, vec = self._by_aid[aid]
+        return K.drive_torque(vec, N, self._userdata[slot], self._qpos[qadr])
+
+    def hold_speed(self) -> None:
+        mem, qvel = self._userdata, self._qvel
+        for _, _, dadr, slot, _, _, _ in self._drives:
+            mem[slot + K.SPEED] = qvel[dadr]
 
     def commit(self) -> None:
+        if self._commit_fn is not None:  # the compiled commit does all of it
+            self._commit_fn()
+            return
         super().commit()
-        mem, h = self._userdata, float(self.model.opt.timestep)
-        for k, (aid, _, _, slot, N, scale, e) in enumerate(self._drives):
-            mem[slot : slot + 2] = e.advance(
-                float(self._ctrl[aid]) * scale, N * self._speed0[k], mem[slot : slot + 2], h
+        mem, ctrl = self._userdata, self._ctrl
+        for aid, _, _, slot, N, scale, vec in self._drives:
+            K.electrics_advance(
+                vec, ctrl[aid] * scale, N * mem[slot + K.SPEED], mem[slot : slot + ELECTRIC_SLOTS]
             )
 
     def hold(self, torques) -> None:
         """Electric state in the steady state that delivers output ``torques`` at rest
         (i = τ/(N k_t); the PI integral at the voltage R i)."""
-        for (_, _, _, slot, N, _, e), tau in zip(self._drives, torques, strict=True):
-            i = float(tau) / (N * e.torque_constant)
-            ki = e.gains[1]
-            self._userdata[slot : slot + 2] = (i, e.resistance * i / ki if ki > 0 else 0.0)
+        for (_, _, _, slot, N, _, vec), tau in zip(self._drives, torques, strict=True):
+            i = float(tau) / (N * vec[K.KT])
+            ki = vec[K.KI]
+            self._userdata[slot : slot + 2] = (i, vec[K.RES] * i / ki if ki > 0 else 0.0)
 
     def reset(self, keyframe: str | None = None, qpos: np.ndarray | None = None) -> None:
         super().reset(keyframe, qpos)
         for b in getattr(self, "_drives", ()):
-            self._userdata[b[3] : b[3] + 2] = 0.0
+            self._userdata[b[3] : b[3] + ELECTRIC_SLOTS] = 0.0

@@ -19,6 +19,9 @@ Discretisation (:meth:`MotorElectrics.advance`): over one physics step h the rot
 the command are held; the linear (i, ∫e) system is then integrated exactly with its matrix
 exponential (RL alone: ``i(h) = i∞ + (i − i∞) e^{−R h/L}``), so the electrics are exact at the
 samples for any h/τ_e. Whether V is clipped is decided at the start of the step.
+
+The arithmetic is :mod:`flexbed.sim.drive_kernels` (shared with the compiled backend) on the
+parameter vector :meth:`MotorElectrics.vector` of one step ``h``.
 """
 
 from __future__ import annotations
@@ -29,17 +32,15 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import expm
 
+from flexbed.sim import drive_kernels as K
 from hysteresis import require
 
-__all__ = ["Harmonic", "MotorElectrics", "fourier"]
+__all__ = ["ELECTRIC_SLOTS", "Harmonic", "MotorElectrics"]
 
+#: userdata slots of one drive's electric state: ``[i, ∫(i* − i), ω_m held over the step]``.
+ELECTRIC_SLOTS = 3
 #: A Fourier term ``(order per revolution, amplitude, phase [rad])``.
 Harmonic = tuple[float, float, float]
-
-
-def fourier(harmonics: tuple[Harmonic, ...], angle: float) -> float:
-    """``Σ a sin(n angle + φ)`` over ``harmonics``."""
-    return sum(a * math.sin(n * angle + phi) for n, a, phi in harmonics)
 
 
 @dataclass(frozen=True)
@@ -81,50 +82,50 @@ class MotorElectrics:
         """PI gains ``(K_p, K_i) = (L ω_c, R ω_c)``."""
         return self.inductance * self.bandwidth, self.resistance * self.bandwidth
 
-    def torque(self, current: float, angle: float) -> float:
-        """Motor torque ``k_t i (1 + r(θ_m)) + c(θ_m)`` at rotor angle θ_m."""
-        return self.torque_constant * current * (1.0 + fourier(self.ripple, angle)) + fourier(
-            self.cogging, angle
-        )
-
-    def initial_state(self) -> np.ndarray:
-        """``[i, ∫(i* − i)]`` at rest."""
-        return np.zeros(2)
-
-    def _clip(self, value: float, limit: float) -> float:
-        return value if limit <= 0.0 else min(max(value, -limit), limit)
-
-    def _loop_matrices(self, h: float) -> tuple[np.ndarray, np.ndarray]:
-        key = ("pi", h)
+    def vector(self, h: float) -> np.ndarray:
+        """The kernels' parameter vector (:data:`~flexbed.sim.drive_kernels.ELECTRICS_LAYOUT`)
+        for steps of ``h`` [s]: the loop's ``E = e^{Ah}``, ``Φ = A⁻¹(E − I)`` (A of the
+        state (i, ∫e) under the PI loop), the RL decay ``e^{−hR/L}``, the harmonics."""
+        key = ("vector", h)
         if key not in self._cache:
             kp, ki = self.gains
             L, R = self.inductance, self.resistance
-            A = np.array([[-(kp + R) / L, ki / L], [-1.0, 0.0]])
-            E = expm(A * h)
-            self._cache[key] = (E, np.linalg.solve(A, E - np.eye(2)))
+            E, Phi = np.eye(2), np.zeros((2, 2))
+            if self.bandwidth > 0.0:
+                A = np.array([[-(kp + R) / L, ki / L], [-1.0, 0.0]])
+                E = expm(A * h)
+                Phi = np.linalg.solve(A, E - np.eye(2))
+            named = {
+                "torque_constant": self.torque_constant, "resistance": R, "inductance": L,
+                "bandwidth": self.bandwidth, "bus_voltage": self.bus_voltage,
+                "current_limit": self.current_limit, "kp": kp, "ki": ki,
+                "e00": E[0, 0], "e01": E[0, 1], "e10": E[1, 0], "e11": E[1, 1],
+                "p00": Phi[0, 0], "p01": Phi[0, 1], "p10": Phi[1, 0], "p11": Phi[1, 1],
+                "decay": math.exp(-h * R / L),
+            }  # fmt: skip
+            out = [float(named[n]) for n in K.ELECTRICS_LAYOUT if not n.endswith("[]")]
+            for harmonics in (self.ripple, self.cogging):
+                out.append(float(len(harmonics)))
+                out += [float(v) for h3 in harmonics for v in h3]
+            vec = np.array(out)
+            vec.setflags(write=False)
+            self._cache[key] = vec
         return self._cache[key]
+
+    def torque(self, current: float, angle: float) -> float:
+        """Motor torque ``k_t i (1 + r(θ_m)) + c(θ_m)`` at rotor angle θ_m."""
+        return K.motor_torque(self.vector(0.0), current, angle)
+
+    def initial_state(self) -> np.ndarray:
+        """``[i, ∫(i* − i), ω_m]`` at rest."""
+        return np.zeros(ELECTRIC_SLOTS)
 
     def voltage(self, command: float, state: np.ndarray) -> float:
         """The armature voltage at the start of a step (clipped to the bus)."""
-        if self.bandwidth == 0.0:
-            return self._clip(command, self.bus_voltage)
-        kp, ki = self.gains
-        ref = self._clip(command, self.current_limit)
-        return self._clip(kp * (ref - state[0]) + ki * state[1], self.bus_voltage)
+        return K.electrics_voltage(self.vector(0.0), command, state[0], state[1])
 
     def advance(self, command: float, speed: float, state: np.ndarray, h: float) -> np.ndarray:
         """State after a step ``h`` with ``command`` and rotor speed ``speed`` held (exact)."""
-        i, z = float(state[0]), float(state[1])
-        emf = self.torque_constant * speed
-        L, R = self.inductance, self.resistance
-        if self.bandwidth > 0.0:
-            kp, ki = self.gains
-            ref = self._clip(command, self.current_limit)
-            v = kp * (ref - i) + ki * z
-            if self.bus_voltage <= 0.0 or abs(v) <= self.bus_voltage:
-                E, Phi = self._loop_matrices(h)
-                b = np.array([(kp * ref - emf) / L, ref])
-                return E @ np.array([i, z]) + Phi @ b
-        v = self.voltage(command, state)
-        i_inf = (v - emf) / R
-        return np.array([i_inf + (i - i_inf) * math.exp(-h * R / L), z])
+        out = np.array(state, dtype=float)
+        K.electrics_advance(self.vector(h), float(command), float(speed), out)
+        return out

@@ -24,9 +24,12 @@ This is the event-driven (Karnopp-type) stick of the joint's rigid-stick referen
 stiffness, so unlike the ``tanh`` regularisation (or a stop element of pre-sliding stiffness
 k_s, whose stiffness bounds ``dt`` by ``√(J/k_s)``) it imposes no condition on ``dt`` and
 suits the small rotor inertias of real motors. The viscous part ``B`` is MuJoCo's native
-damping; an asymmetric ``B_neg`` adds ``−(B_neg − B) θ̇`` for θ̇ < 0.
+damping; an asymmetric ``B_neg`` adds ``−(B_neg − B) θ̇`` for θ̇ < 0 (a generalized force,
+:func:`flexbed.sim.plant_kernels.add_generalized_force`).
 
-Only the Python loop models it (the plant declares ``has_kernel = False``).
+The arithmetic — drive, friction of each mode, switching, the hold — is
+:mod:`flexbed.sim.drive_kernels`, which the compiled backend runs too
+(:mod:`flexbed.sim.compiled.drives`).
 """
 
 from __future__ import annotations
@@ -36,14 +39,29 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from controllers.friction import StribeckFriction, slip_force, stick_force
+from controllers.friction import StribeckFriction
 from flexbed.errors import InvalidParameterError
+from flexbed.sim import drive_kernels as K
 from flexbed.sim.plant import CompliantJoint, GeneralizedForce, Plant
 
-__all__ = ["STICK_SLOTS", "StickingMotorPlant"]
+__all__ = ["STICK_SLOTS", "StickingMotorPlant", "friction_vector"]
 
 #: userdata slots the friction adds after the laws' memory: mode σ and stick angle.
 STICK_SLOTS = 2
+
+
+def friction_vector(friction: StribeckFriction, B: float) -> np.ndarray:
+    """The kernels' friction vector (:data:`~flexbed.sim.drive_kernels.FRICTION_LAYOUT`) of
+    ``friction`` on a hinge whose native damping is ``B``."""
+    fc_pos, fs_pos, _ = friction.levels(1.0)
+    fc_neg, fs_neg, b_neg = friction.levels(-1.0)
+    named = {
+        "fc_pos": fc_pos, "fs_pos": fs_pos, "fc_neg": fc_neg, "fs_neg": fs_neg, "B": B,
+        "extra_neg": b_neg - B, "vs": friction.vs,
+    }  # fmt: skip
+    vec = np.array([float(named[n]) for n in K.FRICTION_LAYOUT])
+    vec.setflags(write=False)
+    return vec
 
 
 class StickingMotorPlant(Plant):
@@ -53,8 +71,6 @@ class StickingMotorPlant(Plant):
     (a ``motor`` actuator, force = gear · ctrl); the first compliant joint is the torsion
     hinge, a child of the rotor, whose coordinate is x = θ − q.
     """
-
-    has_kernel = False
 
     def __init__(
         self,
@@ -78,11 +94,7 @@ class StickingMotorPlant(Plant):
         self._md = int(model.jnt_dofadr[jid])
         self._aid = aid
         self._gear = float(model.actuator_gear[aid, 0] * model.actuator_gainprm[aid, 0])
-        self._B = float(model.dof_damping[self._md])
-        self._fc_pos, self._fs_pos, _ = friction.levels(1.0)
-        self._fs_neg = friction.levels(-1.0)[1]
-        _, _, b_neg = friction.levels(-1.0)
-        self._extra_neg = b_neg - self._B  # asymmetric viscous part for θ̇ < 0
+        self._f = friction_vector(friction, float(model.dof_damping[self._md]))
         if self._slot + STICK_SLOTS > model.nuserdata:
             raise InvalidParameterError(
                 f"motor stick friction needs {self._slot + STICK_SLOTS} userdata slots, the "
@@ -103,70 +115,45 @@ class StickingMotorPlant(Plant):
         """Every torque on the rotor but the dry friction, at the current state (pure)."""
         qpos, qvel = self._qpos, self._qvel
         memory, torque = self._tau
-        v = qvel[self._md]
-        viscous = self._B * v + (self._extra_neg * v if v < 0.0 else 0.0)
-        return self.motor_torque() - viscous - torque(qpos[self._tq], qvel[self._td], memory)
+        joint = torque(qpos[self._tq], qvel[self._td], memory)
+        return K.motor_drive(self._f, self.motor_torque(), qvel[self._md], joint)
+
+    def drive_at_rest(self) -> float:
+        """The drive with θ̇ = 0 (the link's q̇ kept): the torque a stick would have to hold."""
+        qpos, qvel = self._qpos, self._qvel
+        memory, torque = self._tau
+        joint = torque(qpos[self._tq], qvel[self._td] - qvel[self._md], memory)
+        return K.motor_drive(self._f, self.motor_torque(), 0.0, joint)
 
     def friction_torque(self) -> float:
         """The dry friction f of the committed mode at the current (trial) state (pure)."""
         sigma = self._userdata[self._slot]
-        if sigma == 0.0:
-            return stick_force(self.friction, self.drive())
-        return slip_force(self.friction, self._qvel[self._md], sigma)
+        drive = self.drive() if sigma == 0.0 else 0.0
+        return K.stick_friction(self._f, sigma, drive, self._qvel[self._md])
 
     def passive(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         super().passive(m, d)
-        v = self._qvel[self._md]
-        extra = -self._extra_neg * v if v < 0.0 else 0.0
-        self._qfrc[self._md] += self.friction_torque() + extra
+        sigma = self._userdata[self._slot]
+        drive = self.drive() if sigma == 0.0 else 0.0
+        K.stick_passive(self._qfrc, self._md, self._f, sigma, drive, self._qvel[self._md])
 
     # -- switching -----------------------------------------------------------------------------
-    def _within_breakaway(self, drive: float) -> bool:
-        return -self._fs_neg <= drive <= self._fs_pos
-
-    def _hold(self, angle: float) -> None:
-        """Rotor exactly at ``angle`` with θ̇ = 0; the link keeps q and q̇ (x = θ − q)."""
-        qpos, qvel = self._qpos, self._qvel
-        qpos[self._tq] += angle - qpos[self._mq]
-        qpos[self._mq] = angle
-        qvel[self._td] -= qvel[self._md]
-        qvel[self._md] = 0.0
-
     def advance_drive(self) -> None:
         """Advance any state of the drive itself (none here) once per accepted step, after
         the laws' memory and before the friction's switching."""
 
     def commit(self) -> None:
+        if self._commit_fn is not None:  # the compiled commit does all of it
+            self._commit_fn()
+            return
         super().commit()
         self.advance_drive()
-        mem, slot = self._userdata, self._slot
-        sigma, v = mem[slot], self._qvel[self._md]
-        if sigma == 0.0:
-            d = self.drive_at_rest()
-            if self._within_breakaway(d):
-                self._hold(mem[slot + 1])
-            else:
-                mem[slot] = 1.0 if d > 0.0 else -1.0
-            return
-        if sigma * v > 0.0:
-            return
-        d = self.drive_at_rest()
-        if self._within_breakaway(d):
-            mem[slot], mem[slot + 1] = 0.0, self._qpos[self._mq]
-            self._hold(mem[slot + 1])
-        else:
-            mem[slot] = 1.0 if d > 0.0 else -1.0
-
-    def drive_at_rest(self) -> float:
-        """The drive with θ̇ = 0 (the link's q̇ kept): the torque a stick would have to hold."""
-        qvel = self._qvel
-        saved = (qvel[self._md], qvel[self._td])
-        qvel[self._td] -= qvel[self._md]
-        qvel[self._md] = 0.0
-        try:
-            return self.drive()
-        finally:
-            qvel[self._md], qvel[self._td] = saved
+        sigma, v = self._userdata[self._slot], self._qvel[self._md]
+        if K.needs_rest(sigma, v):
+            K.stick_settle(
+                self._qpos, self._qvel, self._userdata, self._slot, self._mq, self._md,
+                self._tq, self._td, self._f, self.drive_at_rest(),
+            )  # fmt: skip
 
     def reset(self, keyframe: str | None = None, qpos: np.ndarray | None = None) -> None:
         super().reset(keyframe, qpos)

@@ -46,6 +46,7 @@ from flexbed.sim.plant_kernels import (
     CHECK_ACC,
     COMMIT,
     FORWARD_SKIP_VEL,
+    HOLD_SPEED,
     RUNGE_KUTTA_4,
     STEP1,
     STEP2,
@@ -223,8 +224,12 @@ class Plant:
             STEP2: lambda: mujoco.mj_step2(model, d),
             COMMIT: self.commit,
             STEP1: lambda: mujoco.mj_step1(model, d),
+            HOLD_SPEED: self.hold_speed,
         }
-        self._step_calls = tuple(ops[op] for op in (STEP_RK4 if self._rk4 else STEP_OTHER))
+        order = STEP_RK4 if self._rk4 else STEP_OTHER
+        if type(self).hold_speed is Plant.hold_speed:  # nothing to hold: no call per step
+            order = tuple(op for op in order if op != HOLD_SPEED)
+        self._step_calls = tuple(ops[op] for op in order)
         self._commit_fn = None
         self.warnings: list[str] = []
         self.reset()
@@ -279,6 +284,10 @@ class Plant:
                 memory[:] = advance(qpos[qadr], memory)
         for a in self._bound_act.values():
             mem[a.mem] = a.op.advance(ctrl[a.aid], mem[a.mem])
+
+    def hold_speed(self) -> None:
+        """Keep what the drives hold over the step (an electric drive's rotor speed) before
+        it starts; none here."""
 
     def force_addresses(self) -> list[tuple[int, int]]:
         """Per generalized force: its hinge's qpos and dof address."""

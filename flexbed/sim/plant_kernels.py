@@ -23,6 +23,7 @@ __all__ = [
     "CHECK_ACC",
     "COMMIT",
     "FORWARD_SKIP_VEL",
+    "HOLD_SPEED",
     "RUNGE_KUTTA_4",
     "STEP1",
     "STEP2",
@@ -41,12 +42,14 @@ RUNGE_KUTTA_4 = 2  # mj_RungeKutta(m, d, 4)
 STEP2 = 3  # mj_step2(m, d)
 COMMIT = 4  # every memory advanced once (Plant.commit)
 STEP1 = 5  # mj_step1(m, d): sensors and passive forces at t + dt
+HOLD_SPEED = 6  # each electric drive's rotor speed, held over the step (Plant.hold_speed)
 
 #: RK4: ``mj_step`` minus the checks and position/velocity stages ``mj_step1`` already did at
 #: this state (same bits, one passive-force evaluation fewer), the commit, then ``mj_step1``.
-STEP_RK4 = (FORWARD_SKIP_VEL, CHECK_ACC, RUNGE_KUTTA_4, COMMIT, STEP1)
+#: Both start by holding the drives' rotor speeds (for the electrics, :mod:`.drive_kernels`).
+STEP_RK4 = (HOLD_SPEED, FORWARD_SKIP_VEL, CHECK_ACC, RUNGE_KUTTA_4, COMMIT, STEP1)
 #: Euler and the implicit integrators: ``mj_step2``, the commit, then ``mj_step1``.
-STEP_OTHER = (STEP2, COMMIT, STEP1)
+STEP_OTHER = (HOLD_SPEED, STEP2, COMMIT, STEP1)
 
 
 def subtract_joint_torque(qfrc, dadr, tau):
