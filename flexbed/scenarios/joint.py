@@ -97,9 +97,6 @@ class JointPlantParams(SensingParams, FrictionLoadParams):
                 "constant; drop fc/fs/load",
             )
 
-    def plant_keys(self) -> tuple[str, ...]:
-        return super().plant_keys() + (("actuator",) if self.actuator else ())
-
 
 def make_law(params: JointPlantParams) -> JointTorqueLaw:
     if params.law == "linear":

@@ -29,6 +29,7 @@ from hysteresis.layout import offsets
 
 __all__ = [
     "ELECTRICS_LAYOUT",
+    "ELECTRIC_SLOTS",
     "FRICTION_LAYOUT",
     "drive_torque",
     "electrics_advance",
@@ -63,6 +64,7 @@ ELECTRICS_LAYOUT = (
 )  # fmt: skip
 #: The electric state in userdata: current, PI integral, the rotor speed held over the step.
 CURRENT, INTEGRAL, SPEED = 0, 1, 2
+ELECTRIC_SLOTS = 3
 
 
 # -- electrics -----------------------------------------------------------------------------------

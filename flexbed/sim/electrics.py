@@ -33,12 +33,11 @@ import numpy as np
 from scipy.linalg import expm
 
 from flexbed.sim import drive_kernels as K
+from flexbed.sim.drive_kernels import ELECTRIC_SLOTS  # [i, ∫(i* − i), ω_m held over the step]
 from hysteresis import require
 
 __all__ = ["ELECTRIC_SLOTS", "Harmonic", "MotorElectrics"]
 
-#: userdata slots of one drive's electric state: ``[i, ∫(i* − i), ω_m held over the step]``.
-ELECTRIC_SLOTS = 3
 #: A Fourier term ``(order per revolution, amplitude, phase [rad])``.
 Harmonic = tuple[float, float, float]
 

@@ -81,9 +81,15 @@ class FrictionLoadParams:
         require(self.load in ("constant", "pendulum"), f"unknown load {self.load!r}")
 
     def plant_keys(self) -> tuple[str, ...]:
-        """Non-ideal plant keys that only backend=python models."""
+        """Non-ideal plant keys that only backend=python models: the ``tanh`` model's dry
+        friction and an asymmetric viscous ``B_neg`` without dry friction (Python generalized
+        forces). The exact stick (dry friction with ``friction=stick``, ``B_neg`` included)
+        runs on every backend."""
         f = dry_friction(self)
-        return ("fc/fs",) if f.has_dry_friction or f.B_neg >= 0.0 else ()
+        if self.friction == "stick" and f.has_dry_friction:
+            return ()
+        keys = ("fc/fs (friction=tanh)",) if f.has_dry_friction else ()
+        return keys + (("B_neg",) if f.B_neg >= 0.0 else ())
 
 
 def dry_friction(params: FrictionLoadParams, B: float = 0.0) -> StribeckFriction:

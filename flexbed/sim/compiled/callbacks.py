@@ -111,7 +111,8 @@ def _passive_cfunc(m, d):  # pragma: no cover - runs inside MuJoCo
             mem = carray(_as_ptr(t[i, _RUSER]), t[i, _RNUSER], np.float64)
             cfg = carray(_as_ptr(t[i, _RCFG]), t[i, _RNCFG], np.float64)
             par = carray(_as_ptr(t[i, _RPAR]), t[i, _RNPAR], np.float64)
-            plant_passive(cfg, par, qpos, qvel, qfrc, mem)
+            ctrl = carray(_as_ptr(t[i, _RCTRL]), t[i, _RNU], np.float64)
+            plant_passive(cfg, par, qpos, qvel, qfrc, mem, ctrl)
             return
 
 
@@ -129,7 +130,8 @@ def _act_bias_cfunc(m, d, aid):  # pragma: no cover - runs inside MuJoCo
             mem = carray(_as_ptr(t[i, _RUSER]), t[i, _RNUSER], np.float64)
             cfg = carray(_as_ptr(t[i, _RCFG]), t[i, _RNCFG], np.float64)
             par = carray(_as_ptr(t[i, _RPAR]), t[i, _RNPAR], np.float64)
-            return actuator_force(cfg, par, ctrl, mem, aid)
+            qpos = carray(_as_ptr(t[i, _RQPOS]), t[i, _RNQ], np.float64)
+            return actuator_force(cfg, par, qpos, ctrl, mem, aid)
     return 0.0
 
 
@@ -192,7 +194,7 @@ def _python_passive(plant, program: PlantProgram):
     cfg, par = program.cfg, program.par
 
     def passive(m, d_=None) -> None:
-        plant_passive(cfg, par, d.qpos, d.qvel, d.qfrc_passive, d.userdata)
+        plant_passive(cfg, par, d.qpos, d.qvel, d.qfrc_passive, d.userdata, d.ctrl)
 
     return passive
 
@@ -202,7 +204,7 @@ def _python_act_bias(plant, program: PlantProgram):
     cfg, par = program.cfg, program.par
 
     def bias(m, d_, aid: int) -> float:
-        return actuator_force(cfg, par, d.ctrl, d.userdata, aid)
+        return actuator_force(cfg, par, d.qpos, d.ctrl, d.userdata, aid)
 
     return bias
 
@@ -219,7 +221,7 @@ def installed(plant, program: PlantProgram) -> Iterator[None]:
             stack.callback(mujoco.set_mjcb_passive, previous)
         else:
             stack.enter_context(installed_passive(plant.model, _python_passive(plant, program)))
-        if plant.actuators:
+        if plant.actuators or program.biased:  # hysteretic actuators, electric drives
             previous_bias = mujoco.get_mjcb_act_bias()
             if _is_ours_or_none(previous_bias, _ACT_BIAS):
                 mujoco.set_mjcb_act_bias(_ACT_BIAS)

@@ -44,6 +44,7 @@ from numba import njit
 from numba.core import caching
 
 import controllers.kernels
+import flexbed.sim.drive_kernels
 import flexbed.sim.plant_kernels
 import hysteresis.kernels
 import hysteresis.layout
@@ -67,6 +68,7 @@ SOURCES: tuple[str, ...] = tuple(
                     hysteresis.layout,
                     controllers.kernels,
                     flexbed.sim.plant_kernels,
+                    flexbed.sim.drive_kernels,
                 )
             ),
             *(os.path.abspath(p) for p in Path(__file__).parent.glob("*.py")),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import controllers.kernels
+import flexbed.sim.drive_kernels
 import flexbed.sim.plant_kernels
 import hysteresis.kernels
 from flexbed.sim.compiled import wiring
@@ -11,11 +12,13 @@ from flexbed.sim.compiled.jit import jit_module
 HYSTERESIS = jit_module(hysteresis.kernels)
 CONTROLLERS = jit_module(controllers.kernels)
 PLANT = jit_module(flexbed.sim.plant_kernels)
+DRIVES = jit_module(flexbed.sim.drive_kernels)
 WIRING = jit_module(wiring)
 
 plant_passive = WIRING["plant_passive"]
 plant_commit = WIRING["plant_commit"]
 actuator_force = WIRING["actuator_force"]
+plant_hold_speed = WIRING["plant_hold_speed"]
 control = WIRING["control"]
 joint_torques = PLANT["joint_torques"]
 diverged = PLANT["diverged"]

@@ -30,13 +30,20 @@ from numba.extending import intrinsic
 
 from flexbed.sim.callbacks import LIBMUJOCO
 from flexbed.sim.compiled.callbacks import _as_ptr, installed
-from flexbed.sim.compiled.kernels import control, diverged, joint_torques, plant_commit
+from flexbed.sim.compiled.kernels import (
+    control,
+    diverged,
+    joint_torques,
+    plant_commit,
+    plant_hold_speed,
+)
 from flexbed.sim.compiled.programs import controller_program, plant_program
 from flexbed.sim.plant import BAD_WARNING_INDICES
 from flexbed.sim.plant_kernels import (
     CHECK_ACC,
     COMMIT,
     FORWARD_SKIP_VEL,
+    HOLD_SPEED,
     RUNGE_KUTTA_4,
     STEP1,
     STEP2,
@@ -178,10 +185,15 @@ def _do(ctx, op, m, d, ctrl):
     elif op == COMMIT:
         plant_commit(
             _f64(ctx, _CFG, ctx[_NCFG]), _f64(ctx, _PAR, ctx[_NPAR]),
-            _f64(ctx, _QPOS, ctx[_NQ]), ctrl, _f64(ctx, _USER, ctx[_NUSER]),
+            _f64(ctx, _QPOS, ctx[_NQ]), _f64(ctx, _QVEL, ctx[_NV]), ctrl,
+            _f64(ctx, _USER, ctx[_NUSER]),
         )  # fmt: skip
     elif op == STEP1:
         _call_md(ctx[_STEP1], m, d)
+    elif op == HOLD_SPEED:
+        plant_hold_speed(
+            _f64(ctx, _CFG, ctx[_NCFG]), _f64(ctx, _QVEL, ctx[_NV]), _f64(ctx, _USER, ctx[_NUSER])
+        )
 
 
 @njit(cache=True, inline="always")
@@ -450,7 +462,7 @@ class HybridLoop(_CompiledPlant):
         d = plant.data
 
         def commit() -> None:
-            plant_commit(prog.cfg, prog.par, d.qpos, d.ctrl, d.userdata)
+            plant_commit(prog.cfg, prog.par, d.qpos, d.qvel, d.ctrl, d.userdata)
 
         with ExitStack() as stack:
             stack.enter_context(installed(plant, prog))

@@ -27,6 +27,7 @@ from controllers.smc import (
     Theorem31SMC,
 )
 from flexbed.sim.compiled import wiring as W
+from flexbed.sim.compiled.drives import drive_plant_types, drive_records
 from flexbed.sim.kernel_support import UnsupportedBackendError, declared_without_kernel
 from hysteresis import (
     BoucWen,
@@ -136,6 +137,8 @@ class PlantProgram:
 
     cfg: np.ndarray
     par: np.ndarray
+    #: Whether an actuator's force comes from the program (hysteretic or electric drive).
+    biased: bool = False
 
 
 def plant_program(plant) -> PlantProgram:
@@ -143,9 +146,10 @@ def plant_program(plant) -> PlantProgram:
     from flexbed.sim.plant import Plant
 
     declared_without_kernel(plant, "plant")
-    if type(plant).passive is not Plant.passive or type(plant).commit is not Plant.commit or (
+    own = type(plant).passive is not Plant.passive or type(plant).commit is not Plant.commit or (
         type(plant).actuator_bias is not Plant.actuator_bias
-    ):
+    )
+    if own and type(plant) not in drive_plant_types():  # the drives: compiled/drives.py
         raise UnsupportedBackendError(
             f"{type(plant).__name__} computes its forces in Python code of its own; "
             "use backend=python"
@@ -185,12 +189,16 @@ def plant_program(plant) -> PlantProgram:
         if type(ha.operator) is Parallel:
             raise UnsupportedBackendError("no compiled kernel for a Parallel actuator operator")
         acts += record(W.ACTUATOR_HEAD, id=aid) + add(parts[0], mem.start)
+    dr = drive_records(plant, par, W.HEADER + len(joints) + len(forces) + len(acts))
     cfg = record(
         W.PLANT_HEADER, n_joints=len(plant.joints), n_forces=len(plant.forces),
-        n_actuators=len(plant.actuators),
+        n_actuators=len(plant.actuators), n_drives=dr.n_drives, n_sticks=dr.n_sticks,
     )  # fmt: skip
-    cfg += joints + forces + acts
-    return PlantProgram(np.array(cfg, dtype=float), np.array(par or [0.0], dtype=float))
+    cfg += joints + forces + acts + dr.drives + dr.sticks
+    return PlantProgram(
+        np.array(cfg, dtype=float), np.array(par or [0.0], dtype=float),
+        bool(plant.actuators) or dr.n_drives > 0,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True, eq=False)
