@@ -326,6 +326,10 @@ class ActuatorPlant(_WithActuatorBias, StickingMotorPlant):
     def hold_speed(self) -> None:
         self._userdata[self._eslot + K.SPEED] = self._qvel[self._md]
 
+    def drive_addresses(self) -> list[tuple[int, int, int, int, float, float, np.ndarray]]:
+        """The drive, as :meth:`DrivenPlant.drive_addresses`."""
+        return [(self._aid, self._mq, self._md, self._eslot, self._N, self._scale, self._evec)]
+
     def advance_drive(self) -> None:
         e, mem = self._eslot, self._userdata
         K.electrics_advance(

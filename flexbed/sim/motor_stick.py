@@ -106,6 +106,20 @@ class StickingMotorPlant(Plant):
         self._tau = (self._userdata[b.mem], b.law.torque)
         self.reset()
 
+    def stick_addresses(self) -> dict[str, float]:
+        """The stick's wiring for the compiled program (:data:`flexbed.sim.compiled.wiring
+        .STICK_RECORD` minus the record offsets): rotor and torsion addresses, userdata slot,
+        motor actuator and its gear; the friction vector is :attr:`friction_vector`."""
+        return {
+            "motor_q": self._mq, "motor_d": self._md, "torsion_q": self._tq,
+            "torsion_d": self._td, "slot": self._slot, "actuator": self._aid, "gear": self._gear,
+        }  # fmt: skip
+
+    @property
+    def friction_vector(self) -> np.ndarray:
+        """The kernels' friction vector of this rotor (:func:`friction_vector`)."""
+        return self._f
+
     # -- the drive and the friction ------------------------------------------------------------
     def motor_torque(self) -> float:
         """The actuator's torque on the rotor at the current state (here gear · ctrl)."""

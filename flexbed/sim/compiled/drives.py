@@ -49,9 +49,9 @@ def drive_records(plant, par: list[float], drive_at: int) -> DriveRecords:
 
     drives: list[float] = []
     sticks: list[float] = []
-    n_drives = 0
     kind = type(plant)
-    if kind is DrivenPlant:
+    n_drives = 0
+    if kind in (ActuatorPlant, DrivenPlant):
         for aid, qadr, dadr, slot, N, scale, vec in plant.drive_addresses():
             ps, pl = vector(vec)
             drives += record(
@@ -59,20 +59,12 @@ def drive_records(plant, par: list[float], drive_at: int) -> DriveRecords:
                 par_start=ps, par_len=pl,
             )  # fmt: skip
             n_drives += 1
-    elif kind in (StickingMotorPlant, ActuatorPlant):
-        drive = -1
-        if kind is ActuatorPlant:
-            ps, pl = vector(plant._evec)
-            drives += record(
-                W.DRIVE_RECORD, id=plant._aid, qadr=plant._mq, dadr=plant._md,
-                slot=plant._eslot, ratio=plant._N, scale=plant._scale, par_start=ps,
-                par_len=pl,
-            )  # fmt: skip
-            n_drives, drive = 1, drive_at
-        ps, pl = vector(plant._f)
+    if kind in (StickingMotorPlant, ActuatorPlant):
+        # the rotor's torque: the drive's (ActuatorPlant's only drive), else gear · ctrl
+        drive = drive_at if kind is ActuatorPlant else -1
+        ps, pl = vector(plant.friction_vector)
         sticks += record(
-            W.STICK_RECORD, motor_q=plant._mq, motor_d=plant._md, torsion_q=plant._tq,
-            torsion_d=plant._td, slot=plant._slot, joint=W.HEADER, actuator=plant._aid,
-            gear=plant._gear, drive=drive, par_start=ps, par_len=pl,
+            W.STICK_RECORD, **plant.stick_addresses(), joint=W.HEADER, drive=drive,
+            par_start=ps, par_len=pl,
         )  # fmt: skip
     return DriveRecords(drives, sticks, n_drives, len(sticks) // W.STICK)

@@ -9,9 +9,10 @@ Plant program ``cfg`` (float64), with parameter vectors concatenated in ``par``:
 :data:`PART_RECORD` per part, per generalized force a :data:`FORCE_RECORD`, per hysteretic
 actuator an :data:`ACTUATOR_RECORD`, per electric drive a :data:`DRIVE_RECORD` and per motor
 with the exact stick a :data:`STICK_RECORD` (:mod:`flexbed.sim.compiled.drives` builds those
-two; the arithmetic is :mod:`flexbed.sim.drive_kernels`). These tuples are the one definition of the records:
-:mod:`flexbed.sim.compiled.programs` builds them by name (:func:`hysteresis.layout.record`)
-and the interpreters below read them through the offsets derived from them.
+two; the arithmetic is :mod:`flexbed.sim.drive_kernels`). These tuples are the one
+definition of the records: :mod:`flexbed.sim.compiled.programs` builds them by name
+(:func:`hysteresis.layout.record`) and the interpreters below read them through the offsets
+derived from them.
 """
 
 from __future__ import annotations
