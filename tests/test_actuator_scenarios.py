@@ -1,15 +1,18 @@
-"""`--set actuator=FILE` on the VTS scenarios: the shipped files run (python backend; compiled is
-refused with one line), the trace carries the chain, and bad combinations fail loudly."""
+"""`--set actuator=FILE` on the VTS scenarios: the shipped files run (on every backend: the
+compiled one gives the python trace bit for bit), the trace carries the chain, and bad
+combinations fail loudly."""
 
 from __future__ import annotations
 
+import json
+
+import numpy as np
 import pytest
 
 from actuators import actuator_names
 from flexbed.errors import InvalidParameterError
 from flexbed.runner import resolve, run_scenario
 from flexbed.sim.actuator import load_actuator
-from flexbed.sim.backends import UnsupportedBackendError
 
 SENS = "plant/sensors"
 
@@ -29,10 +32,17 @@ def test_vts_runs_each_shipped_actuator(tmp_path, name):
     assert {"gearbox", "torsion"} <= set(tr.groups["plant/joint_torque"])
 
 
-def test_compiled_backend_is_refused_with_one_line(tmp_path):
-    with pytest.raises(UnsupportedBackendError, match="actuator"):
-        run_scenario("vts.hyst_nograv", {"actuator": "tree_lemon_50", "backend": "compiled",
-                                         "duration": "0.01"}, out_dir=tmp_path)  # fmt: skip
+def test_compiled_backend_runs_the_actuator_as_python_does(tmp_path):
+    sets = {"actuator": "tree_lemon_50", "duration": "0.02"}
+    runs = {
+        b: run_scenario("vts.hyst_nograv", {**sets, "backend": b}, out=tmp_path / b)
+        for b in ("python", "compiled")
+    }
+    run_json = json.loads((tmp_path / "compiled" / "run.json").read_text())
+    assert run_json["backend"] == "compiled"
+    a, b = runs["python"].trajectory, runs["compiled"].trajectory
+    for group in a.groups:
+        np.testing.assert_array_equal(a.values[group], b.values[group], err_msg=group)
 
 
 def test_actuator_with_scenario_friction_is_refused():

@@ -256,3 +256,52 @@ def _descends(m, b: int, root: int) -> bool:
             return True
         b = m.body_parentid[b]
     return False
+
+
+def test_a_joint_can_name_an_actuator_file(tmp_path):
+    """``actuator = FILE`` gives the joint the file's mechanics, recomputed here from the TOML
+    text: J = N² J_m, B = N² b_m, torque limit N k_t i_peak, gearbox and bar in series
+    k = k_g k_b/(k_g + k_b); a key of the same table overrides the file's."""
+    import tomllib
+
+    from actuators import actuator_path
+
+    raw = tomllib.loads(actuator_path("tree_orange_80").read_text(encoding="utf-8"))
+    m, g, bar = raw["motor"], raw["gear"], raw["torsion_bar"]
+    N = g["ratio"]
+    path = tmp_path / "act.toml"
+    path.write_text(
+        '[joint.shoulder]\nactuator = "tree_orange_80"\n'
+        '[joint.elbow]\nactuator = "tree_orange_80"\nk = 1.0e4\n'
+    )
+    acts = load_actuators(path, JOINTS)
+    sh = acts["shoulder"]
+    assert sh.law == "linear"
+    kg, kb = g["stiffness"], bar["stiffness"]
+    assert sh.k == pytest.approx(kg * kb / (kg + kb))
+    assert sh.reflected_inertia == pytest.approx(N**2 * m["inertia"], rel=1e-12)
+    assert sh.motor_friction == pytest.approx(N**2 * m["viscous"], rel=1e-12)
+    assert sh.torque_limit == pytest.approx(N * m["torque_constant"] * m["peak_current"])
+    assert acts["elbow"].k == 1.0e4 and acts["elbow"].gear_ratio == N
+    assert acts["base_yaw"].k is None  # the rule
+    built = build_robot(RobotParams(actuators=str(path)))
+    mj = built.robot.model
+    design = {d.name: d for d in built.designs}["shoulder"]
+    assert (design.J, design.B, design.k) == (sh.reflected_inertia, sh.motor_friction, sh.k)
+    jid = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_JOINT, "shoulder")
+    assert mj.dof_armature[mj.jnt_dofadr[jid]] == pytest.approx(N**2 * m["inertia"])
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ('[joint.elbow]\nactuator = "no_such_drive"\n', "no actuator file 'no_such_drive'"),
+        ("[joint.elbow]\nactuator = 3\n", "is not a file name"),
+    ],
+)
+def test_bad_actuator_file_in_a_joint_is_one_line(tmp_path, text, message):
+    path = tmp_path / "act.toml"
+    path.write_text(text)
+    with pytest.raises(ActuatorFileError, match=message) as err:
+        load_actuators(path, JOINTS)
+    assert "\n" not in str(err.value)

@@ -35,6 +35,7 @@ from controllers.arm import ArmController, JointServo, ReferenceTable
 from controllers.vts import TorsionInverse, VTSObserver
 from flexbed.scenarios.base import Metrics, Scenario, Setup, Uncertainty
 from flexbed.scenarios.metrics import command_limits, saturated_fraction, time_to_band
+from flexbed.scenarios.robot_actuators import make_law as joint_law
 from flexbed.sim.arm_dynamics import (
     JOINTS,
     Arm2Params,
@@ -49,7 +50,7 @@ from flexbed.sim.arm_dynamics import (
 from flexbed.sim.plant import CompliantJoint, Plant
 from flexbed.sim.simulation import ClosedLoop
 from flexbed.traces.recording import Loop2D, Trajectory
-from hysteresis import Dahl, JointTorqueLaw, Parallel, Polynomial, require
+from hysteresis import JointTorqueLaw, Polynomial, require
 
 __all__ = [
     "PAYLOAD_RANGE",
@@ -173,16 +174,11 @@ class ArmParams(Arm2Params):
 
 
 def make_law(params: ArmParams, j: int) -> JointTorqueLaw:
-    """Joint j's law: k x + p x³ (+ stop or Dahl element of limit c) + D ẋ."""
+    """Joint j's law: k x + p x³ (+ stop or Dahl element of limit c) + D ẋ
+    (:func:`flexbed.scenarios.robot_actuators.make_law`, the one definition)."""
     k, p, c = (getattr(params, f"{n}_{j}") for n in ("k", "p", "c"))
     ks, D, law = (getattr(params, f"{n}_{j}") for n in ("k_stick", "D", "law"))
-    if law == "linear":
-        return JointTorqueLaw.linear(k, D)
-    if law == "cubic":
-        return JointTorqueLaw.cubic(k, p, D)
-    if law == "dahl":
-        return JointTorqueLaw(Parallel((Polynomial(k, p), Dahl(ks, c))), D)
-    return JointTorqueLaw.hysteretic(k, p, c, D, ks)
+    return joint_law(law, k, p, c, ks, D)
 
 
 def make_arm_plant(params: ArmParams) -> tuple[Plant, np.ndarray]:

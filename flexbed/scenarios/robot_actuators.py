@@ -14,11 +14,24 @@ counts_motor = 4096
 
 [joint.elbow]             # one joint, by its MJCF name; overrides [default] key by key
 identified = "runs/identify/identified.json"   # a law fitted by `flexbed identify`
+
+[joint.shoulder]
+actuator = "actuators/tree_orange_80.toml"     # an actuator file (docs/actuators.md)
 ```
 
+``actuator = FILE`` (a path, or a shipped name such as ``tree_orange_80``) gives the joint an
+actuator file's mechanics as the keys above (:func:`actuator_keys`): ``rotor_inertia`` and
+``gear_ratio`` from ``[motor] inertia`` and ``[gear] ratio``, ``motor_friction`` = the reflected
+viscous friction N² b_m, ``torque_limit`` = the peak torque N k_t i_peak (if the file gives a
+peak current), and the law of the gearbox and bar lumped into the one torsion hinge
+(:func:`flexbed.sim.actuator.lumped_keys`). Keys written in the same table override the
+file's. The electrics and the motor's dry friction are not simulated in the robot scenarios
+(the arm scenarios run the electrics: docs/actuators.md).
+
 A key not given falls back to ``[default]``, then to the scenario's rule scaled to the robot
-(:mod:`flexbed.scenarios.robot`). Relative paths are relative to the file. Unknown keys, joints
-that are not selected and values of the wrong type are refused with one line.
+(:mod:`flexbed.scenarios.robot`). Relative paths are relative to the file (an actuator file
+not found there is looked up as ``--set actuator=`` does). Unknown keys, joints that are not
+selected and values of the wrong type are refused with one line.
 """
 
 from __future__ import annotations
@@ -35,7 +48,14 @@ from flexbed.errors import FlexbedError
 from flexbed.sim.sensing import SensingParams
 from hysteresis import Dahl, JointTorqueLaw, Parallel, Polynomial, require
 
-__all__ = ["LAWS", "ActuatorFileError", "JointActuator", "load_actuators", "make_law"]
+__all__ = [
+    "LAWS",
+    "ActuatorFileError",
+    "JointActuator",
+    "actuator_keys",
+    "load_actuators",
+    "make_law",
+]
 
 #: The torsion–torque laws a joint can carry (``law =``).
 LAWS = ("linear", "cubic", "hysteretic", "dahl")
@@ -76,7 +96,9 @@ class JointActuator:
 
 
 def make_law(law: str, k: float, p: float, c: float, k_stick: float, D: float) -> JointTorqueLaw:
-    """``k x + p x³`` (+ a stop or Dahl element of limit c and stiffness k_stick) + ``D ẋ``."""
+    """``k x + p x³`` (+ a stop or Dahl element of limit c and stiffness k_stick) + ``D ẋ``:
+    the joint law of every per-joint table (robot, arm: :func:`flexbed.scenarios.arm
+    .make_law` calls this)."""
     require(law in LAWS, f"unknown law {law!r}; choose one of {', '.join(LAWS)}")
     if law == "linear":
         return JointTorqueLaw.linear(k, D)
@@ -122,11 +144,40 @@ def _identified(where: str, path: Path) -> dict[str, Any]:
     return out
 
 
+def actuator_keys(where: str, name: str, base: Path) -> dict[str, Any]:
+    """The keys an actuator file gives a joint (module doc); ``name`` relative to ``base``
+    if it is a file there, else a shipped name or a path."""
+    from flexbed.errors import InvalidParameterError
+    from flexbed.sim.actuator import load_actuator, lumped_keys
+
+    path = Path(name)
+    local = path if path.is_absolute() else base / path
+    try:
+        spec = load_actuator(local if local.is_file() else name)
+        keys = lumped_keys(spec)
+    except InvalidParameterError as exc:
+        raise ActuatorFileError(f"{where}: actuator = {name!r}: {exc}") from None
+    keys |= {
+        "rotor_inertia": spec.motor.inertia, "gear_ratio": spec.gear.ratio,
+        "motor_friction": spec.reflected_friction().B,
+    }  # fmt: skip
+    if spec.peak_torque > 0:
+        keys["torque_limit"] = spec.peak_torque
+    return keys
+
+
 def _table(where: str, table: Any, base: Path) -> dict[str, Any]:
     if not isinstance(table, dict):
         raise ActuatorFileError(f"{where} must be a table")
     out: dict[str, Any] = {}
+    if "actuator" in table:  # the file's keys first: the table's own keys override them
+        name = table["actuator"]
+        if not isinstance(name, str):
+            raise ActuatorFileError(f"{where}: actuator = {name!r} is not a file name")
+        out.update(actuator_keys(where, name, base))
     for key, value in table.items():
+        if key == "actuator":
+            continue
         if key == "sensing":
             if not isinstance(value, dict):
                 raise ActuatorFileError(f"{where}.sensing must be a table")
@@ -149,7 +200,8 @@ def _table(where: str, table: Any, base: Path) -> dict[str, Any]:
             out[key] = _number(where, key, value)
         else:
             raise ActuatorFileError(
-                f"{where}: unknown key '{key}'; keys: {', '.join((*_KEYS, 'sensing'))}"
+                f"{where}: unknown key '{key}'; keys: "
+                f"{', '.join((*_KEYS, 'actuator', 'sensing'))}"
             )
     return out
 

@@ -47,6 +47,7 @@ __all__ = [
     "TorsionBarSpec",
     "build_actuator_plant",
     "load_actuator",
+    "lumped_keys",
     "lumped_law",
 ]
 
@@ -394,9 +395,31 @@ def lumped_law(spec: ActuatorSpec) -> JointTorqueLaw:
     ``D = d_g (k_b/(k_g + k_b))² + d_b (k_g/(k_g + k_b))²`` (the two Kelvin–Voigt elements'
     series form to first order in frequency); the gear output's inertia is left out. Without a
     bar it is the gearbox law itself. A non-linear gearbox with a bar cannot be lumped."""
+    if spec.torsion_bar is None:
+        return spec.gear.torque_law()
+    keys = lumped_keys(spec)
+    return JointTorqueLaw.linear(keys["k"], keys["D"])
+
+
+#: The joint laws a gearbox can give a one-hinge joint as parameter keys (:func:`lumped_keys`).
+JOINT_LAWS = ("linear", "cubic", "hysteretic")
+
+
+def lumped_keys(spec: ActuatorSpec) -> dict[str, Any]:
+    """The one-hinge joint law of :func:`lumped_law` as the keys ``law, k, p, c, k_stick, D``
+    of a joint-law table (the robot's per-joint file): the gearbox's own keys without a bar,
+    the series spring and damping of gearbox and bar with one (``k_stick`` only if the file
+    gives it). An operator-law gearbox has no such keys and is refused."""
     bar, g = spec.torsion_bar, spec.gear
     if bar is None:
-        return g.torque_law()
+        require(
+            g.law in JOINT_LAWS,
+            f"{spec.path}: a {g.law} gearbox has no joint-law keys ({', '.join(JOINT_LAWS)} "
+            "have); use it in a single-joint scenario",
+        )
+        keys = {"law": g.law, "k": g.stiffness, "p": g.cubic, "c": g.coulomb_limit,
+                "D": g.damping}  # fmt: skip
+        return keys | ({"k_stick": g.k_stick} if g.k_stick > 0 else {})
     require(
         g.law == "linear",
         f"{spec.path}: a {g.law} gearbox and a torsion bar cannot be lumped into one torsion "
@@ -404,7 +427,7 @@ def lumped_law(spec: ActuatorSpec) -> JointTorqueLaw:
     )
     kg, kb = g.stiffness, bar.stiffness
     D = g.damping * (kb / (kg + kb)) ** 2 + bar.damping * (kg / (kg + kb)) ** 2
-    return JointTorqueLaw.linear(kg * kb / (kg + kb), D)
+    return {"law": "linear", "k": kg * kb / (kg + kb), "p": 0.0, "c": 0.0, "D": D}
 
 
 @dataclass(frozen=True)
