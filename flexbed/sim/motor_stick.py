@@ -7,13 +7,13 @@ The rotor's equation, in the physical (parallel) form of the serial model (θ, x
 with the friction ``f`` in one of three modes, kept in ``userdata`` after the laws' memory
 (so snapshots, restores and copies carry it):
 
-* **stick** (σ = 0): ``f = −clip(d, −f_s⁻, f_s⁺)`` (:func:`controllers.friction.stick_force`).
+* **stick** (σ = 0): ``f = −clip(d, −f_s⁻, f_s⁺)`` (:func:`flexbed.sim.drive_kernels.stick_friction`).
   While the drive stays within the break-away levels the net torque is zero at every integrator
   stage and the rotor does not move; after each accepted step the rotor is put back exactly at
   its stick angle with θ̇ = 0 (the link keeps its angle and velocity), so the angle is constant
   to the last bit, not merely small.
 * **slip** (σ = ±1): ``f = −σ [f_c + (f_s − f_c) e^{−(θ̇/v_s)²}]`` with the levels of direction
-  σ (:func:`controllers.friction.slip_force`), smooth within a step, so RK4 keeps its order.
+  σ (the same kernel), smooth within a step, so RK4 keeps its order.
 * **switching**, once per accepted step (after the laws' memory is committed): stick → slip
   when the drive leaves ``[−f_s⁻, f_s⁺]`` (σ = sign d); slip → stick when θ̇ has reached or
   crossed zero and the drive at θ̇ = 0 lies within the break-away levels (θ̇ is then set to 0,
