@@ -7,7 +7,8 @@ The rotor's equation, in the physical (parallel) form of the serial model (θ, x
 with the friction ``f`` in one of three modes, kept in ``userdata`` after the laws' memory
 (so snapshots, restores and copies carry it):
 
-* **stick** (σ = 0): ``f = −clip(d, −f_s⁻, f_s⁺)`` (:func:`flexbed.sim.drive_kernels.stick_friction`).
+* **stick** (σ = 0): ``f = −clip(d, −f_s⁻, f_s⁺)``
+  (:func:`flexbed.sim.drive_kernels.stick_friction`).
   While the drive stays within the break-away levels the net torque is zero at every integrator
   stage and the rotor does not move; after each accepted step the rotor is put back exactly at
   its stick angle with θ̇ = 0 (the link keeps its angle and velocity), so the angle is constant

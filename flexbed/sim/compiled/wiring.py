@@ -125,6 +125,8 @@ def plant_passive(cfg, par, qpos, qvel, qfrc, mem, ctrl):
         phi = phi_term(cfg[b + F_PHI], qpos[qadr], qvel[dadr])
         add_generalized_force(qfrc, dadr, cfg[b + F_GAIN], phi)
         b += FORCE
+    if cfg[H_STICKS] == 0.0:  # no walk to the records for a plant without any
+        return
     b = stick_start(cfg)
     for _ in range(int(cfg[H_STICKS])):
         f = _vector(cfg, b + S_PAR_START, b + S_PAR_LEN, par)
@@ -201,6 +203,8 @@ def stick_drive(cfg, b, par, qpos, qvel, ctrl, mem, at_rest):
 
 def plant_hold_speed(cfg, qvel, mem):
     """``Plant.hold_speed``: each drive's rotor speed into its state, before the step."""
+    if cfg[H_DRIVES] == 0.0:  # no walk to the records for a plant without any
+        return
     b = drive_start(cfg)
     for _ in range(int(cfg[H_DRIVES])):
         mem[int(cfg[b + D_SLOT]) + SPEED] = qvel[int(cfg[b + D_DADR])]
