@@ -185,8 +185,9 @@ def test_compiled_backend_refuses_a_non_ideal_layer_before_running(tmp_path):
         run_scenario("vts.hyst_grav", {"backend": "compiled", "counts_motor": "1024"},
                      out_dir=out, duration=0.01)  # fmt: skip
     assert not out.exists()
-    with pytest.raises(UnsupportedBackendError, match="fc/fs"):
-        run_scenario("joint.pd", {"backend": "compiled", "fc": "1"}, out_dir=out, duration=0.01)
+    with pytest.raises(UnsupportedBackendError, match="fc/fs"):  # the exact stick runs compiled
+        run_scenario("joint.pd", {"backend": "compiled", "fc": "1", "friction": "tanh"},
+                     out_dir=out, duration=0.01)  # fmt: skip
 
 
 @pytest.mark.parametrize(
