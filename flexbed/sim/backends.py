@@ -21,6 +21,10 @@ program is built. ``auto`` then falls back; an explicit ``compiled``/``hybrid`` 
 that error before anything runs.
 
 This module imports neither numba nor the kernels' compiled forms until they are needed.
+When they are needed and not on disk yet (:func:`flexbed.sim.kernel_cache.ready`), the first
+compile is announced on stderr in one line; ``auto`` for one run of known length instead runs
+that run on ``python`` (bit-identical) while a background process compiles them
+(:func:`flexbed.sim.kernel_cache.start_warm_up`), and the next run finds them compiled.
 """
 
 from __future__ import annotations
@@ -64,26 +68,45 @@ def select_loop(
         )
     short = steps is not None and steps < AUTO_MIN_STEPS
     if backend == "python" or (
-        backend == "auto" and short and "flexbed.sim.compiled.loop" not in sys.modules
+        backend == "auto" and short and not _kernels_loaded()
     ):
         return loop, "python"
+    from flexbed.sim import compiled
+
+    if backend == "auto":
+        wanted = compiled.kernel_backend(loop)
+        if wanted == "python":
+            return loop, "python"
+    elif backend == "compiled":  # refused before anything compiles
+        wanted = backend
+        compiled.check_compiled(loop)
+    else:
+        wanted = backend
+        compiled.check_hybrid(loop)
     try:
-        from flexbed.sim import compiled
+        if not _kernels_loaded():
+            from flexbed.sim import kernel_cache
+
+            if not kernel_cache.ready():
+                if backend == "auto" and steps is not None and not kernel_cache.foreground():
+                    # one run: it goes on in Python while a background process compiles
+                    if kernel_cache.start_warm_up():
+                        return loop, "python"
+                kernel_cache.announce_compile()
+                from flexbed.sim.compiled import warm
+
+                warm.warm_up()
+        runnable = compiled.compile_loop(loop) if wanted == "compiled" else None
     except UnsupportedBackendError as e:  # numba cannot serve flexbed's stamped cache
         if backend != "auto":
             raise
         warnings.warn(f"{e}; running backend=python", RuntimeWarning, stacklevel=2)
         return loop, "python"
+    if runnable is not None:
+        return runnable, "compiled"
+    return compiled.hybrid_loop(loop), "hybrid"
 
-    if backend == "compiled":
-        return compiled.compile_loop(loop), "compiled"
-    if backend == "hybrid":
-        return compiled.hybrid_loop(loop), "hybrid"
-    try:
-        return compiled.compile_loop(loop), "compiled"
-    except UnsupportedBackendError:
-        pass
-    try:
-        return compiled.hybrid_loop(loop), "hybrid"
-    except UnsupportedBackendError:
-        return loop, "python"
+
+def _kernels_loaded() -> bool:
+    """The compiled loops are loaded in this process (their code compiled or read from disk)."""
+    return "flexbed.sim.compiled.loop" in sys.modules

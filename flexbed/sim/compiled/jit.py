@@ -31,22 +31,16 @@ runs python with a note).
 
 from __future__ import annotations
 
-import hashlib
 import math
 import os
 import types
-from pathlib import Path
 
-import mujoco
 import numba
 import numpy as np
 from numba import njit
 from numba.core import caching
 
-import controllers.kernels
-import flexbed.sim.plant_kernels
-import hysteresis.kernels
-import hysteresis.layout
+from flexbed.sim import kernel_cache
 from flexbed.sim.kernel_support import UnsupportedBackendError
 
 __all__ = ["NOT_INLINED", "SOURCES", "TESTED_NUMBA", "jit_module"]
@@ -57,32 +51,13 @@ NOT_INLINED = frozenset({"operator_output", "operator_advance", "control"})
 TESTED_NUMBA = ">=0.60,<0.69"
 
 #: Every source the compiled code holds functions or frozen constants of (module doc).
-SOURCES: tuple[str, ...] = tuple(
-    sorted(
-        {
-            *(
-                os.path.abspath(m.__file__)
-                for m in (
-                    hysteresis.kernels,
-                    hysteresis.layout,
-                    controllers.kernels,
-                    flexbed.sim.plant_kernels,
-                )
-            ),
-            *(os.path.abspath(p) for p in Path(__file__).parent.glob("*.py")),
-        }
-    )
-)
+SOURCES: tuple[str, ...] = kernel_cache.SOURCES
 
 
 def stamp(sources: tuple[str, ...] = SOURCES) -> bytes:
     """The hash every cache entry of the compiled functions is stamped with: the sources'
-    bytes, and the MuJoCo and numba versions."""
-    h = hashlib.sha256()
-    h.update(f"mujoco {mujoco.__version__} numba {numba.__version__}".encode())
-    for path in sources:
-        h.update(Path(path).read_bytes())
-    return h.digest()
+    bytes, and the MuJoCo and numba versions (:func:`flexbed.sim.kernel_cache.stamp`)."""
+    return kernel_cache.stamp(sources, numba.__version__)
 
 
 _STAMP = stamp()
