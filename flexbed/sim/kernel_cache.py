@@ -48,8 +48,10 @@ __all__ = [
 
 #: What the notice quotes: the first compile on 2 idle cores (docs/performance.md).
 COMPILE_SECONDS = 20
-#: Environment variable: ``foreground`` compiles in the run's own process (never in the
-#: background), e.g. for a CI job that must run compiled from the first run.
+#: Environment variable: ``foreground`` compiles in the run's own process, ``background``
+#: lets ``backend=auto`` start a one-off run in Python while a background process compiles.
+#: Unset: ``background`` when stderr is a terminal (someone is waiting), else ``foreground``
+#: (a script, a CI job or a test gets the backend it asked for, and no process outlives it).
 MODE_ENV = "FLEXBED_COMPILE"
 _COMPILED_DIR = Path(__file__).resolve().parent / "compiled"
 
@@ -123,8 +125,14 @@ def mark_ready(seconds: float) -> None:
 
 
 def foreground() -> bool:
-    """``FLEXBED_COMPILE=foreground``: compile in the run's process, not in the background."""
-    return os.environ.get(MODE_ENV, "").strip().lower() == "foreground"
+    """Compile in the run's own process rather than in the background (:data:`MODE_ENV`)."""
+    mode = os.environ.get(MODE_ENV, "").strip().lower()
+    if mode in ("foreground", "background"):
+        return mode == "foreground"
+    try:
+        return not sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return True
 
 
 def announce_compile() -> None:
