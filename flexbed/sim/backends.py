@@ -92,10 +92,7 @@ def select_loop(
                     # one run: it goes on in Python while a background process compiles
                     if kernel_cache.start_warm_up():
                         return loop, "python"
-                kernel_cache.announce_compile()
-                from flexbed.sim.compiled import warm
-
-                warm.warm_up()
+                kernel_cache.compile_now()
         runnable = compiled.compile_loop(loop) if wanted == "compiled" else None
     except UnsupportedBackendError as e:  # numba cannot serve flexbed's stamped cache
         if backend != "auto":

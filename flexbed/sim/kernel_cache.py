@@ -8,9 +8,9 @@ process or fills the cache in a background process while the run itself goes on 
 * :data:`SOURCES` and :func:`stamp`: every source the compiled code holds functions or frozen
   constants of, and the hash numba's cache entries are stamped with
   (:mod:`flexbed.sim.compiled.jit` uses these);
-* :func:`ready`: the warm-up (:mod:`flexbed.sim.compiled.warm`) finished for this stamp, in
+* :func:`ready`: the warm-up (:mod:`flexbed.studies.kernel_warmup`) finished for this stamp, in
   this cache directory: it leaves a marker file named after the stamp;
-* :func:`announce_compile` — one line on stderr before an in-process compile;
+* :func:`compile_now` — one line on stderr, then the warm-up, waited for;
 * :func:`start_warm_up` — the background warm-up (at most one at a time, by a lock file),
   announced in one line.
 
@@ -40,6 +40,7 @@ __all__ = [
     "SOURCES",
     "announce_compile",
     "cache_dir",
+    "compile_now",
     "mark_ready",
     "ready",
     "stamp",
@@ -144,6 +145,19 @@ def announce_compile() -> None:
     )
 
 
+def compile_now() -> None:
+    """Announce the compile, then run the warm-up in a child process and wait for it (this
+    process then loads the kernels from the cache; if the warm-up fails, it compiles what it
+    needs itself)."""
+    announce_compile()
+    subprocess.run(
+        [sys.executable, "-m", "flexbed.studies.kernel_warmup"],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        check=False,
+    )
+
+
 def _alive(lock: Path) -> bool:
     """A warm-up holds ``lock``: its process is alive and the lock under 10 minutes old."""
     try:
@@ -157,7 +171,7 @@ def _alive(lock: Path) -> bool:
 
 
 def start_warm_up() -> bool:
-    """Start :mod:`flexbed.sim.compiled.warm` in a background process (unless one is already
+    """Start :mod:`flexbed.studies.kernel_warmup` in a background process (unless one is already
     running for this stamp) and say so in one line; True if one runs now."""
     lock = _marker("lock")
     try:
@@ -172,7 +186,7 @@ def start_warm_up() -> bool:
     if fd is not None:
         try:
             proc = subprocess.Popen(
-                [sys.executable, "-m", "flexbed.sim.compiled.warm", str(lock)],
+                [sys.executable, "-m", "flexbed.studies.kernel_warmup", str(lock)],
                 stdin=subprocess.DEVNULL,
                 stdout=subprocess.DEVNULL,
                 stderr=subprocess.DEVNULL,

@@ -5,8 +5,7 @@
   dataclass fields), or :class:`UnsupportedBackendError` for a part without a kernel;
 * :mod:`.wiring` — program interpreters that call the kernels (no maths);
 * :mod:`.callbacks` — the compiled ``mjcb_passive``/``mjcb_act_bias`` and their installation;
-* :mod:`.loop` — the compiled and the hybrid loops;
-* :mod:`.warm` — fills numba's disk cache with all of them.
+* :mod:`.loop` — the compiled and the hybrid loops.
 
 Choose a backend with :func:`flexbed.sim.backends.select_loop`. Importing this package loads
 neither numba nor the compiled code: :func:`kernel_backend` decides from the programs alone,

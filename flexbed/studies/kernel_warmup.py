@@ -1,7 +1,8 @@
 """Fill numba's disk cache with every compiled function, then mark it ready.
 
-``python -m flexbed.sim.compiled.warm [LOCK]`` (started in the background by
-:func:`flexbed.sim.kernel_cache.start_warm_up`, or :func:`warm_up` in the process): imports the
+``python -m flexbed.studies.kernel_warmup [LOCK]`` (started in the background by
+:func:`flexbed.sim.kernel_cache.start_warm_up`, or waited for by
+:func:`~flexbed.sim.kernel_cache.compile_now`): imports the
 compiled callbacks, runs a few steps of ``smc.fig3`` (a hysteretic actuator and a generalized
 force) and ``vts.hyst_grav`` (a compliant joint with memory) on the compiled and the hybrid
 loops, and calls the plant dispatchers that the Python side calls. Every compiled function has
@@ -50,10 +51,11 @@ def warm_up() -> float:
 
 def main(argv: list[str]) -> int:
     lock = Path(argv[0]) if argv else None
-    try:
-        os.nice(5)  # the run that started it has the foreground
-    except OSError:
-        pass
+    if lock is not None:  # in the background: the run that started it has the foreground
+        try:
+            os.nice(5)
+        except OSError:
+            pass
     try:
         warm_up()
     finally:
