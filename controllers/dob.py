@@ -21,6 +21,7 @@ import numpy as np
 from hysteresis import require
 
 from . import zoo_kernels as Z
+from .zoo_layout import values
 
 __all__ = ["DisturbanceObserver"]
 
@@ -50,7 +51,7 @@ class DisturbanceObserver:
         return 1
 
     def block(self) -> np.ndarray:
-        return np.array([Z.OBS_DOB, self.J, self.g, self.T, self.B])
+        return np.array([Z.OBS_DOB, *values(self, Z.DOB_LAYOUT)])
 
     def initial_state(self, y0: np.ndarray) -> np.ndarray:
         return np.zeros(1)  # set at the first update (τ̂_0 = 0)

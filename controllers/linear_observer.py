@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hysteresis import require
+from hysteresis.layout import record
 
 from . import zoo_kernels as Z
 
@@ -83,7 +84,7 @@ class LinearTorqueObserver:
         m = len(self.C)
         return np.concatenate(
             [
-                [Z.OBS_LINEAR, self.size, m],
+                record(Z.LINEAR_HEAD, kind=Z.OBS_LINEAR, n=self.size, m=m),
                 _matrix(self.phi).ravel(),
                 self.gamma,
                 _matrix(self.gain).ravel(),

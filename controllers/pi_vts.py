@@ -9,7 +9,8 @@ so that at any equilibrium ê = 0 (the estimated link angle θ − x̃ reaches �
 the error of the estimate itself (hysteresis: q settles at θ_r + x̃ − x). The law of the example
 plug-in ``examples/custom_controller`` (``custom_controller.pi_vts``), promoted; the benchmark
 checks the two score bit for bit alike. Tuning rule: Ki = Kp ω_i (:mod:`controllers.two_mass`).
-Kernel: :func:`controllers.zoo_kernels.integral_step`.
+Kernel: :func:`controllers.zoo_kernels.integral_step` (with a TorsionFeedbackPD inside, the whole
+step is :func:`controllers.zoo_kernels.integral_pd_step`, which the compiled backend runs).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from . import zoo_kernels as Z
 from .base import Controller, ControlStep
 from .torsion_pd import TorsionFeedbackPD
 from .vts import VTSController
+from .zoo_layout import values
 
 __all__ = ["IntegralVTS"]
 
@@ -47,6 +49,9 @@ class IntegralVTS(Controller):
             self.ki >= 0 and self.period > 0,
             f"IntegralVTS: need ki >= 0 and period > 0, got {self.ki}, {self.period}",
         )
+        if type(self.inner) is TorsionFeedbackPD:  # the kernel's form: layout, inner vector
+            params = np.concatenate([values(self, Z.INTEGRAL_LAYOUT), self.inner.params_vector])
+            object.__setattr__(self, "params_vector", params)
 
     @property
     def sensors(self) -> tuple[str, ...]:  # type: ignore[override]
@@ -56,6 +61,10 @@ class IntegralVTS(Controller):
         return np.append(self.inner.initial_state(y0), 0.0)
 
     def step(self, t: float, y: np.ndarray, state: np.ndarray) -> ControlStep:
+        if type(self.inner) is TorsionFeedbackPD:
+            new_state, u, w = np.empty(len(state)), np.empty(1), np.empty(4)
+            Z.integral_pd_step(self.params_vector, y, state, new_state, u, w)
+            return ControlStep(u, new_state, w)
         z = float(state[-1])
         u, inner_state, w = self.inner.step(t, y, state[:-1])
         z_new = Z.integral_step(self.ki, self.period, self.inner.theta_ref, y[0], w[1], z, u)

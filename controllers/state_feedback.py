@@ -25,6 +25,7 @@ from hysteresis import require
 from . import zoo_kernels as Z
 from .base import Controller, ControlStep
 from .linear_observer import LinearTorqueObserver
+from .zoo_layout import values
 
 __all__ = ["StateFeedback"]
 
@@ -65,8 +66,7 @@ class StateFeedback(Controller):
                 f"{self.name}: source=observer needs a two-mass observer with load (5 states)",
             )
         block = self.observer.block() if self.source == "observer" else np.zeros(1)
-        src = Z.STATE_OBSERVER if self.source == "observer" else Z.STATE_ENCODER
-        head = [self.u_ff, self.c, self.epsilon, src, *self.x_ref, *self.K, *self.S, self.k, self.D]
+        head = values(self, Z.STATE_FEEDBACK_LAYOUT)
         object.__setattr__(self, "params_vector", np.concatenate([head, block]))
 
     @property

@@ -27,8 +27,10 @@ from hysteresis import require
 from . import zoo_kernels as Z
 from .base import Controller, ControlStep
 from .dob import DisturbanceObserver
+from .kernels import OBSERVER_LAYOUT
 from .linear_observer import LinearTorqueObserver
 from .vts import TorsionInverse, VTSObserver
+from .zoo_layout import values
 
 __all__ = ["TorqueObserver", "TorsionFeedbackPD", "observer_block"]
 
@@ -46,7 +48,7 @@ def observer_block(observer: TorqueObserver | None) -> np.ndarray:
     if observer is None:
         return np.zeros(1)
     if type(observer) is VTSObserver:
-        return np.array([Z.OBS_VTS, observer.J, observer.L, observer.T, observer.B])
+        return np.array([Z.OBS_VTS, *values(observer, OBSERVER_LAYOUT)])
     if isinstance(observer, (DisturbanceObserver, LinearTorqueObserver)):
         return observer.block()
     raise TypeError(
@@ -91,13 +93,7 @@ class TorsionFeedbackPD(Controller):
             self.observer is not None or self.feedback != "observer",
             "TorsionFeedbackPD: feedback=observer needs an observer",
         )
-        params = np.concatenate(
-            [
-                [self.kp, self.kd, self.theta_ref, self.u_ff, _FEEDBACK[self.feedback]],
-                self.inverse.params_vector,
-                observer_block(self.observer),
-            ]
-        )
+        params = np.concatenate([values(self, Z.TORSION_PD_LAYOUT), observer_block(self.observer)])
         object.__setattr__(self, "params_vector", params)
 
     @property

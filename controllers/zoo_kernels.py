@@ -10,28 +10,81 @@ motor-torque sensor: the torque delivered over the last period) and keeps its st
 ``state[a:]``; ``state[0]`` is the "started" flag (0 at the first update) and ``state[1]`` the
 previous motor velocity θ̇⁻, both shared by the observer and the law.
 
-Observer parameter blocks ``p[o:]`` (first entry: the kind code):
+Parameters are read by name: each class builds its vector from the layout its kernel reads
+(:func:`controllers.zoo_layout.values`) and the kernels read it through the module-level offsets
+derived from the same tuples below (:func:`hysteresis.layout.offsets`, :func:`~hysteresis.layout
+.block`). A controller's vector is its layout, then its observer block (or, for the integral
+law, its inner controller's vector).
 
-* ``OBS_VTS``: ``[kind, J, L, T, B]`` — the VTS momentum observer (:func:`controllers.kernels
-  .vts_observe`), state ``[r]``;
-* ``OBS_DOB``: ``[kind, J, g, T, B]`` — Ohnishi's disturbance observer, state ``[w]``;
-* ``OBS_LINEAR``: ``[kind, n, m, Φ (n·n), Γ (n), L (n·m), C (m·n), c_τ (n), d_τ]`` — a
-  current-form linear observer (Kalman, Luenberger, extended state observer), state ``x̂`` (n).
+Observer parameter blocks ``p[o:]`` (first entry: the kind code, ``OBSERVER_HEAD``):
+
+* ``OBS_VTS``: ``kind`` then :data:`controllers.kernels.OBSERVER_LAYOUT` (J, L, T, B) — the VTS
+  momentum observer (:func:`controllers.kernels.vts_observe`), state ``[r]``;
+* ``OBS_DOB``: ``kind`` then :data:`DOB_LAYOUT` (J, g, T, B) — Ohnishi's disturbance observer,
+  state ``[w]``;
+* ``OBS_LINEAR``: :data:`LINEAR_HEAD` ``[kind, n, m]`` then ``Φ (n·n), Γ (n), L (n·m),
+  C (m·n), c_τ (n), d_τ`` — a current-form linear observer (Kalman, Luenberger, extended state
+  observer), state ``x̂`` (n).
+
+The compiled backend runs the same functions (:func:`zoo_control` is its fan-out over the
+program kinds ``ZOO_TORSION_PD``, ``ZOO_STATE_FEEDBACK``, ``ZOO_INTEGRAL``).
 """
 
 from __future__ import annotations
 
-from .kernels import torsion_invert, vts_observe
+from hysteresis.layout import block, offset, offsets
+
+from .kernels import INVERSE_LAYOUT, torsion_invert, vts_observe
 
 OBS_VTS, OBS_DOB, OBS_LINEAR = 1.0, 2.0, 3.0
 FEEDBACK_NONE, FEEDBACK_OBSERVER, FEEDBACK_ENCODER = 0.0, 1.0, 2.0
 STATE_ENCODER, STATE_OBSERVER = 0.0, 1.0
+#: Program kinds of the compiled backend (flexbed.sim.compiled.wiring.control).
+ZOO_TORSION_PD, ZOO_STATE_FEEDBACK, ZOO_INTEGRAL = 10, 11, 12
+
+
+def vec4(name):
+    """The layout entries of a 4-tuple field: ``name[0]`` … ``name[3]``."""
+    return tuple(f"{name}[{i}]" for i in range(4))
+
+
+OBSERVER_HEAD = ("kind",)
+DOB_LAYOUT = ("J", "g", "T", "B")
+LINEAR_HEAD = ("kind", "n", "m")
+#: TorsionFeedbackPD (its observer block follows at ``TPD_OBSERVER``).
+TORSION_PD_LAYOUT = (
+    "kp", "kd", *(f"inverse.{n}" for n in INVERSE_LAYOUT), "feedback", "theta_ref", "u_ff",
+)  # fmt: skip
+#: StateFeedback (its observer block follows at ``SF_OBSERVER``).
+STATE_FEEDBACK_LAYOUT = (
+    *vec4("K"), *vec4("x_ref"), "u_ff", "k", "D", "source", *vec4("S"), "c", "epsilon",
+)  # fmt: skip
+#: IntegralVTS (its inner TorsionFeedbackPD's vector follows at ``PI_INNER``).
+INTEGRAL_LAYOUT = ("ki", "period")
+
+(OB_KIND,) = offsets(OBSERVER_HEAD, "kind")
+OB_FIELDS = len(OBSERVER_HEAD)  # the observer's own fields start here
+DOB_J, DOB_G, DOB_T, DOB_B = offsets(DOB_LAYOUT, "J", "g", "T", "B", start=OB_FIELDS)
+LIN_N, LIN_M = offsets(LINEAR_HEAD, "n", "m")
+LIN_DATA = len(LINEAR_HEAD)
+TPD_KP, TPD_KD, TPD_FEEDBACK, TPD_THETA_REF, TPD_U_FF = offsets(
+    TORSION_PD_LAYOUT, "kp", "kd", "feedback", "theta_ref", "u_ff"
+)
+TPD_INVERSE = block(TORSION_PD_LAYOUT, "inverse", INVERSE_LAYOUT)
+TPD_OBSERVER = len(TORSION_PD_LAYOUT)
+SF_K, SF_X_REF, SF_S = (offset(STATE_FEEDBACK_LAYOUT, f"{n}[0]") for n in ("K", "x_ref", "S"))
+SF_U_FF, SF_K_STIFF, SF_D, SF_SOURCE, SF_C, SF_EPSILON = offsets(
+    STATE_FEEDBACK_LAYOUT, "u_ff", "k", "D", "source", "c", "epsilon"
+)
+SF_OBSERVER = len(STATE_FEEDBACK_LAYOUT)
+PI_KI, PI_PERIOD = offsets(INTEGRAL_LAYOUT, "ki", "period")
+PI_INNER = len(INTEGRAL_LAYOUT)
 
 
 def observer_size(p, o):
     """Number of state entries the observer block at ``p[o]`` keeps."""
-    if p[o] == OBS_LINEAR:
-        return int(p[o + 1])
+    if p[o + OB_KIND] == OBS_LINEAR:
+        return int(p[o + LIN_N])
     return 1
 
 
@@ -52,8 +105,8 @@ def linear_observe(p, o, y, state, new_state, a, started, u_prev):
     """Current-form linear observer: ``x̂⁻ = Φ x̂ + Γ u⁻``, ``x̂ = x̂⁻ + L (y − C x̂⁻)`` with
     ``y = [y_0 (, y_1)]`` (m ≤ 2 outputs); returns ``τ̂ = c_τ·x̂ + d_τ θ̇``. Writes ``x̂`` to
     ``new_state[a:a+n]``; at the first update ``x̂`` stays the initial state."""
-    n, m = int(p[o + 1]), int(p[o + 2])
-    phi = o + 3
+    n, m = int(p[o + LIN_N]), int(p[o + LIN_M])
+    phi = o + LIN_DATA
     gam = phi + n * n
     gain = gam + n
     cm = gain + n * m
@@ -86,16 +139,16 @@ def linear_observe(p, o, y, state, new_state, a, started, u_prev):
 
 def observe_torque(p, o, y, state, new_state, a):
     """Joint-torque estimate τ̂ of the observer block at ``p[o]``; writes its state."""
-    kind = p[o]
+    kind = p[o + OB_KIND]
     started = state[0] != 0.0
     if kind == OBS_VTS:
         r = state[a]
         if started:
-            r = vts_observe(p, o + 1, r, state[1], y[1], y[2])
+            r = vts_observe(p, o + OB_FIELDS, r, state[1], y[1], y[2])
         new_state[a] = r
         return r
     if kind == OBS_DOB:
-        J, g, T, B = p[o + 1], p[o + 2], p[o + 3], p[o + 4]
+        J, g, T, B = p[o + DOB_J], p[o + DOB_G], p[o + DOB_T], p[o + DOB_B]
         if started:
             w, tau = dob_observe(J, g, T, B, state[a], state[1], y[1], y[2])
         else:
@@ -112,7 +165,7 @@ def torsion_pd_step(p, y, state, new_state, u, w):
 
         u = u_ff + Kp (θ_r − θ + x̃) − Kd θ̇,   x̃ = h⁻¹(τ̂) (observer), θ − q (encoder), 0
 
-    ``p = [kp, kd, θ_r, u_ff, feedback, (k, p, c, k_stick, kind) inverse, observer block]``;
+    ``p``: :data:`TORSION_PD_LAYOUT`, then the observer block (``[0]``: none);
     ``y = [θ, θ̇, u⁻ (, q)]``; state ``[started, θ̇⁻, observer…, inverse memory…]``;
     internals ``r`` (τ̂), ``x_hat``, ``e``.
     """
@@ -121,18 +174,18 @@ def torsion_pd_step(p, y, state, new_state, u, w):
         new_state[i] = state[i]
     r = 0.0
     x_hat = 0.0
-    fb = p[4]
-    if p[10] != 0.0:  # an observer block is present
-        r = observe_torque(p, 10, y, state, new_state, 2)
-        x_hat = torsion_invert(p, 5, r, new_state, 2 + observer_size(p, 10))
+    fb = p[TPD_FEEDBACK]
+    if p[TPD_OBSERVER + OB_KIND] != 0.0:  # an observer block is present
+        r = observe_torque(p, TPD_OBSERVER, y, state, new_state, 2)
+        x_hat = torsion_invert(p, TPD_INVERSE, r, new_state, 2 + observer_size(p, TPD_OBSERVER))
     if fb == FEEDBACK_ENCODER:
         x_fb = theta - y[3]
     elif fb == FEEDBACK_OBSERVER:
         x_fb = x_hat
     else:
         x_fb = 0.0
-    e = p[2] - theta
-    u[0] = p[3] + p[0] * (e + x_fb) - p[1] * theta_dot
+    e = p[TPD_THETA_REF] - theta
+    u[0] = p[TPD_U_FF] + p[TPD_KP] * (e + x_fb) - p[TPD_KD] * theta_dot
     new_state[0] = 1.0
     new_state[1] = theta_dot
     w[0] = r
@@ -154,7 +207,7 @@ def state_feedback_step(p, y, state, new_state, u, w):
 
         x̃ = x − x_ref,   s = S·x̃,   u = u_ff − K·x̃ − c sat(s/ε)
 
-    ``p = [u_ff, c, ε, source, x_ref (4), K (4), S (4), k, D, observer block]``.
+    ``p``: :data:`STATE_FEEDBACK_LAYOUT`, then the observer block (``[0]``: none).
     ``source`` encoder: ``y = [θ, θ̇, q, q̇]``; observer: ``y = [θ, θ̇, u⁻]``
     and ``x = x̂[:4]`` of the linear observer block. State ``[started, θ̇⁻, x̂…]``. Internals:
     ``r = k x + D ẋ`` (the linear model's torque), ``x_hat = x = θ − q``,
@@ -163,21 +216,23 @@ def state_feedback_step(p, y, state, new_state, u, w):
     for i in range(len(state)):
         new_state[i] = state[i]
     x0, x1, x2, x3 = y[0], y[1], 0.0, 0.0
-    if p[3] == STATE_OBSERVER:
-        observe_torque(p, 18, y, state, new_state, 2)
+    if p[SF_SOURCE] == STATE_OBSERVER:
+        observe_torque(p, SF_OBSERVER, y, state, new_state, 2)
         x0, x1, x2, x3 = new_state[2], new_state[3], new_state[4], new_state[5]
     else:
         x2, x3 = y[2], y[3]
-    d0, d1, d2, d3 = x0 - p[4], x1 - p[5], x2 - p[6], x3 - p[7]
-    s = p[12] * d0 + p[13] * d1 + p[14] * d2 + p[15] * d3
-    sat = saturate(s / p[2]) if p[1] != 0.0 else 0.0
-    u[0] = p[0] - (p[8] * d0 + p[9] * d1 + p[10] * d2 + p[11] * d3) - p[1] * sat
+    r, k, S = SF_X_REF, SF_K, SF_S
+    d0, d1, d2, d3 = x0 - p[r], x1 - p[r + 1], x2 - p[r + 2], x3 - p[r + 3]
+    s = p[S] * d0 + p[S + 1] * d1 + p[S + 2] * d2 + p[S + 3] * d3
+    c = p[SF_C]
+    sat = saturate(s / p[SF_EPSILON]) if c != 0.0 else 0.0
+    u[0] = p[SF_U_FF] - (p[k] * d0 + p[k + 1] * d1 + p[k + 2] * d2 + p[k + 3] * d3) - c * sat
     x = x0 - x2
     new_state[0] = 1.0
     new_state[1] = y[1]
-    w[0] = p[16] * x + p[17] * (x1 - x3)
+    w[0] = p[SF_K_STIFF] * x + p[SF_D] * (x1 - x3)
     w[1] = x
-    w[2] = p[6] - x2
+    w[2] = p[r + 2] - x2
     w[3] = s
 
 
@@ -188,3 +243,26 @@ def saturate(z):
     if z < -1.0:
         return -1.0
     return z
+
+
+# ----------------------------------------------------------------------------- integral, fan-out
+def integral_pd_step(p, y, state, new_state, u, w):
+    """IntegralVTS over a TorsionFeedbackPD: the inner step on ``state[:-1]``, then
+    :func:`integral_step` on ``z = state[-1]``. ``p``: :data:`INTEGRAL_LAYOUT`, then the inner
+    vector; internals ``r``, ``x_hat``, ``e`` (inner) and ``z``."""
+    n = len(state) - 1
+    inner = p[PI_INNER:]
+    torsion_pd_step(inner, y, state[:n], new_state[:n], u, w)
+    z = state[n]
+    new_state[n] = integral_step(p[PI_KI], p[PI_PERIOD], inner[TPD_THETA_REF], y[0], w[1], z, u)
+    w[3] = z
+
+
+def zoo_control(kind, p, y, state, new_state, u, w):
+    """One update of the zoo controller of program kind ``kind``."""
+    if kind == ZOO_TORSION_PD:
+        torsion_pd_step(p, y, state, new_state, u, w)
+    elif kind == ZOO_STATE_FEEDBACK:
+        state_feedback_step(p, y, state, new_state, u, w)
+    else:
+        integral_pd_step(p, y, state, new_state, u, w)

@@ -10,7 +10,11 @@ grade × entry × payload × seed, each scored by :func:`flexbed.studies.benchma
   seeds; written with sorted keys and no timings, so the same command gives the same bytes;
 * ``leaderboard.md`` and ``score_vs_grade.png``, ``score_vs_payload.png``
   (:mod:`flexbed.studies.benchmark_report`);
-* ``campaigns/<scenario>/``: the campaigns' own files (``results.jsonl`` with wall times, …).
+* ``campaigns/<scenario>/``: the campaigns' own files (``results.jsonl`` with wall times, …);
+* ``benchmark.json``: which benchmark this is (suite version, ``quick``, plug-ins) and how far
+  it got (``running``, ``complete`` with its files, ``failed`` with where and why). It is the
+  directory's marker: a rerun of the same command resumes it, ``--overwrite`` replaces only
+  these files, and ``flexbed run --overwrite`` refuses the directory (not a run's).
 """
 
 from __future__ import annotations
@@ -22,11 +26,19 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from flexbed.errors import RUN_FAILED, FlexbedError
 from flexbed.studies.benchmark_metrics import METRICS, bench_sample
 from flexbed.studies.benchmark_suite import GRADES, SUITE_VERSION, Case, suite
 from flexbed.studies.campaign import CampaignError, CampaignSpec, Sample, run_campaign
+from flexbed.traces.rundir import (
+    claim_output_dir,
+    files_named,
+    remove_if_empty,
+    write_atomic,
+    write_json_atomic,
+)
 
-__all__ = ["BenchmarkSpec", "aggregate", "run_benchmark"]
+__all__ = ["BenchmarkSpec", "BenchmarkStopped", "aggregate", "run_benchmark"]
 
 FORMAT = 1
 
@@ -105,6 +117,41 @@ def _versions() -> dict[str, str]:
     return {"flexbed": __version__}
 
 
+#: What a benchmark directory holds (``--overwrite`` removes only these, and PNGs).
+MARKER = "benchmark.json"
+OURS = files_named(
+    MARKER, "results.json", "leaderboard.md", "campaigns", f".{MARKER}.tmp", ".results.json.tmp",
+    ".leaderboard.md.tmp", patterns=("*.png", ".*.png.tmp"),
+)  # fmt: skip
+
+
+class BenchmarkStopped(FlexbedError):
+    """A benchmark that stopped part-way (exit 1); its ``benchmark.json`` says where."""
+
+    exit_code = RUN_FAILED
+
+
+def _identity(quick: bool, plugins: Sequence[str]) -> dict[str, Any]:
+    """What makes two benchmark commands the same work (a rerun of it resumes)."""
+    return {"suite_version": SUITE_VERSION, "quick": quick, "plugins": list(plugins)}
+
+
+def _same_benchmark(identity: dict[str, Any]):
+    def resumable(out: Path) -> bool:
+        try:
+            record = json.loads((out / MARKER).read_text())
+        except (OSError, ValueError):
+            return False
+        return isinstance(record, dict) and record.get("benchmark") == identity
+
+    return resumable
+
+
+def _write_marker(out: Path, identity: dict[str, Any], **state: Any) -> None:
+    record = {"command": "benchmark", "benchmark": identity, **state}
+    write_json_atomic(out / MARKER, record)
+
+
 def run_benchmark(
     out_dir: str | Path,
     plugins: Sequence[str] = (),
@@ -116,10 +163,16 @@ def run_benchmark(
     address: str | None = None,
     progress: bool = False,
 ) -> dict[str, Any]:
-    """Run the suite into ``out_dir`` and write results.json, leaderboard.md and the plots."""
+    """Run the suite into ``out_dir`` and write results.json, leaderboard.md and the plots.
+
+    ``out_dir`` follows the run-directory rule (docs/errors.md): new or empty, or the same
+    benchmark's (its ``benchmark.json`` names the same suite version, ``quick`` and plug-ins:
+    the campaigns resume), or with ``overwrite`` an earlier benchmark's, whose files alone are
+    removed; anything else is refused. ``benchmark.json`` records the state: ``running`` (and
+    the campaigns complete so far), ``complete`` (with the files written) or ``failed`` (where
+    it stopped, and why); a failure raises :class:`BenchmarkStopped` saying so."""
     from flexbed.plugins import load
     from flexbed.studies.benchmark_report import write_report
-    from flexbed.traces.rundir import claim_run_dir
 
     plugins = tuple(dict.fromkeys(plugins))
     for spec in plugins:
@@ -127,10 +180,17 @@ def run_benchmark(
     cases, duration = suite(quick, plugins)
     specs = scenario_specs(cases, duration)
     out = Path(out_dir)
-    held, _ = claim_run_dir(out, overwrite)
+    identity = _identity(quick, plugins)
+    held, created = claim_output_dir(
+        out, overwrite, "benchmark", OURS, resumable=_same_benchmark(identity)
+    )
+    done: list[str] = []
+    stage = "start"
     try:
+        _write_marker(out, identity, status="running", campaigns_complete=done)
         rows: dict[str, dict[str, Any]] = {}
         for scenario, spec in specs.items():
+            stage = f"campaign {scenario}"
             result = run_campaign(
                 spec, out / "campaigns" / scenario, workers=workers, backend=backend,
                 address=address, progress=progress, plots=False, task=bench_sample,
@@ -139,21 +199,37 @@ def run_benchmark(
                 raise CampaignError(f"benchmark campaign {scenario} did not complete")
             for row in result.rows:
                 rows[f"{scenario}|{row['name']}"] = row
+            done.append(scenario)
+            _write_marker(out, identity, status="running", campaigns_complete=done)
+        stage = "results.json"
         results = collect(cases, rows, quick, duration)
-        (out / "results.json").write_text(
-            json.dumps(results, indent=1, sort_keys=True, allow_nan=False) + "\n"
-        )
+        text = json.dumps(results, indent=1, sort_keys=True, allow_nan=False) + "\n"
+        write_atomic(out / "results.json", text.encode())
+        stage = "the leaderboard and plots"
         write_report(results, out)
-        (out / "run.json").write_text(
-            json.dumps({"command": "benchmark", "files": _files(out)}, indent=1) + "\n"
-        )
+        files = sorted(p.name for p in out.iterdir() if p.name != MARKER)
+        _write_marker(out, identity, status="complete", campaigns_complete=done, files=files)
+    except BaseException as exc:
+        where = f"stopped in {stage} ({len(done)} of {len(specs)} campaigns complete)"
+        why = str(exc) or type(exc).__name__
+        try:
+            _write_marker(
+                out, identity, status="failed", stopped_in=stage, campaigns_complete=done,
+                error=why,
+            )  # fmt: skip
+        except OSError:
+            pass  # the directory cannot be written (a full disk): the message still says it
+        if not isinstance(exc, Exception):
+            raise  # a signal or an exit: the command line reports it
+        raise BenchmarkStopped(
+            f"benchmark {where}: {why}; {out / MARKER} records it, rerun the same command to "
+            "resume"
+        ) from exc
     finally:
+        if created and not any(out.iterdir()):
+            remove_if_empty(out)
         held.release()
     return results
-
-
-def _files(out: Path) -> list[str]:
-    return sorted(p.name for p in out.iterdir())
 
 
 def collect(

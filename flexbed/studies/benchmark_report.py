@@ -235,7 +235,7 @@ def plot(results: dict[str, Any], out: Path) -> list[Path]:
         ax.legend(fontsize=7)
     fig.tight_layout()
     paths = [out / "score_vs_grade.png"]
-    fig.savefig(paths[0], dpi=110)
+    _save(fig, paths[0])
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(7, 5))
@@ -254,12 +254,26 @@ def plot(results: dict[str, Any], out: Path) -> list[Path]:
     ax.legend(fontsize=7)
     fig.tight_layout()
     paths.append(out / "score_vs_payload.png")
-    fig.savefig(paths[1], dpi=110)
+    _save(fig, paths[1])
     plt.close(fig)
     return paths
 
 
+def _save(fig: Any, path: Path) -> None:
+    """``fig`` as a PNG in ``path``, atomically (a reader never sees a partial figure)."""
+    import io
+
+    from flexbed.traces.rundir import write_atomic
+
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=110, format="png")
+    write_atomic(path, buf.getvalue())
+
+
 def write_report(results: dict[str, Any], out: Path) -> list[Path]:
+    """leaderboard.md and the two figures, each written atomically."""
+    from flexbed.traces.rundir import write_atomic
+
     path = out / "leaderboard.md"
-    path.write_text(leaderboard(results))
+    write_atomic(path, leaderboard(results).encode())
     return [path, *plot(results, out)]

@@ -44,6 +44,7 @@ from numba import njit
 from numba.core import caching
 
 import controllers.kernels
+import controllers.zoo_kernels
 import flexbed.sim.plant_kernels
 import hysteresis.kernels
 import hysteresis.layout
@@ -66,6 +67,7 @@ SOURCES: tuple[str, ...] = tuple(
                     hysteresis.kernels,
                     hysteresis.layout,
                     controllers.kernels,
+                    controllers.zoo_kernels,
                     flexbed.sim.plant_kernels,
                 )
             ),

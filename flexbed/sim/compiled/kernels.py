@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import controllers.kernels
+import controllers.zoo_kernels
 import flexbed.sim.plant_kernels
 import hysteresis.kernels
 from flexbed.sim.compiled import wiring
@@ -10,6 +11,7 @@ from flexbed.sim.compiled.jit import jit_module
 
 HYSTERESIS = jit_module(hysteresis.kernels)
 CONTROLLERS = jit_module(controllers.kernels)
+ZOO = jit_module(controllers.zoo_kernels)  # after CONTROLLERS: it calls the VTS kernels
 PLANT = jit_module(flexbed.sim.plant_kernels)
 WIRING = jit_module(wiring)
 

@@ -15,8 +15,12 @@ import numpy as np
 
 from controllers import MotorPD, SineTorque, VTSController
 from controllers import kernels as CK
+from controllers import zoo_kernels as ZK
 from controllers.arm import ArmController, JointServo
+from controllers.dob import DisturbanceObserver
 from controllers.excitation import ChirpTorque
+from controllers.linear_observer import LinearTorqueObserver
+from controllers.pi_vts import IntegralVTS
 from controllers.smc import (
     BacklashSMC,
     ClassicSMC,
@@ -26,6 +30,10 @@ from controllers.smc import (
     SlidingController,
     Theorem31SMC,
 )
+from controllers.state_feedback import StateFeedback
+from controllers.torsion_pd import TorsionFeedbackPD
+from controllers.vts import VTSObserver
+from controllers.zoo_layout import check_fields
 from flexbed.sim.compiled import wiring as W
 from flexbed.sim.kernel_support import UnsupportedBackendError, declared_without_kernel
 from hysteresis import (
@@ -243,8 +251,57 @@ def controller_program(ctl) -> ControllerProgram:
             CK.SMC, SMC_KINDS[t], _vector(ctl), _NO_TABLE, _lines(ctl.rise_table),
             _lines(ctl.fall_table),
         )  # fmt: skip
+    if t in ZOO_KINDS:
+        return ControllerProgram(
+            ZOO_KINDS[t], 0, zoo_vector(ctl), _NO_TABLE, _NO_LINES, _NO_LINES
+        )  # fmt: skip
     raise UnsupportedBackendError(
         f"backend=compiled has no kernel for controller {t.__name__}; use backend=python or "
         "hybrid"
     )
 
+
+#: The zoo's controllers (controllers.zoo_kernels): program kind, layout and trailing block.
+ZOO_KINDS: dict[type, int] = {
+    TorsionFeedbackPD: ZK.ZOO_TORSION_PD,
+    StateFeedback: ZK.ZOO_STATE_FEEDBACK,
+    IntegralVTS: ZK.ZOO_INTEGRAL,
+}
+ZOO_LAYOUTS: dict[type, tuple[tuple[str, ...], str]] = {
+    TorsionFeedbackPD: (ZK.TORSION_PD_LAYOUT, "observer"),
+    StateFeedback: (ZK.STATE_FEEDBACK_LAYOUT, "observer"),
+    IntegralVTS: (ZK.INTEGRAL_LAYOUT, "inner"),
+}
+#: The observers the zoo's kernels know (exact types), with the layout of their own fields.
+ZOO_OBSERVERS: dict[type, tuple[str, ...]] = {
+    VTSObserver: CK.OBSERVER_LAYOUT,
+    DisturbanceObserver: ZK.DOB_LAYOUT,
+}
+
+
+def zoo_vector(ctl) -> np.ndarray:
+    """The parameter vector of a zoo controller, after checking that its class, its
+    observer's and (integral law) its inner controller's fields are their kernels' layouts."""
+    t = type(ctl)
+    layout, trailing = ZOO_LAYOUTS[t]
+    try:
+        check_fields(t, layout, blocks=(trailing,))
+        if t is IntegralVTS:
+            if type(ctl.inner) is not TorsionFeedbackPD:
+                raise UnsupportedBackendError(
+                    f"no compiled kernel for IntegralVTS around a {type(ctl.inner).__name__} "
+                    "(only a TorsionFeedbackPD); use backend=python or hybrid"
+                )
+            zoo_vector(ctl.inner)
+        else:
+            obs = ctl.observer
+            if obs is not None and type(obs) is not LinearTorqueObserver:
+                if type(obs) not in ZOO_OBSERVERS:
+                    raise UnsupportedBackendError(
+                        f"no compiled kernel for the observer {type(obs).__name__}; use "
+                        "backend=python or hybrid"
+                    )
+                check_fields(type(obs), ZOO_OBSERVERS[type(obs)])
+    except ValueError as exc:
+        raise UnsupportedBackendError(f"{exc}, or use backend=python") from None
+    return np.asarray(ctl.params_vector, dtype=float)

@@ -28,6 +28,7 @@ from controllers.kernels import (
     smc_step,
     vts_step,
 )
+from controllers.zoo_kernels import ZOO_TORSION_PD, zoo_control
 from flexbed.sim.plant_kernels import add_generalized_force, subtract_joint_torque
 from hysteresis.kernels import joint_torque, operator_advance, operator_output, parallel_output
 from hysteresis.layout import offsets
@@ -148,5 +149,7 @@ def control(kind, sub, par, tab, rise, fall, t, y, state, new_state, u, w):
         arm_step(par, tab, t, y, state, new_state, u, w)
     elif kind == CHIRP:
         chirp_step(par, t, y, u, w)
+    elif kind >= ZOO_TORSION_PD:  # the observer/controller zoo (controllers.zoo_kernels)
+        zoo_control(kind, par, y, state, new_state, u, w)
     else:
         u[0] = smc_step(sub, par, rise, fall, y[0], y[1], w)
