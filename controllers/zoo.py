@@ -93,7 +93,9 @@ class JointDesign:
 def _pd(d: JointDesign, observer: TorqueObserver | None, feedback: str, hyst=False):
     kp, kd = d.model.pd_gains()
     inv = d.inverse(hyst)
-    return TorsionFeedbackPD(kp, kd, inv, observer, feedback, d.theta_ref, d.u_ff)  # type: ignore[arg-type]
+    return TorsionFeedbackPD(
+        kp, kd, inv, observer, feedback=feedback, theta_ref=d.theta_ref, u_ff=d.u_ff  # type: ignore[arg-type]
+    )
 
 
 def _vts(d: JointDesign) -> VTSObserver:
@@ -119,7 +121,7 @@ ENTRIES: dict[str, Callable[[JointDesign], Controller]] = {
     "pd+encoder": lambda d: _pd(d, None, "encoder"),
     "pd+vts": lambda d: _pd(d, _vts(d), "observer"),
     "pd+vts-hyst": lambda d: _pd(d, _vts(d), "observer", hyst=True),
-    "pd+dob": lambda d: _pd(d, DisturbanceObserver(d.J, d.model.omega_o, d.T, d.B), "observer"),
+    "pd+dob": lambda d: _pd(d, DisturbanceObserver(d.J, d.model.omega_o, d.T, B=d.B), "observer"),
     "pd+eso": lambda d: _pd(d, extended_state_observer(d.model), "observer"),
     "pd+luenberger": lambda d: _pd(d, luenberger_observer(d.model, d.u_ff), "observer"),
     "pd+kalman": lambda d: _pd(d, _kalman(d), "observer"),
