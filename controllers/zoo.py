@@ -3,7 +3,8 @@
 An entry is a name and a builder ``JointDesign → Controller``. Every builder uses the nominal
 two-mass model of :mod:`controllers.two_mass` and its tuning rule (ω_c = ω_lr, ω_o = 3 ω_lr,
 ω_i = ω_c/25; H = ``H_NOMINAL``), never the case's true link inertia. ``OBSERVERS`` names the
-entries that estimate the torsion from motor-side signals (scored on x̂ − x too).
+entries that estimate the torsion from motor-side signals (scored on x̂ − x too): every
+observer-feedback PD, the integral law (VTS) and LQG (the Kalman state's θ̂ − q̂).
 
 ======================  ================================================================
 entry                   law (source)
@@ -140,6 +141,8 @@ OBSERVERS: dict[str, str] = {
     "pd+eso": "eso",
     "pd+luenberger": "luenberger",
     "pd+kalman": "kalman",
+    "pi+vts": "vts",
+    "lqg": "kalman (full state: x̂ = θ̂ − q̂)",
 }
 
 

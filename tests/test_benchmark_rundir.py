@@ -63,7 +63,7 @@ def test_a_failed_benchmark_says_where_it_stopped_and_records_it(tmp_path, capsy
     (first / "notes.txt").write_text("not a campaign's")
     assert main(["benchmark", "--out", str(out), "--quick", "--workers", "1"]) == 1
     line = _one_line(capsys)
-    assert "benchmark stopped in campaign vts.hyst_grav (0 of 2 campaigns complete)" in line
+    assert "benchmark stopped in campaign vts.hyst_grav (0 of 3 campaigns complete)" in line
     assert str(out / MARKER) in line and "rerun the same command to resume" in line
     record = json.loads((out / MARKER).read_text())
     assert record["status"] == "failed" and record["stopped_in"] == "campaign vts.hyst_grav"

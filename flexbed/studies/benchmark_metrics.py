@@ -1,7 +1,8 @@
 """The benchmark's scores of one run, from its trajectory, and the per-run campaign task.
 
 With e_j = q_j − q_ref,j the link error of joint j (θ_r = 0 in the joint cases, the arm's
-targets), ‖·‖ the Euclidean norm over joints, x the true torsion, x̂ the controller's
+targets, the robot's posture), ‖·‖ the Euclidean norm over joints, x the true torsion, x̂ the
+controller's
 ``x_hat`` internal and u the commanded motor torque(s):
 
 ================  =====  ===========================================================
@@ -58,9 +59,15 @@ def _joint_suffixes(names: tuple[str, ...]) -> list[str]:
 
 
 def _reference(params: Mapping[str, Any], j: int, n: int) -> float:
+    """Joint ``j``'s link target: the arm's ``q{j}_target``, the robot's ``posture`` (given
+    explicitly: the suite names it), else ``theta_ref`` (0)."""
     key = f"q{j + 1}_target"
     if n > 1 and key in params:
         return float(params[key])
+    posture = params.get("posture")
+    if n > 1 and posture:
+        values = posture if isinstance(posture, (tuple, list)) else str(posture).split(",")
+        return float(values[j])
     return float(params.get("theta_ref", 0.0))
 
 

@@ -31,7 +31,7 @@ def _fmt(v: float | None, scale: float = 1.0, digits: int = 3) -> str:
 
 
 def _joint(results: dict[str, Any]) -> dict[str, Any]:
-    return {s: g for s, g in results["scores"].items() if not s.startswith("arm.")}
+    return {s: g for s, g in results["scores"].items() if s.startswith("vts.")}
 
 
 def _pool(
@@ -93,7 +93,7 @@ def _grades(results: dict[str, Any]) -> list[str]:
 
 def leaderboard(results: dict[str, Any]) -> str:
     grades = _grades(results)
-    joint_entries = [e for e in results["entries"] if not e.startswith("arm:")]
+    joint_entries = [e for e in results["entries"] if not e.startswith(("arm:", "robot:"))]
     observers = [e for e in joint_entries if results["entries"][e]["observer"]]
     lines = [
         f"# flexbed benchmark — suite {results['suite_version']}"
@@ -175,6 +175,9 @@ def leaderboard(results: dict[str, Any]) -> str:
     lines += _table(["entry", *grades], [[f"`{e}`"] + [cell(e, g) for g in grades] for e in order])
     lines += ["", "## The 2-joint arm (ideal sensing)", ""]
     lines += _detail(results, "arm.regulate", "ideal")
+    for g in results["scores"].get("robot.posture", {}):
+        lines += ["", f"## The 3-joint robot (robot.posture on mjcf/arm3), {g}", ""]
+        lines += _detail(results, "robot.posture", g)
     lines += ["", "## Every case", ""]
     for scenario, gs in _joint(results).items():
         for g in gs:

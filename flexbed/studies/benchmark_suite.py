@@ -17,8 +17,15 @@ it, so two leaderboards are comparable only under the same version).
 * **Arm case**: ``arm.regulate`` (ideal sensing, the arm has no sensing layer), payload
   {0, 2} kg, with the arm's own decentralised PD + torsion feedback (none / VTS / encoder): the
   zoo's laws are single-joint.
-* Every run uses ``backend=python`` (one loop for every entry: a plug-in and a built-in with
-  the same law then give the same bits).
+* **Robot case**: ``robot.posture`` on ``mjcf/arm3`` (three compliant hysteretic joints,
+  the scenario's own design rule), from rest to the ``ready`` keyframe (a step), with
+  its own PD + torsion feedback (none / VTS / encoder) per joint; ideal and the worst grade
+  (the quick suite: ideal), its plant's stiffness as designed (``stiffness_scale`` = 1).
+* The full suite runs ``backend=auto`` (the zoo, the arm and the robot have compiled kernels;
+  a plug-in without one runs hybrid or python; a noisy grade runs the Python loop): every
+  backend gives the same bits (tests/test_zoo_compiled.py), so a plug-in and a built-in with
+  the same law still score alike. The quick suite runs ``backend=python``, so that CI does not
+  compile the kernels.
 """
 
 from __future__ import annotations
@@ -38,7 +45,7 @@ __all__ = [
     "suite",
 ]
 
-SUITE_VERSION = "1"
+SUITE_VERSION = "2"
 PLUGIN_KEY = "controller_plugin"
 
 
@@ -93,10 +100,20 @@ class Case:
         return f"{self.scenario}@{self.grade}"
 
 
-ARM_ENTRIES = tuple(
-    Entry(f"arm:{name}", (("torsion_feedback", fb),), "vts" if fb == "vts" else None)
-    for name, fb in (("pd", "none"), ("pd+vts", "vts"), ("pd+encoder", "encoder"))
-)
+def _own_entries(prefix: str) -> tuple[Entry, ...]:
+    """A multi-joint scenario's own decentralised PD + torsion feedback (none / VTS / encoder)."""
+    return tuple(
+        Entry(f"{prefix}:{name}", (("torsion_feedback", fb),), "vts" if fb == "vts" else None)
+        for name, fb in (("pd", "none"), ("pd+vts", "vts"), ("pd+encoder", "encoder"))
+    )
+
+
+ARM_ENTRIES = _own_entries("arm")
+ROBOT_ENTRIES = _own_entries("robot")
+#: The robot case: mjcf/arm3 from rest at qpos0 to its "ready" keyframe (a step), named
+#: explicitly so that the scores know the target.
+ROBOT_BASE = (("posture", "0.6,0.9,-1.2"),)
+ROBOT_GRADES = {"full": ("ideal", "2^14+noise+delay"), "quick": ("ideal",)}
 
 
 def joint_entries(plugins: tuple[str, ...] = ()) -> tuple[Entry, ...]:
@@ -136,7 +153,7 @@ def suite(quick: bool = False, plugins: tuple[str, ...] = ()) -> tuple[tuple[Cas
     (``QUICK``: one joint case under the ideal and the worst grade, H = 2, and the arm at one
     payload, 0.3 s runs)."""
     entries = joint_entries(plugins)
-    python = (("backend", "python"),)
+    python = (("backend", "python" if quick else "auto"),)
     grades = {g.name: g for g in GRADES}
     cases: list[Case] = []
     for scenario, per_grade in (QUICK if quick else FULL).items():
@@ -147,4 +164,9 @@ def suite(quick: bool = False, plugins: tuple[str, ...] = ()) -> tuple[tuple[Cas
     cases.append(
         Case("arm.regulate", "ideal", python, "payload_mass", arm_payloads, 1, ARM_ENTRIES)
     )
+    for grade in ROBOT_GRADES["quick" if quick else "full"]:
+        base = (*python, *ROBOT_BASE, *grades[grade].overrides)
+        cases.append(
+            Case("robot.posture", grade, base, "stiffness_scale", ("1.0",), 1, ROBOT_ENTRIES)
+        )
     return tuple(cases), (QUICK_DURATION if quick else DURATION)
