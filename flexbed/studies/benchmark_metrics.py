@@ -2,8 +2,7 @@
 
 With e_j = q_j − q_ref,j the link error of joint j (θ_r = 0 in the joint cases, the arm's
 targets, the robot's posture), ‖·‖ the Euclidean norm over joints, x the true torsion, x̂ the
-controller's
-``x_hat`` internal and u the commanded motor torque(s):
+controller's ``x_hat`` internal and u the commanded motor torque(s):
 
 ================  =====  ===========================================================
 metric            unit   definition
