@@ -12,7 +12,9 @@ def add_parser(sub: Any) -> None:
     b = sub.add_parser(
         "benchmark", help="score the observer/controller zoo (and plug-ins) on a fixed suite"
     )
-    b.add_argument("--out", required=True, help="output directory (must be empty or new)")
+    b.add_argument(
+        "--out", required=True, help="output directory: new, empty, or this benchmark's (resumes)"
+    )
     b.add_argument(
         "--controller", action="append", default=[], metavar="PKG.MODULE:FACTORY",
         help="a plug-in controller to enter (repeatable); it is scored under its import path",
