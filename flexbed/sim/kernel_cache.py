@@ -31,6 +31,7 @@ from pathlib import Path
 import mujoco
 
 import controllers.kernels
+import controllers.zoo_kernels
 import flexbed.sim.drive_kernels
 import flexbed.sim.plant_kernels
 import hysteresis.kernels
@@ -67,6 +68,7 @@ SOURCES: tuple[str, ...] = tuple(
                     hysteresis.kernels,
                     hysteresis.layout,
                     controllers.kernels,
+                    controllers.zoo_kernels,
                     flexbed.sim.plant_kernels,
                     flexbed.sim.drive_kernels,
                 )

@@ -31,6 +31,7 @@ from controllers.kernels import (
     smc_step,
     vts_step,
 )
+from controllers.zoo_kernels import ZOO_TORSION_PD, zoo_control
 from flexbed.sim.drive_kernels import (
     ELECTRIC_SLOTS,
     SPEED,
@@ -262,5 +263,7 @@ def control(kind, sub, par, tab, rise, fall, t, y, state, new_state, u, w):
         arm_step(par, tab, t, y, state, new_state, u, w)
     elif kind == CHIRP:
         chirp_step(par, t, y, u, w)
+    elif kind >= ZOO_TORSION_PD:  # the observer/controller zoo (controllers.zoo_kernels)
+        zoo_control(kind, par, y, state, new_state, u, w)
     else:
         u[0] = smc_step(sub, par, rise, fall, y[0], y[1], w)
