@@ -28,7 +28,12 @@ def warm_up() -> float:
     from flexbed import scenarios
     from flexbed.sim import kernel_cache
     from flexbed.sim.compiled import compile_loop, hybrid_loop
-    from flexbed.sim.compiled.kernels import actuator_force, plant_commit, plant_passive
+    from flexbed.sim.compiled.kernels import (
+        actuator_force,
+        plant_commit,
+        plant_hold_speed,
+        plant_passive,
+    )
 
     for name in _SCENARIOS:
         scenario = scenarios.get(name)
@@ -41,9 +46,10 @@ def warm_up() -> float:
         prog = loop.plant_program
         d = setup.plant.data
         user, qfrc = d.userdata.copy(), d.qfrc_passive.copy()
-        plant_passive(prog.cfg, prog.par, d.qpos, d.qvel, qfrc, user)
-        actuator_force(prog.cfg, prog.par, d.ctrl, user, 0)
-        plant_commit(prog.cfg, prog.par, d.qpos, d.ctrl, user)
+        plant_passive(prog.cfg, prog.par, d.qpos, d.qvel, qfrc, user, d.ctrl)
+        actuator_force(prog.cfg, prog.par, d.qpos, d.ctrl, user, 0)
+        plant_hold_speed(prog.cfg, d.qvel, user)
+        plant_commit(prog.cfg, prog.par, d.qpos, d.qvel, d.ctrl, user)
     seconds = time.perf_counter() - t0
     kernel_cache.mark_ready(seconds)
     return seconds
