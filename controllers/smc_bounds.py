@@ -150,11 +150,15 @@ class HysteresisBounds:
                 f"contains parameter sets that are not a hysteresis quadrilateral: {exc}"
             ) from None
         corners = np.array([[p.corners[f"P{k}"][0] for k in (1, 2, 3, 4)] for p in vs])
-        nu_s = np.array([p.corners["P3"][0] - p.corners["P3"][1] / p.slope_s for p in vs])
-        nu_i = np.array([p.corners["P4"][0] - p.corners["P4"][1] / p.slope_i for p in vs])
-        nom_nu_s = h.corners["P3"][0] - h.corners["P3"][1] / h.slope_s
-        nom_nu_i = h.corners["P4"][0] - h.corners["P4"][1] / h.slope_i
         slopes = {k: np.array([_slope(p, k) for p in vs]) for k in (*M_PARAMS, "m_s", "m_i")}
+
+        def outer_line(seg: Segment, corner: str, key: str) -> LineBound:
+            """The outer half-line from ``corner`` in v-form, with its worst case over the box."""
+            m, nu = _slope(h, key), _v_intercept(h, corner, key)
+            nus = np.array([_v_intercept(p, corner, key) for p in vs])
+            rho_m = float(np.max(np.abs(slopes[key] - m)))
+            return LineBound(seg, "v", m, nu, rho_m, float(np.max(np.abs(nus - nu))))
+
         dm, dc = self.delta_m, self.delta_c
         lines = {
             Segment.TOP: LineBound(Segment.TOP, "u", h.m_t, h.c_t, dm * h.m_t, dc * abs(h.c_t)),
@@ -163,22 +167,8 @@ class HysteresisBounds:
             ),
             Segment.RIGHT: LineBound(Segment.RIGHT, "v", h.m_r, h.c_r, dm * h.m_r, dc * abs(h.c_r)),
             Segment.LEFT: LineBound(Segment.LEFT, "v", h.m_l, h.c_l, dm * h.m_l, dc * abs(h.c_l)),
-            Segment.OUTER_S: LineBound(
-                Segment.OUTER_S,
-                "v",
-                h.slope_s,
-                nom_nu_s,
-                float(np.max(np.abs(slopes["m_s"] - h.slope_s))),
-                float(np.max(np.abs(nu_s - nom_nu_s))),
-            ),
-            Segment.OUTER_I: LineBound(
-                Segment.OUTER_I,
-                "v",
-                h.slope_i,
-                nom_nu_i,
-                float(np.max(np.abs(slopes["m_i"] - h.slope_i))),
-                float(np.max(np.abs(nu_i - nom_nu_i))),
-            ),
+            Segment.OUTER_S: outer_line(Segment.OUTER_S, "P3", "m_s"),
+            Segment.OUTER_I: outer_line(Segment.OUTER_I, "P4", "m_i"),
         }
         lo = corners.min(axis=0)
         hi = corners.max(axis=0)
@@ -310,3 +300,9 @@ def _slope(h: ExtendedHysteresis, key: str) -> float:
     if key == "m_i":
         return h.slope_i
     return float(getattr(h, key))
+
+
+def _v_intercept(h: ExtendedHysteresis, corner: str, key: str) -> float:
+    """``c = v − u/m`` of the line of slope ``key`` through ``corner`` (``u = m (v − c)``)."""
+    v, u = h.corners[corner]
+    return v - u / _slope(h, key)

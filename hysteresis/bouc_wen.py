@@ -32,7 +32,7 @@ import numpy as np
 
 from . import kernels as K
 from .base import HysteresisOperator, require
-from .layout import pack
+from .layout import pack, record
 
 __all__ = ["BoucWen"]
 
@@ -76,10 +76,10 @@ class BoucWen(HysteresisOperator):
 
     @property
     def state_size(self) -> int:
-        return 2
+        return len(K.BOUC_WEN_MEMORY)
 
     def initial_state(self, u0: float = 0.0) -> np.ndarray:
-        return np.array([float(u0), 0.0])
+        return np.array(record(K.BOUC_WEN_MEMORY, x=u0, z=0.0))
 
     def output(self, u: float, state: np.ndarray) -> float:
         return K.bouc_wen_output(self.params_vector, state, u)

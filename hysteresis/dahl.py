@@ -25,7 +25,7 @@ import numpy as np
 
 from . import kernels as K
 from .base import HysteresisOperator, require
-from .layout import pack
+from .layout import pack, record
 
 __all__ = ["Dahl"]
 
@@ -46,10 +46,10 @@ class Dahl(HysteresisOperator):
 
     @property
     def state_size(self) -> int:
-        return 2
+        return len(K.DAHL_MEMORY)
 
     def initial_state(self, u0: float = 0.0) -> np.ndarray:
-        return np.array([float(u0), 0.0])
+        return np.array(record(K.DAHL_MEMORY, x=u0, f=0.0))
 
     def output(self, u: float, state: np.ndarray) -> float:
         return K.dahl_output(self.params_vector, state, u)

@@ -30,7 +30,7 @@ import numpy as np
 from . import kernels as K
 from .base import HysteresisOperator, require
 from .kernels import cubic_inverse
-from .layout import pack
+from .layout import pack, record
 
 __all__ = ["Play", "Polynomial", "Stop", "cubic_inverse"]
 
@@ -102,10 +102,10 @@ class Stop(HysteresisOperator):
 
     @property
     def state_size(self) -> int:
-        return 2
+        return len(K.STOP_MEMORY)
 
     def initial_state(self, u0: float = 0.0) -> np.ndarray:
-        return np.array([u0, 0.0])
+        return np.array(record(K.STOP_MEMORY, x=u0, y=0.0))
 
     def output(self, u: float, state: np.ndarray) -> float:
         return K.stop_output(self.params_vector, state, u)
@@ -117,11 +117,10 @@ class Stop(HysteresisOperator):
 
     def step_knots(self, u: float, state: np.ndarray) -> np.ndarray | None:
         """Where the clip engages: ``u⁻ + (±limit − y⁻)/stiffness``."""
-        u0, y0 = float(state[0]), float(state[1])
+        u0, y0 = float(state[K.STOP_MEM_X]), float(state[K.STOP_MEM_Y])
         lo, hi = min(u0, u), max(u0, u)
         cand = [u0 + (c - y0) / self.stiffness for c in (-self.limit, self.limit)]
         return np.array(sorted((k for k in cand if lo < k < hi), reverse=u < u0))
-
 
 
 @dataclass(frozen=True)
@@ -139,10 +138,10 @@ class Play(HysteresisOperator):
 
     @property
     def state_size(self) -> int:
-        return 1
+        return len(K.PLAY_MEMORY)
 
     def initial_state(self, u0: float = 0.0) -> np.ndarray:
-        return np.array([u0])
+        return np.array(record(K.PLAY_MEMORY, y=u0))
 
     def output(self, u: float, state: np.ndarray) -> float:
         return K.play_output(self.params_vector, state, u)
@@ -154,7 +153,7 @@ class Play(HysteresisOperator):
 
     def step_knots(self, u: float, state: np.ndarray) -> np.ndarray | None:
         """Where the output starts to follow the input: ``y⁻ + r`` (rising) or ``y⁻ − r``."""
-        y0 = float(state[0])
+        y0 = float(state[K.PLAY_MEM_Y])
         if y0 + self.radius < u:
             return np.array([y0 + self.radius])
         if y0 - self.radius > u:

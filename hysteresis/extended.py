@@ -57,7 +57,7 @@ import numpy as np
 
 from . import kernels as K
 from .base import HysteresisOperator, require
-from .layout import pack
+from .layout import pack, record
 
 __all__ = ["FALLING_BOUNDARY", "RISING_BOUNDARY", "ExtendedHysteresis", "Segment", "SegmentLine"]
 
@@ -354,13 +354,13 @@ class ExtendedHysteresis(HysteresisOperator):
     # ----------------------------------------------------------------------------- state queries
     def state(self, v: float, u: float) -> np.ndarray:
         """A memory ``[v, u]``; raises :class:`InvalidParameterError` if it is not admissible."""
-        s = np.array([float(v), float(u)])
+        s = np.array(record(K.EXTENDED_MEMORY, v=v, u=u))
         require(self.is_admissible(s), f"ExtendedHysteresis: state (v={v}, u={u}) not admissible")
         return s
 
     def is_admissible(self, state: np.ndarray, tol: float | None = None) -> bool:
         """Whether ``(v, u)`` lies in ``closure(A) ∪ s ∪ i`` (within ``tol``)."""
-        v, u = float(state[0]), float(state[1])
+        v, u = float(state[K.EX_MEM_V]), float(state[K.EX_MEM_U])
         tol = self._tol * max(1.0, abs(v)) if tol is None else tol
         if v > self._v3:
             return abs(u - (self.slope_s * v + self._c_s)) <= tol
@@ -379,7 +379,8 @@ class ExtendedHysteresis(HysteresisOperator):
         A corner is reported as the segment that follows it along the boundary: P2 → RIGHT,
         P3 → OUTER_S, P1 → LEFT, P4 → OUTER_I.
         """
-        return Segment(int(self.segments(np.asarray(state, dtype=float)[None, :2])[0]))
+        memory = np.asarray(state, dtype=float)[None, : self.state_size]
+        return Segment(int(self.segments(memory)[0]))
 
     def segment_after(self, v: float, state: np.ndarray) -> Segment:
         """Segment the state moves along on arriving at ``v`` (pure).
@@ -388,29 +389,31 @@ class ExtendedHysteresis(HysteresisOperator):
         breakpoint is reported on the piece that follows it: rising to ``v_u`` → RIGHT, to ``v3``
         → OUTER_S. With ``v`` equal to the memory's input this is :meth:`segment`.
         """
-        v0 = float(state[0])
+        v0, u0 = float(state[K.EX_MEM_V]), float(state[K.EX_MEM_U])
         if v == v0:
             return self.segment(state)
         if v > v0:
-            return self._rise(v0, float(state[1]), float(v))[1]
-        return self._fall(v0, float(state[1]), float(v))[1]
+            return self._rise(v0, u0, float(v))[1]
+        return self._fall(v0, u0, float(v))[1]
 
     # ----------------------------------------------------------------------------- interface
     @property
     def state_size(self) -> int:
-        return 2
+        return len(K.EXTENDED_MEMORY)
 
     def initial_state(self, u0: float = 0.0) -> np.ndarray:
         """Virgin memory at input ``v = u0``: on s or i outside ``[v4, v3]``, else the midpoint of
         A's vertical extent at ``v`` (``(0, 0)`` for the default parameters)."""
         v = float(u0)
         if v >= self._v3:
-            return np.array([v, self.slope_s * v + self._c_s])
-        if v <= self._v4:
-            return np.array([v, self.slope_i * v + self._c_i])
-        lo = max(self.m_b * v + self.c_b, self.m_r * (v - self.c_r))
-        hi = min(self.m_t * v + self.c_t, self.m_l * (v - self.c_l))
-        return np.array([v, 0.5 * (lo + hi)])
+            u = self.slope_s * v + self._c_s
+        elif v <= self._v4:
+            u = self.slope_i * v + self._c_i
+        else:
+            lo = max(self.m_b * v + self.c_b, self.m_r * (v - self.c_r))
+            hi = min(self.m_t * v + self.c_t, self.m_l * (v - self.c_l))
+            u = 0.5 * (lo + hi)
+        return np.array(record(K.EXTENDED_MEMORY, v=v, u=u))
 
     def output(self, u: float, state: np.ndarray) -> float:
         return K.extended_output(self.params_vector, state, u)
@@ -423,7 +426,7 @@ class ExtendedHysteresis(HysteresisOperator):
     def step_knots(self, u: float, state: np.ndarray) -> np.ndarray:
         """Inputs strictly between the memory's input and ``u`` where the path changes segment,
         in the order they are met."""
-        v0, u0, v = float(state[0]), float(state[1]), float(u)
+        v0, u0, v = float(state[K.EX_MEM_V]), float(state[K.EX_MEM_U]), float(u)
         if v == v0:
             return np.zeros(0)
         knots = self._rise_knots(v0, u0) if v > v0 else self._fall_knots(v0, u0)
@@ -468,8 +471,8 @@ class ExtendedHysteresis(HysteresisOperator):
         left, bottom, top line (each within ``tol·max(1, |v|)``, side lines scaled by their
         slope), else the interior.
         """
-        states = np.asarray(states, dtype=float).reshape(-1, 2)
-        v, u = states[:, 0], states[:, 1]
+        states = np.asarray(states, dtype=float).reshape(-1, self.state_size)
+        v, u = states[:, K.EX_MEM_V], states[:, K.EX_MEM_U]
         tol = self._tol * np.maximum(1.0, np.abs(v))
         tests = [
             (v >= self._v3 - tol) & (np.abs(u - self._u3 - self.slope_s * (v - self._v3)) <= tol),

@@ -68,6 +68,24 @@ EX_V1, EX_V2, EX_V3, EX_V4, EX_U1, EX_U2, EX_U3, EX_U4, EX_C_S, EX_C_I, EX_TOL =
 )  # fmt: skip
 
 
+#: Memory layouts (``s``), read and written only through the offsets below: the input (and
+#: output or internal variable) at the last advance. Maxwell-slip's element forces are a run of
+#: ``n`` entries from ``forces`` on (a memory has no length entry); PI's memory is its ``n``
+#: play outputs, from 0.
+STOP_MEMORY = ("x", "y")
+PLAY_MEMORY = ("y",)
+DAHL_MEMORY = ("x", "f")
+BOUC_WEN_MEMORY = ("x", "z")
+MAXWELL_SLIP_MEMORY = ("x", "forces")
+EXTENDED_MEMORY = ("v", "u")
+STOP_MEM_X, STOP_MEM_Y = offsets(STOP_MEMORY, "x", "y")
+PLAY_MEM_Y = offset(PLAY_MEMORY, "y")
+DAHL_MEM_X, DAHL_MEM_F = offsets(DAHL_MEMORY, "x", "f")
+BW_MEM_X, BW_MEM_Z = offsets(BOUC_WEN_MEMORY, "x", "z")
+MS_MEM_X, MS_MEM_FORCES = offsets(MAXWELL_SLIP_MEMORY, "x", "forces")
+EX_MEM_V, EX_MEM_U = offsets(EXTENDED_MEMORY, "v", "u")
+
+
 # ----------------------------------------------------------------------------- polynomial
 def cubic_inverse(k, p, y):
     """The real root of ``p u³ + k u = y`` (``k > 0, p ≥ 0``), Cardano in cancellation-free
@@ -93,23 +111,23 @@ def polynomial_output(p, s, x):
 # ----------------------------------------------------------------------------- stop, play
 def stop_output(p, s, x):
     """``clip(y⁻ + k_s (x − x⁻), −c, c)``; ``s = [x⁻, y⁻]``."""
-    y = s[1] + p[STOP_STIFFNESS] * (x - s[0])
+    y = s[STOP_MEM_Y] + p[STOP_STIFFNESS] * (x - s[STOP_MEM_X])
     return min(p[STOP_LIMIT], max(-p[STOP_LIMIT], y))
 
 
 def stop_advance(p, s, x):
     y = stop_output(p, s, x)
-    s[0] = x
-    s[1] = y
+    s[STOP_MEM_X] = x
+    s[STOP_MEM_Y] = y
 
 
 def play_output(p, s, x):
     """``max(x − r, min(x + r, y⁻))``; ``s = [y⁻]``."""
-    return max(x - p[PLAY_RADIUS], min(x + p[PLAY_RADIUS], s[0]))
+    return max(x - p[PLAY_RADIUS], min(x + p[PLAY_RADIUS], s[PLAY_MEM_Y]))
 
 
 def play_advance(p, s, x):
-    s[0] = play_output(p, s, x)
+    s[PLAY_MEM_Y] = play_output(p, s, x)
 
 
 # ----------------------------------------------------------------------------- Dahl
@@ -129,7 +147,7 @@ def dahl_w(p, w0, d):
 
 def dahl_output(p, s, x):
     """``s = [x⁻, F⁻]``; ``F = sgn(d) F_c (1 − w)``."""
-    x0, f0 = s[0], s[1]
+    x0, f0 = s[DAHL_MEM_X], s[DAHL_MEM_F]
     d = x - x0
     if d == 0.0:
         return f0
@@ -141,8 +159,8 @@ def dahl_output(p, s, x):
 
 def dahl_advance(p, s, x):
     y = dahl_output(p, s, x)
-    s[0] = x
-    s[1] = y
+    s[DAHL_MEM_X] = x
+    s[DAHL_MEM_F] = y
 
 
 # ----------------------------------------------------------------------------- Bouc–Wen
@@ -155,7 +173,7 @@ def bouc_wen_rhs(p, zeta):
 def bouc_wen_z(p, s, x):
     """``z`` after the monotone move ``x⁻ → x`` (``s = [x⁻, z⁻]``): exact for ``n = 1``, RK4 with
     ``⌈d/max_substep⌉`` equal sub-steps otherwise."""
-    z0, du = s[1], x - s[0]
+    z0, du = s[BW_MEM_Z], x - s[BW_MEM_X]
     if du == 0.0:
         return z0
     sg = 1.0 if du > 0 else -1.0
@@ -190,8 +208,8 @@ def bouc_wen_output(p, s, x):
 
 def bouc_wen_advance(p, s, x):
     z = bouc_wen_z(p, s, x)
-    s[0] = x
-    s[1] = z
+    s[BW_MEM_X] = x
+    s[BW_MEM_Z] = z
 
 
 # ----------------------------------------------------------------------------- PI, Maxwell-slip
@@ -218,7 +236,7 @@ def maxwell_slip_force(p, s, x, i):
     ``s = [x⁻, F…]``."""
     n = int(p[MS_STIFFNESS])
     f = p[MS_STIFFNESS + 2 + n + i]
-    return min(f, max(-f, s[1 + i] + p[MS_STIFFNESS + 1 + i] * (x - s[0])))
+    return min(f, max(-f, s[MS_MEM_FORCES + i] + p[MS_STIFFNESS + 1 + i] * (x - s[MS_MEM_X])))
 
 
 def maxwell_slip_output(p, s, x):
@@ -233,8 +251,8 @@ def maxwell_slip_output(p, s, x):
 def maxwell_slip_advance(p, s, x):
     n = int(p[MS_STIFFNESS])
     for i in range(n):  # every force from the old x⁻, then x⁻ itself
-        s[1 + i] = maxwell_slip_force(p, s, x, i)
-    s[0] = x
+        s[MS_MEM_FORCES + i] = maxwell_slip_force(p, s, x, i)
+    s[MS_MEM_X] = x
 
 
 # ----------------------------------------------------------------------------- extended
@@ -338,15 +356,15 @@ def extended_fall(p, v0, u0, v):
 
 def extended_output(p, s, x):
     """``s = [v⁻, u⁻]``."""
-    if x >= s[0]:
-        return extended_rise(p, s[0], s[1], x)[0]
-    return extended_fall(p, s[0], s[1], x)[0]
+    if x >= s[EX_MEM_V]:
+        return extended_rise(p, s[EX_MEM_V], s[EX_MEM_U], x)[0]
+    return extended_fall(p, s[EX_MEM_V], s[EX_MEM_U], x)[0]
 
 
 def extended_advance(p, s, x):
     y = extended_output(p, s, x)
-    s[0] = x
-    s[1] = y
+    s[EX_MEM_V] = x
+    s[EX_MEM_U] = y
 
 
 # ----------------------------------------------------------------------------- dispatch

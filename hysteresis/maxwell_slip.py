@@ -68,11 +68,13 @@ class MaxwellSlip(HysteresisOperator):
 
     @property
     def state_size(self) -> int:
-        return 1 + len(self.stiffness)
+        return K.MS_MEM_FORCES + len(self.stiffness)  # the forces run to the end
 
     def initial_state(self, u0: float = 0.0) -> np.ndarray:
         """Input at ``u0`` with every element unloaded."""
-        return np.concatenate([[float(u0)], np.zeros(len(self.stiffness))])
+        out = np.zeros(self.state_size)
+        out[K.MS_MEM_X] = float(u0)
+        return out
 
     def output(self, u: float, state: np.ndarray) -> float:
         return K.maxwell_slip_output(self.params_vector, state, u)
@@ -84,9 +86,9 @@ class MaxwellSlip(HysteresisOperator):
 
     def step_knots(self, u: float, state: np.ndarray) -> np.ndarray:
         """Inputs at which an element starts to slip: ``x⁻ + (±f_i − F_i)/k_i``."""
-        x0 = float(state[0])
+        x0, forces = float(state[K.MS_MEM_X]), state[K.MS_MEM_FORCES :]
         cand = np.concatenate(
-            [x0 + (self._f - state[1:]) / self._k, x0 + (-self._f - state[1:]) / self._k]
+            [x0 + (self._f - forces) / self._k, x0 + (-self._f - forces) / self._k]
         )
         lo, hi = min(x0, u), max(x0, u)
         knots = np.sort(cand[(cand > lo) & (cand < hi)])
@@ -107,14 +109,14 @@ class MaxwellSlip(HysteresisOperator):
 
     def pi_state(self, state: np.ndarray) -> np.ndarray:
         """PI memory matching ``state``: plays ``z_i = x − F_i/k_i``."""
-        x = float(state[0])
+        x = float(state[K.MS_MEM_X])
         radii = self._f / self._k
         order = np.argsort(radii, kind="stable")
         z = [x]
         last = 0.0
         for i in order:
             if radii[i] != last:
-                z.append(x - float(state[1 + i]) / float(self._k[i]))
+                z.append(x - float(state[K.MS_MEM_FORCES + i]) / float(self._k[i]))
                 last = float(radii[i])
         return np.array(z)
 

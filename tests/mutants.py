@@ -13,12 +13,13 @@ LO = "flexbed/sim/compiled/loop.py"  # recording and stepping of the compiled an
 PK = "flexbed/sim/plant_kernels.py"  # the plant's arithmetic, both backends
 SE, FR = "flexbed/sim/sensing.py", "controllers/friction.py"
 FI = "flexbed/analysis/identify/fit.py"
+MO = "flexbed/sim/models.py"  # the time-step rule every builder applies
 
 MUTANTS: list[tuple[str, str, str, str]] = [
-    ("stop_sign", HK, "y = s[1] + p[STOP_STIFFNESS] * (x - s[0])",
-     "y = s[1] + p[STOP_STIFFNESS] * (x + s[0])"),
-    ("play_radius", HK, "return max(x - p[PLAY_RADIUS], min(x + p[PLAY_RADIUS], s[0]))",
-     "return max(x - p[PLAY_RADIUS], min(x - p[PLAY_RADIUS], s[0]))"),
+    ("stop_sign", HK, "y = s[STOP_MEM_Y] + p[STOP_STIFFNESS] * (x - s[STOP_MEM_X])",
+     "y = s[STOP_MEM_Y] + p[STOP_STIFFNESS] * (x + s[STOP_MEM_X])"),
+    ("play_radius", HK, "return max(x - p[PLAY_RADIUS], min(x + p[PLAY_RADIUS], s[PLAY_MEM_Y]))",
+     "return max(x - p[PLAY_RADIUS], min(x - p[PLAY_RADIUS], s[PLAY_MEM_Y]))"),
     ("polynomial_cube", HK, "return p[POLY_K] * x + p[POLY_P] * x * x * x",
      "return p[POLY_K] * x + p[POLY_P] * x * x"),
     ("cardano_r", HK, "r = k / (3.0 * p)", "r = k / (2.0 * p)"),
@@ -45,10 +46,10 @@ MUTANTS: list[tuple[str, str, str, str]] = [
     ("bouc_wen_beta_gamma", HK, "(p[BW_BETA] * sg + p[BW_GAMMA]) * abs(zeta)",
      "(p[BW_BETA] + p[BW_GAMMA] * sg) * abs(zeta)"),
     ("maxwell_advance_order", HK,
-     "        s[1 + i] = maxwell_slip_force(p, s, x, i)\n    s[0] = x",
-     "        s[0] = x\n        s[1 + i] = maxwell_slip_force(p, s, x, i)"),
-    ("stop_memory_unclipped", HK, "    y = stop_output(p, s, x)\n    s[0] = x",
-     "    y = s[1] + p[0] * (x - s[0])\n    s[0] = x"),
+     "        s[MS_MEM_FORCES + i] = maxwell_slip_force(p, s, x, i)\n    s[MS_MEM_X] = x",
+     "        s[MS_MEM_X] = x\n        s[MS_MEM_FORCES + i] = maxwell_slip_force(p, s, x, i)"),
+    ("stop_memory_unclipped", HK, "    y = stop_output(p, s, x)\n    s[STOP_MEM_X] = x",
+     "    y = s[STOP_MEM_Y] + p[STOP_STIFFNESS] * (x - s[STOP_MEM_X])\n    s[STOP_MEM_X] = x"),
     ("extended_left_line", HK, "return m_l * (v - c_l), LEFT", "return m_l * (v + c_l), LEFT"),
     ("extended_outer_i_slope", HK, "out[EX_C_I - o] = u4 - m_i * v4",
      "out[EX_C_I - o] = u4 - m_s * v4"),
@@ -103,13 +104,17 @@ MUTANTS: list[tuple[str, str, str, str]] = [
      "return fc, (fs if fs > 0.0 else 0.0), B"),
     ("fit_dof_n", FI, "    return max(n - p, 1)", "    return max(n, 1)"),
     ("kernel_literal_offset", CK, "    e = p[VTS_THETA_REF] - theta", "    e = p[12] - theta"),
+    ("memory_literal_offset", HK, "    if x >= s[EX_MEM_V]:", "    if x >= s[0]:"),
+    ("dt_limit_excluded", MO, "math.isfinite(dt) and 0 < dt <= MAX_DT,",
+     "math.isfinite(dt) and 0 < dt < MAX_DT,"),
 ]  # fmt: skip
 
 #: The mutants of the classes of tests added for issue 23 (tests/test_mutation.py can run
 #: them alone: FLEXBED_MUTATION=new).
 NEW_MUTANTS = (
     "parallel_second_memoried_part_frozen", "link_noise_from_motor_stream",
-    "fs_zero_drops_coulomb", "fit_dof_n", "kernel_literal_offset",
+    "fs_zero_drops_coulomb", "fit_dof_n", "kernel_literal_offset", "memory_literal_offset",
+    "dt_limit_excluded",
 )  # fmt: skip
 
 #: Tests that must kill them, cheapest first (pytest stops at the first failure).
@@ -132,4 +137,5 @@ KILLERS = (
     "tests/test_golden.py",
     "tests/test_differential.py",
     "tests/test_hybrid_loop.py",
+    "tests/test_parameter_edges.py::test_the_glossary_range_is_the_builders",
 )

@@ -4,9 +4,11 @@ layouts, hysteresis/layout.py).
 
 In a temporary copy of the package: Stop's two fields swapped, a field inserted into
 ExtendedHysteresis (which shifts its derived corners too) and into VTSController (which
-shifts its reference and feed-forward). The same closed loop then gives the same bits as the
-unchanged package — on the Python backend here, on the compiled one in the slow test (which
-compiles the kernels afresh in the copy).
+shifts its reference and feed-forward), and the entries of Stop's and ExtendedHysteresis'
+memory records swapped (kernels read memory through offsets of ``*_MEMORY`` too). The same
+closed loop then gives the same bits as the unchanged package (the recorded memory: the same
+columns, in the swapped order) — on the Python backend here, on the compiled one in the slow
+test (which compiles the kernels afresh in the copy).
 """
 
 from __future__ import annotations
@@ -34,6 +36,9 @@ EDITS = (
      '    source: TorsionSource = "vts"\n    spare: float = 7.0\n'),
     ("controllers/kernels.py", '"source", "theta_ref", "u_ff",\n)',
      '"source", "spare", "theta_ref", "u_ff",\n)'),
+    # the memory records: Stop's and ExtendedHysteresis' entries swapped
+    ("hysteresis/kernels.py", 'STOP_MEMORY = ("x", "y")', 'STOP_MEMORY = ("y", "x")'),
+    ("hysteresis/kernels.py", 'EXTENDED_MEMORY = ("v", "u")', 'EXTENDED_MEMORY = ("u", "v")'),
 )  # fmt: skip
 
 RUN = """
@@ -64,7 +69,10 @@ with active.callback_installed():
 traj = rec.trajectory()
 h = hashlib.sha256()
 for group in sorted(traj.groups):
-    h.update(np.ascontiguousarray(traj.values[group]).tobytes())
+    values = np.ascontiguousarray(traj.values[group])
+    if group == "hysteresis/memory":  # laid out as the memory layouts say: compare as a set
+        values = np.ascontiguousarray(sorted(values.T, key=lambda c: c.tobytes()))
+    h.update(values.tobytes())
 print(h.hexdigest(), float(np.ptp(traj.channel("plant/sensors", "torsion"))))
 """
 
@@ -100,12 +108,13 @@ def _check(tmp_path: Path, backend: str) -> None:
 
     assert STOP_LIMIT == 1
     mod = subprocess.run(
-        [sys.executable, "-c", "from hysteresis.kernels import STOP_LIMIT, EX_V1;"
-         "from controllers.kernels import VTS_THETA_REF; print(STOP_LIMIT, EX_V1, VTS_THETA_REF)"],
+        [sys.executable, "-c", "from hysteresis.kernels import STOP_LIMIT, EX_V1, STOP_MEM_X,"
+         " EX_MEM_V; from controllers.kernels import VTS_THETA_REF;"
+         "print(STOP_LIMIT, EX_V1, VTS_THETA_REF, STOP_MEM_X, EX_MEM_V)"],
         env=dict(os.environ, PYTHONPATH=str(src)), cwd=src, capture_output=True, text=True,
         check=True,
     ).stdout.split()  # fmt: skip
-    assert mod == ["0", "11", "13"]  # the edits moved the fields (unchanged: 1, 10, 12)
+    assert mod == ["0", "11", "13", "1", "1"]  # the edits moved them (unchanged: 1, 10, 12, 0, 0)
     cache = tmp_path / "numba"
     assert _run(src, backend, cache) == _run(ROOT, backend, cache)
 
