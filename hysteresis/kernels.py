@@ -9,7 +9,8 @@ so both backends execute one formula, operation for operation, and give the same
 Conventions: ``p`` is the parameter vector, laid out as the ``*_LAYOUT`` names say (a tuple
 field is its length then its values), and read only through the offsets derived from those
 layouts (:func:`hysteresis.layout.offsets`: module-level ints, which numba freezes as
-constants); ``s`` the memory (``state_size`` entries);
+constants); ``s`` the memory (``state_size`` entries), laid out as the ``*_MEMORY`` names say
+and read and written through their offsets the same way;
 ``*_output(p, s, x)`` is the pure output for input ``x``; ``*_advance(p, s, x)`` overwrites
 ``s`` with the memory after the move (callers that must not mutate pass a copy).
 """

@@ -55,6 +55,18 @@ def killed(tmp: Path, name: str | None, killers=KILLERS) -> bool:
     return proc.returncode == 1
 
 
+def survivors(tmp: Path, names) -> list[str]:
+    """The mutants of ``names`` no killing test catches; each result is printed as it comes
+    (``pytest -s`` shows the progress of a long run)."""
+    out = []
+    for name in names:
+        caught = killed(tmp, name)
+        print(f"{name}: {'killed' if caught else 'SURVIVED'}", flush=True)
+        if not caught:
+            out.append(name)
+    return out
+
+
 def test_every_mutant_applies_once():
     for name, rel, old, new in MUTANTS:
         assert (ROOT / rel).read_text().count(old) == 1, name
@@ -76,9 +88,9 @@ def test_new_mutants_score(tmp_path):
     """Only the mutants of :data:`mutants.NEW_MUTANTS` (one per class of test added for issue
     23), with the control first."""
     assert not killed(tmp_path, None), "the killing tests fail on the unmutated sources"
-    survivors = [name for name in NEW_MUTANTS if not killed(tmp_path, name)]
-    print(f"new mutants: {len(NEW_MUTANTS) - len(survivors)}/{len(NEW_MUTANTS)} killed")
-    assert not survivors, f"mutants not caught by any test: {survivors}"
+    left = survivors(tmp_path, NEW_MUTANTS)
+    print(f"new mutants: {len(NEW_MUTANTS) - len(left)}/{len(NEW_MUTANTS)} killed")
+    assert not left, f"mutants not caught by any test: {left}"
 
 
 @pytest.mark.slow
@@ -89,7 +101,7 @@ def test_new_mutants_score(tmp_path):
 )
 def test_mutation_score(tmp_path):
     assert not killed(tmp_path, None), "the killing tests fail on the unmutated sources"
-    survivors = [name for name, *_ in MUTANTS if not killed(tmp_path, name)]
-    score = 1 - len(survivors) / len(MUTANTS)
-    print(f"mutation score {score:.0%} ({len(MUTANTS) - len(survivors)}/{len(MUTANTS)} killed)")
-    assert not survivors, f"mutants not caught by any test: {survivors}"
+    left = survivors(tmp_path, [name for name, *_ in MUTANTS])
+    score = 1 - len(left) / len(MUTANTS)
+    print(f"mutation score {score:.0%} ({len(MUTANTS) - len(left)}/{len(MUTANTS)} killed)")
+    assert not left, f"mutants not caught by any test: {left}"
