@@ -45,7 +45,10 @@ OPERATORS: dict[str, tuple[HysteresisOperator, float, str]] = {
     "dahl_a0.5": (Dahl(6.0, 0.8, 0.5), 1e-12, "clockwise"),
     "dahl_a2": (Dahl(6.0, 0.8, 2.0), 1e-12, "clockwise"),
     "bouc_wen_n1": (BoucWen(2.0, 0.2, 3.0, 0.6, 0.4, n=1.0), 1e-11, "clockwise"),
-    "bouc_wen_n2": (BoucWen(2.0, 0.2, 3.0, 0.6, 0.4, n=2.0, max_substep=0.02), 1e-6, "clockwise"),
+    # RK4 in sub-steps of at most 0.02: a move split elsewhere takes other sub-steps, so two
+    # parametrisations of one path differ by the O(h⁴) error (1.05e-6 for the reversals
+    # 2, −0.75, 0, −0.25 with the first move split at 0.75)
+    "bouc_wen_n2": (BoucWen(2.0, 0.2, 3.0, 0.6, 0.4, n=2.0, max_substep=0.02), 1e-5, "clockwise"),
 }
 NAMES = sorted(OPERATORS)
 EXACT = [n for n in NAMES if n != "bouc_wen_n2"]
