@@ -21,9 +21,10 @@ LAYERS = [
     ["flexbed.runner"],
     ["flexbed.traces.replay", "flexbed.studies.campaign_plan"],
     ["flexbed.studies.campaign_pool", "flexbed.studies.campaign_log",
-     "flexbed.studies.campaign_table", "flexbed.studies.bench"],
+     "flexbed.studies.campaign_table"],
     ["flexbed.studies.campaign_ray"],
     ["flexbed.studies.campaign", "flexbed.api", "flexbed.gym_env"],
+    ["flexbed.studies.bench"],  # times whole campaigns
     ["flexbed.studies.sweep", "flexbed.pytest_plugin"],
     ["flexbed.cli"],
     ["flexbed.entry"],
