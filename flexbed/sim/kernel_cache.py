@@ -1,7 +1,7 @@
 """Whether the compiled kernels are on disk, and what happens when they are not.
 
-numba compiles the kernels once after an install (about 20 s on 2 idle cores, 46–95 s on a
-loaded machine) and caches them (docs/kernels.md, "Numba's cache"). This module tells a cold
+numba compiles the kernels once after an install (about 140 s on 2 idle cores for the whole
+warm-up, minutes more on a loaded machine) and caches them (docs/kernels.md, "Numba's cache"). This module tells a cold
 cache from a warm one without importing numba, and either says so before compiling in the
 process or fills the cache in a background process while the run itself goes on in Python:
 
@@ -49,8 +49,9 @@ __all__ = [
     "start_warm_up",
 ]
 
-#: What the notice quotes: the first compile on 2 idle cores (docs/performance.md).
-COMPILE_SECONDS = 20
+#: What the notice quotes: the whole warm-up on 2 idle cores, 141.5 s measured with the zoo and
+#: the drive kernels in the compiled package (docs/performance.md).
+COMPILE_SECONDS = 140
 #: Environment variable: ``foreground`` compiles in the run's own process, ``background``
 #: lets ``backend=auto`` start a one-off run in Python while a background process compiles.
 #: Unset: ``background`` when stderr is a terminal (someone is waiting), else ``foreground``
