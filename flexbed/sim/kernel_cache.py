@@ -1,8 +1,8 @@
 """Whether the compiled kernels are on disk, and what happens when they are not.
 
 numba compiles the kernels once after an install (about 140 s on 2 idle cores for the whole
-warm-up, minutes more on a loaded machine) and caches them (docs/kernels.md, "Numba's cache"). This module tells a cold
-cache from a warm one without importing numba, and either says so before compiling in the
+warm-up, minutes more on a loaded machine) and caches them (docs/kernels.md, "Numba's
+cache"). This module tells a cold cache from a warm one without importing numba, and either says so before compiling in the
 process or fills the cache in a background process while the run itself goes on in Python:
 
 * :data:`SOURCES` and :func:`stamp`: every source the compiled code holds functions or frozen
