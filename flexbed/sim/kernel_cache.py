@@ -2,8 +2,9 @@
 
 numba compiles the kernels once after an install (about 140 s on 2 idle cores for the whole
 warm-up, minutes more on a loaded machine) and caches them (docs/kernels.md, "Numba's
-cache"). This module tells a cold cache from a warm one without importing numba, and either says so before compiling in the
-process or fills the cache in a background process while the run itself goes on in Python:
+cache"). This module tells a cold cache from a warm one without importing numba, and either
+says so before compiling in the process or fills the cache in a background process while the
+run itself goes on in Python:
 
 * :data:`SOURCES` and :func:`stamp`: every source the compiled code holds functions or frozen
   constants of, and the hash numba's cache entries are stamped with
