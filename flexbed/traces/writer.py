@@ -290,25 +290,33 @@ class TraceWriter:
             except KeyError:
                 continue
             sides = [(v, s) for v, s in ((hi, "max"), (lo, "min")) if np.isfinite(v)]
-            entity = f"limits/{entity_leaf(actuator)}"
-            self.rec.log(
-                entity,
-                rr.SeriesLines(
-                    names=[f"{actuator} limit ({s})" for _, s in sides],
-                    colors=[LIMIT_COLOR] * len(sides),
-                    widths=[1.5] * len(sides),
-                    aggregation_policy=AGGREGATION,
-                ),
-                static=True,
-            )
-            values = np.tile([v for v, _ in sides], (2, 1))
-            self.rec.send_columns(
-                entity,
-                indexes=time_indexes(t[ends], step[ends]),
-                columns=rr.Scalars.columns(scalars=values),
-            )
-            self.overlays.setdefault(shown, []).append(entity)
+            self._log_limit_lines(
+                f"limits/{entity_leaf(actuator)}", shown, f"{actuator} limit", sides,
+                t[ends], step[ends],
+            )  # fmt: skip
         self._log_torque_limits(outcome, t[ends], step[ends])
+
+    def _log_limit_lines(
+        self, entity: str, shown: str, label: str, sides: list, t: np.ndarray, step: np.ndarray
+    ) -> None:
+        """Constant limit lines ``sides`` = [(value, "max"|"min")] over ``t``, overlaid on the
+        view of entity ``shown``."""
+        self.rec.log(
+            entity,
+            rr.SeriesLines(
+                names=[f"{label} ({s})" for _, s in sides],
+                colors=[LIMIT_COLOR] * len(sides),
+                widths=[1.5] * len(sides),
+                aggregation_policy=AGGREGATION,
+            ),
+            static=True,
+        )
+        self.rec.send_columns(
+            entity,
+            indexes=time_indexes(t, step),
+            columns=rr.Scalars.columns(scalars=np.tile([v for v, _ in sides], (2, 1))),
+        )
+        self.overlays.setdefault(shown, []).append(entity)
 
     def _log_torque_limits(self, outcome: Outcome, t: np.ndarray, step: np.ndarray) -> None:
         """A command limit in torque at the gear output (limit × ``torque_per_command``) in
@@ -323,23 +331,10 @@ class TraceWriter:
                 continue
             lo, hi = outcome.limits[actuator]
             sides = [(v * per, s) for v, s in ((hi, "max"), (lo, "min")) if np.isfinite(v)]
-            entity = f"limits/{entity_leaf(actuator)}_torque"
-            self.rec.log(
-                entity,
-                rr.SeriesLines(
-                    names=[f"{actuator} limit × gear·gain ({s})" for _, s in sides],
-                    colors=[LIMIT_COLOR] * len(sides),
-                    widths=[1.5] * len(sides),
-                    aggregation_policy=AGGREGATION,
-                ),
-                static=True,
-            )
-            self.rec.send_columns(
-                entity,
-                indexes=time_indexes(t, step),
-                columns=rr.Scalars.columns(scalars=np.tile([v for v, _ in sides], (2, 1))),
-            )
-            self.overlays.setdefault(shown, []).append(entity)
+            self._log_limit_lines(
+                f"limits/{entity_leaf(actuator)}_torque", shown,
+                f"{actuator} limit × gear·gain", sides, t, step,
+            )  # fmt: skip
 
     def log_markdown(self, entity: str, text: str) -> None:
         self.rec.log(entity, rr.TextDocument(text, media_type="text/markdown"), static=True)
