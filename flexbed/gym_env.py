@@ -27,7 +27,8 @@ the scenario's ``duration`` (then ``truncated``).
 * **Reset** – the scenario's initial state; with ``init_noise > 0`` each motor angle and its
   link move together by ``U(−init_noise, init_noise)`` rad from the seeded ``np_random``.
 * **Recording** – ``out=`` (``record_dir=``, deprecated) writes one Rerun trace per episode
-  (``episode-000000/trace.rrd``: all sensors, the commands and ``env/reward``).
+  (``episode-000000/trace.rrd``: all sensors, the commands and ``env/reward``): a row at the
+  reset and after every ``record_period`` (default: every step), and the episode's last row.
 
 The plant is the scenario's, with its hysteresis and gravity; ``--set``-style ``overrides``
 change its parameters (``gym.make("flexbed/joint.pd", overrides={"H": "0.5"})``).
@@ -151,6 +152,8 @@ class FlexbedEnv(gym.Env):
                 f"actuation layer ({', '.join(nonideal_keys(self.params))}); unset those keys"
             )
         self.every = setup.loop.control_every
+        #: environment steps between recorded rows (record_period ÷ control period)
+        self.record_stride = max(1, getattr(self.params, "record_every", 1) // self.every)
         self.n_steps = max(1, round(setup.duration / (setup.plant.model.opt.timestep * self.every)))
         self.loop = ClosedLoop(setup.plant, _Held(self.task.actuators))
         self.plant = setup.plant
@@ -210,8 +213,10 @@ class FlexbedEnv(gym.Env):
         self._writer = TraceWriter(out / "trace.rrd", groups, info, model=None)
         self._recorder.sink = self._writer.send
 
-    def _record(self, command: np.ndarray, reward: float) -> None:
-        if self._recorder is None:
+    def _record(self, command: np.ndarray, reward: float, last: bool = False) -> None:
+        """The row after environment step ``self._k`` when it is kept: every
+        ``record_stride``-th and the episode's last."""
+        if self._recorder is None or not (last or self._k % self.record_stride == 0):
             return
         d = self.plant.data
         self._recorder.extend(
@@ -281,7 +286,7 @@ class FlexbedEnv(gym.Env):
         reward = -float(np.sum(err**2))
         terminated = bool(np.any(np.abs(err) > self.max_error))
         truncated = self._k >= self.n_steps and not terminated
-        self._record(u, reward)
+        self._record(u, reward, last=terminated or truncated)
         if terminated or truncated:
             self._close_trace()
         return self._observation(), reward, terminated, truncated, info

@@ -71,6 +71,21 @@ def test_actions_are_clipped_to_the_actuator_range_and_episodes_are_recorded(tmp
     assert "env/reward" in groups and meta["scenario"] == "arm.regulate"
 
 
+def test_record_period_keeps_every_kth_env_step_and_the_last(tmp_path):
+    """record_period = 4 control periods: rows at the reset, after steps 4 and 8, and the
+    truncating step 10 (dt = control period = 1e-4, duration 1e-3)."""
+    env = gym.make(
+        "flexbed/vts.nohyst_nograv", out=tmp_path,
+        overrides={"duration": "0.001", "record_period": "0.0004"},
+    )  # fmt: skip
+    env.reset(seed=0)
+    for _ in range(10):
+        env.step(np.zeros(1))
+    _, groups = read_trace(tmp_path / "episode-000000" / "trace.rrd")
+    _, _, steps, _ = groups["env/reward"]
+    np.testing.assert_array_equal(steps, [0, 4, 8, 10])
+
+
 def test_episode_truncates_at_the_scenario_duration():
     env = gym.make("flexbed/vts.nohyst_nograv", overrides={"duration": "0.002"})
     env.reset(seed=0)

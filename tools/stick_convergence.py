@@ -2,7 +2,7 @@
 
 For the hysteresis cases (vts.hyst_nograv, vts.hyst_grav; VTS feedback, memoryless inverse,
 5 s) this prints q∞ = q(5 s) and peak |x| of flexbed's plant for k_stick × dt, the control
-period held at T = 10⁻⁴ (control_every = T/dt), and their errors against
+period held at T = 10⁻⁴ (``control_period`` = T at every dt), and their errors against
 
 * the *discrete-controller* reference (tests/stick_slip_reference.py: rigid stick, the
   scenario's own controller sampled at T) — the errors of the plant's stop element and step;
@@ -49,7 +49,7 @@ def main() -> None:
         print("{:>8} {:>7}  {:>10} {:>10}  {:>9} {:>10}  {:>10} {:>10}".format(*head))
         for ks in K_STICK:
             for dt in DT:
-                sets = {"k_stick": repr(ks), "dt": repr(dt), "control_every": str(round(T / dt)),
+                sets = {"k_stick": repr(ks), "dt": repr(dt), "control_period": repr(T),
                         "backend": "compiled"}  # fmt: skip
                 ev = evaluate(name, sets, duration=DURATION)
                 if ev.status != "ok":
