@@ -14,9 +14,10 @@ the same as for v > 0).
 
 The same levels are the plant's friction (applied on the motor hinge) and, with its own
 parameters, the observer's model f(θ̇) (VTS paper, eq. 10), so the two can differ. The plant's
-default is the **exact stick** (:func:`stick_force`, :func:`slip_force`): at rest the friction
-carries any drive within the break-away levels ``[−f_s⁻, f_s⁺]`` and the motor does not move;
-sliding it is the Stribeck level without the tanh (flexbed.sim.motor_stick).
+default is the **exact stick** (``flexbed.sim.drive_kernels.stick_friction``, the one
+definition for both backends): at rest the friction carries any drive within the break-away
+levels ``[−f_s⁻, f_s⁺]`` and the motor does not move; sliding it is the Stribeck level without
+the tanh (flexbed.sim.motor_stick).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from hysteresis import require
 
 from .vts import VTSObserver
 
-__all__ = ["FrictionObserver", "StribeckFriction", "slip_force", "stick_force"]
+__all__ = ["FrictionObserver", "StribeckFriction"]
 
 
 @dataclass(frozen=True)
@@ -91,20 +92,6 @@ class StribeckFriction:
     def torque(self, v: float) -> float:
         """The regularised friction torque f(v) = level(v) tanh(v/v_ε) + B± v."""
         return self.dry_level(v) * math.tanh(v / self.v_eps) + self.levels(v)[2] * v
-
-
-def stick_force(friction: StribeckFriction, drive: float) -> float:
-    """Friction of a sticking body under the net ``drive`` (all other torques): ``−drive``
-    clipped to the break-away levels, ``−clip(drive, −f_s⁻, f_s⁺)``; it holds the body still
-    while ``drive`` lies within them."""
-    return -min(max(drive, -friction.levels(-1.0)[1]), friction.levels(1.0)[1])
-
-
-def slip_force(friction: StribeckFriction, v: float, sigma: float) -> float:
-    """Dry friction of a body sliding in direction ``sigma`` (±1) at velocity ``v``:
-    ``−σ [f_c + (f_s − f_c) e^{−(v/v_s)²}]`` with the levels of direction σ (no tanh)."""
-    fc, fs, _ = friction.levels(sigma)
-    return -sigma * (fc + (fs - fc) * math.exp(-((v / friction.vs) ** 2)))
 
 
 @dataclass(frozen=True)
