@@ -329,3 +329,24 @@ def test_a_failing_verdict_panel_still_closes_the_trace(tmp_path, monkeypatch, c
     assert FOOTER_MAGIC in (out / "trace.rrd").read_bytes()[-64:]
     meta, groups = read_trace(out / "trace.rrd")
     assert meta["scenario"] == "joint.pd" and groups
+
+
+def test_a_late_failure_drawing_the_loops_is_recorded(tmp_path, monkeypatch, capsys):
+    """The physics ran, then drawing the loops fails: exit 1, run.json failed with the step
+    reached, no metrics.json, the trace closed and readable."""
+    import flexbed.traces.writer
+    from flexbed.traces.replay import FOOTER_MAGIC
+
+    def broken(*args, **kwargs):
+        raise OverflowError("int too large to convert to float")
+
+    monkeypatch.setattr(flexbed.traces.writer, "log_loops", broken)
+    out = tmp_path / "r"
+    assert main([*RUN, "--out", str(out)]) == 1
+    line = _one_line(capsys)
+    assert "drawing the loops into trace.rrd failed" in line
+    assert "trace.rrd and run.json (failed) saved" in line
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "failed" and info["stopped_at_step"] == 100
+    assert not (out / "metrics.json").exists()
+    assert FOOTER_MAGIC in (out / "trace.rrd").read_bytes()[-64:]

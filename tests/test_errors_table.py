@@ -589,9 +589,10 @@ CASES = [
     Case("delay-overwrite-keeps-earlier-run", ("run", "joint.pd", "--set", "delay=1000000000000",
                                                *RUN, "--overwrite"), code=2,
          fragment="need delay", setup=_prior_run("joint.pd"), files={"r/run.json": "ok"}),
-    Case("late-failure-recorded", ("run", "joint.pd", "--set", "u_rate=1e-308", *RUN), code=1,
-         fragment="trace.rrd and run.json (failed) saved",
-         files={"r/run.json": "failed", "r/metrics.json": False, "r/trace.rrd": True}),
+    # a rate limit of 1e-308 N·m/s holds the command at 0: a valid run (its loop plots once
+    # overflowed on subnormal tick steps; a late failure is injected in test_errors_faults)
+    Case("tiny-rate-limit-runs", ("run", "joint.pd", "--set", "u_rate=1e-308", *RUN),
+         files={"r/run.json": "ok", "r/metrics.json": True, "r/trace.rrd": True}),
     # --- every stated limit is an upper bound that holds ------------------------------------
     Case("trace-limit-bound", ("run", "joint.pd", "--duration", "0.5", "--max-trace-mb", "3",
                                "--out", "{tmp}/r"), code=2, fragment="could reach",

@@ -37,16 +37,30 @@ def nice_ticks(lo: float, hi: float, n: int = 5) -> tuple[np.ndarray, int]:
     _, ticks, step = best
     ticks = np.where(np.abs(ticks) < 1e-9 * step, 0.0, ticks)  # no "-0"
     decimals = max(0, int(-np.floor(np.log10(step) + 1e-9)))
-    if step * 10**decimals % 1 > 1e-6:  # 2.5 × 10^k needs one more decimal
+    if step * 10.0**decimals % 1 > 1e-6:  # 2.5 × 10^k needs one more decimal
         decimals += 1
     return ticks, decimals
 
 
+#: The narrowest span a loop's axis is drawn over: relative to its values, and absolute (a span
+#: of subnormal numbers would make tick steps that have no decimal representation).
+MIN_SPAN_REL, MIN_SPAN_ABS = 1e-9, 1e-30
+
+
 def _padded(v: np.ndarray) -> tuple[float, float]:
+    """``[min, max]`` of ``v`` widened by 5 % of its span; a span narrower than
+    ``max(MIN_SPAN_REL · |v|max, MIN_SPAN_ABS)`` (a constant signal) is drawn as its middle
+    ± ``max(5 % of |v|max, 1e-9)``."""
     lo, hi = float(np.min(v)), float(np.max(v))
     if not (np.isfinite(lo) and np.isfinite(hi)):
         return -1.0, 1.0
-    pad = 0.05 * (hi - lo) if hi > lo else max(abs(lo) * 0.05, 1e-9)
+    size = max(abs(lo), abs(hi))
+    narrowest = max(MIN_SPAN_REL * size, MIN_SPAN_ABS)
+    if hi - lo < narrowest:  # constant or nearly: centred, ±5 % of the value (or the floor)
+        mid = 0.5 * (lo + hi)
+        half = max(0.05 * size, 1e-9)
+        return mid - half, mid + half
+    pad = 0.05 * (hi - lo)
     return lo - pad, hi + pad
 
 
