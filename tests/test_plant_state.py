@@ -166,3 +166,16 @@ def test_state_edited_between_runs_is_stepped_from_the_edit(integrator):
             loop.run(50, rec)
         runs.append(rec.trajectory().values["plant/qpos"])
     np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_clear_warnings_zeroes_every_counter_and_the_texts():
+    plant = make_plant(JointPlantParams())
+    d = plant.data
+    for i in range(len(d.warning)):
+        d.warning[i].number = i + 1
+        d.warning[i].lastinfo = 10 + i
+    plant.warnings.append("mjWARN_BADQACC. …")
+    plant.clear_warnings()
+    assert [w.number for w in d.warning] == [0] * len(d.warning)
+    assert [w.lastinfo for w in d.warning] == [0] * len(d.warning)
+    assert plant.warnings == []

@@ -307,9 +307,8 @@ class Plant:
 
     def clear_warnings(self) -> None:
         """Zero MuJoCo's warning counters (they survive mj_setState) and the captured texts."""
-        for w in self._warning:
-            w.number = 0
-            w.lastinfo = 0
+        self._warning.number[:] = 0  # views of mjData's counters
+        self._warning.lastinfo[:] = 0
         self.warnings.clear()
 
     def memory(self, j: int = 0) -> np.ndarray:
