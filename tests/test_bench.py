@@ -67,3 +67,14 @@ def test_bench_campaign_measures_its_floor_and_identical_tables(tmp_path):
     assert c["floor_s"] == pytest.approx(10 * 5000 * c["bare_clock_off_us"] * 1e-6 / 2)
     assert c["auto_over_floor"] == c["auto_s"] / c["floor_s"] > 1  # processes start, too
     assert c["python_over_auto"] == c["python_s"] / c["auto_s"] and c["report_s"] > 0
+
+
+def test_the_compiled_column_splits_into_the_loop_and_the_plants_laws(report):
+    r = report["results"][0]
+    s = r["split_us"]
+    assert s["compiled_loop"] > 0 and s["compiled_laws"] >= 0
+    assert s["compiled_loop"] + s["compiled_laws"] == pytest.approx(
+        max(r["compiled_us"], s["compiled_loop"]), rel=1e-12
+    )
+    assert "smc.fig3: compiled ×" in format_table(report)
+    assert "the loop without the plant's laws ×" in format_table(report)

@@ -154,9 +154,9 @@ def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str
             ok[backend] = True
         except UnsupportedBackendError:
             ok[backend] = False
-    rows: dict[str, list[float]] = {
-        k: [] for k in ("bare", "bare_off", "python", "python_norec", "cb", "hybrid", "compiled")
-    }
+    variants = ("bare", "bare_off", "python", "python_norec", "cb", "hybrid", "compiled",
+                "compiled_nolaws")  # fmt: skip
+    rows: dict[str, list[float]] = {k: [] for k in variants}
     for _ in range(repeats):
         rows["bare"].append(time_bare(bare, n))
         rows["bare_off"].append(time_bare(bare, n, clock=False))
@@ -166,6 +166,8 @@ def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str
         for backend in ("hybrid", "compiled"):
             if ok[backend]:
                 rows[backend].append(time_loop(name, params, n, backend, True))
+        if ok["compiled"]:
+            rows["compiled_nolaws"].append(time_loop(name, params, n, "compiled", True, False))
     best = {k: min(v) if v else None for k, v in rows.items()}
     ctl = best_of(lambda: _time_controller(name, params, min(n, 5000)), repeats)
     rerun = min((_time_rerun(name, params, n) for _ in range(repeats)), key=lambda c: c.total_s)
@@ -197,6 +199,9 @@ def bench_scenario(name: str, steps: int = 20_000, repeats: int = 3) -> dict[str
             "rerun_file_fixed_ms": rerun.fixed_s * 1e3,
         },
     }
+    if best["compiled"] and best["compiled_nolaws"]:  # the compiled loop, split
+        out["split_us"]["compiled_loop"] = best["compiled_nolaws"] * 1e6
+        out["split_us"]["compiled_laws"] = max(best["compiled"] - best["compiled_nolaws"], 0) * 1e6
     if name.startswith("vts.nohyst"):
         params = scenario.defaults  # the whole scenario, as written
         wall_scipy, q_scipy = min(_scipy_vts(params) for _ in range(repeats))
@@ -478,6 +483,16 @@ def format_table(report: dict) -> str:
                 f"{s['rerun_file_per_step']:.2f} µs per step + {s['rerun_file_fixed_ms']:.1f} ms "
                 f"per file (blueprint, geometry, metadata) over {r['steps']} steps; "
                 f"bare† {r['bare_clock_off_us']:.2f} µs"
+            )
+    for r in report["results"]:
+        s = r["split_us"]
+        if "compiled_loop" in s:
+            off = r["bare_clock_off_us"]
+            lines.append(
+                f"{r['scenario']}: compiled ×{r['compiled_ratio_clock_off']:.2f} bare† = the "
+                f"loop without the plant's laws ×{s['compiled_loop'] / off:.2f} (MuJoCo, "
+                f"controller, recording, stepping) + the laws ×{s['compiled_laws'] / off:.2f} "
+                f"(the plant callbacks, at every force evaluation)"
             )
     for r in report["results"]:
         if "scenario_wall_s" in r:

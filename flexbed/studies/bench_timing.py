@@ -46,13 +46,21 @@ def time_bare(model: mujoco.MjModel, n: int, clock: bool = True) -> float:
         return (time.perf_counter() - t0) / n
 
 
-def time_loop(name: str, params, n: int, backend: str, record: bool) -> float:
+def time_loop(
+    name: str, params, n: int, backend: str, record: bool, laws: bool = True
+) -> float:
+    """Per-step wall time of ``name``'s closed loop on ``backend``. ``laws=False`` (for
+    timing only) runs it without the plant's callbacks: the same MuJoCo pipeline, controller,
+    recording and stepping, with no joint law, generalized force or actuator hysteresis
+    evaluated (the model's own forces only), so that the loop's cost and the laws' cost can be
+    told apart."""
     from flexbed.runner import active_loop
+    from flexbed.sim.callbacks import profiling_timers_off
 
     setup = scenarios.get(name).build(params, 0)
     loop = active_loop(setup.loop, backend)
     rec = setup.loop.new_recorder() if record else None
-    with loop.callback_installed():
+    with loop.callback_installed() if laws else profiling_timers_off():
         loop.start()
         t0 = time.perf_counter()
         loop.run(n, rec)
