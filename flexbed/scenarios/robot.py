@@ -41,14 +41,19 @@ motor torque before the gear), so a command is clamped in ``ctrl`` units: the ac
 gear · gain (:func:`robot_limits`; the layer itself acts the same way, :func:`robot_sensing`).
 The trace shows the commands in ``ctrl`` units with those limits, the delivered torque
 ``motor_torque_<joint>`` [N m] with the same limits times gear · gain, and the verdict gives
-both. Targets in the trace: every joint's link reference and the
-reference of each ``framepos`` sensor (the end effector), from the rigid model's kinematics.
+both. A joint whose actuator file drives it with its electrics (``electrics``, the default
+with ``actuator = FILE``: :mod:`flexbed.scenarios.robot_actuators`) has its actuator turned
+into an :class:`~flexbed.sim.actuator.ElectricDrive` in torque mode: gear 1, ``ctrl`` = the
+output torque wanted [N m] (gear · gain counts as 1 for it), its ``ctrlrange`` the same torques
+as before; the electrics start in the steady state that holds g_j(q_start). Targets in the
+trace: every joint's link reference and the reference of each ``framepos`` sensor (the end
+effector), from the rigid model's kinematics.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from functools import cached_property
 from pathlib import Path
 from typing import Literal
@@ -68,6 +73,8 @@ from flexbed.scenarios.robot_actuators import (
     make_law,
     sensing_of,
 )
+from flexbed.sim.actuator import ActuatorSpec, DrivenPlant, ElectricDrive, load_actuator
+from flexbed.sim.drive_kernels import ELECTRIC_SLOTS
 from flexbed.sim.models import INTEGRATORS, Integrator, require_time_step
 from flexbed.sim.plant import CompliantJoint, Plant
 from flexbed.sim.robot_dynamics import holding_torque, inverse_dynamics, link_inertia
@@ -266,10 +273,17 @@ class BuiltRobot:
     q_target: np.ndarray
     g_start: np.ndarray
     sensing: dict  # per joint name: the actuators file's sensing keys
+    #: per joint name whose motor its actuator file's electrics drive: that file
+    drives: dict[str, ActuatorSpec] = field(default_factory=dict)
 
     @property
     def names(self) -> tuple[str, ...]:
         return self.robot.names
+
+    def ctrl_gain(self, joint: FlexibleJoint) -> float:
+        """The torque on θ per unit ``ctrl`` of ``joint``'s actuator: gear · gain
+        (:func:`torque_per_ctrl`), 1 for an electric drive (its ``ctrl`` is the torque)."""
+        return 1.0 if joint.name in self.drives else torque_per_ctrl(self.robot.rigid, joint)
 
 
 def _per_joint(params: RobotParams, key: str, names: tuple[str, ...]) -> tuple[float, ...]:
@@ -377,19 +391,38 @@ def build_robot(params: RobotParams) -> BuiltRobot:
                float(rigid.dof_damping[dofs[i]]), acts[n])
         for i, n in enumerate(names)
     )  # fmt: skip
-    memory = sum(d.torque_law.state_size for d in designs)
-    _, robot = transform(
+    drives = {n: load_actuator(acts[n].drive) for n in names if acts[n].drive}
+    memory = sum(d.torque_law.state_size for d in designs) + ELECTRIC_SLOTS * len(drives)
+    spec, robot = transform(
         spec, names, {d.name: d.J for d in designs}, {d.name: d.B for d in designs},
         {n: a.torque_limit for n, a in acts.items() if a.torque_limit is not None}, memory,
         what=f"model={path}",
     )  # fmt: skip
     for j in robot.joints:
         torque_per_ctrl(rigid, j)
+    if drives:
+        robot = _driven(spec, robot, set(drives), f"model={path}")
     g_start = holding_torque(rigid, qpos0, dofs)
     return BuiltRobot(
         robot, designs, qpos0, qpos0[qadr].copy(), _target(params, rigid, sel, names),
-        g_start, sensing_of(acts),
+        g_start, sensing_of(acts), drives,
     )  # fmt: skip
+
+
+def _driven(spec: mujoco.MjSpec, robot: RobotModel, driven: set[str], what: str) -> RobotModel:
+    """``robot`` with the actuators of the ``driven`` joints made electric drives (torque
+    mode): gainprm 0, bias user (the drive's torque), gear 1, and ``ctrlrange`` the same
+    torques as before, in N m (× gear · gain)."""
+    for j in robot.joints:
+        if j.name not in driven:
+            continue
+        G = torque_per_ctrl(robot.rigid, j)
+        act = spec.actuator(j.actuator)
+        act.gainprm[0] = 0.0
+        act.biastype = mujoco.mjtBias.mjBIAS_USER
+        act.gear = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+        act.ctrlrange = [G * float(v) for v in act.ctrlrange]
+    return replace(robot, model=compile_spec(spec, f"{what} (electric drives)"))
 
 
 def make_plant(built: BuiltRobot, stiffness_scale: float = 1.0) -> Plant:
@@ -401,11 +434,20 @@ def make_plant(built: BuiltRobot, stiffness_scale: float = 1.0) -> Plant:
     x0 = np.array(
         [float(d.elastic.inverse(g)) for d, g in zip(plant_designs, built.g_start, strict=True)]
     )
-    plant = Plant(
-        built.robot.model,
-        [CompliantJoint(f"torsion_{d.name}", d.torque_law) for d in plant_designs],
-    )
-    plant.reset(qpos=built.robot.flexible_qpos(built.qpos0, x0))
+    joints = [CompliantJoint(f"torsion_{d.name}", d.torque_law) for d in plant_designs]
+    qpos = built.robot.flexible_qpos(built.qpos0, x0)
+    if not built.drives:
+        plant = Plant(built.robot.model, joints)
+        plant.reset(qpos=qpos)
+        return plant
+    driven = [(j, g) for j, g in zip(built.robot.joints, built.g_start, strict=True)
+              if j.name in built.drives]  # fmt: skip
+    plant = DrivenPlant(
+        built.robot.model, joints,
+        [ElectricDrive(j.actuator, built.drives[j.name]) for j, _ in driven],
+    )  # fmt: skip
+    plant.reset(qpos=qpos)
+    plant.hold([g for _, g in driven])
     return plant
 
 
@@ -447,7 +489,7 @@ def make_controller(built: BuiltRobot, params: RobotParams, kind: str):
             d.k, d.p, d.c if d.hysteretic else 0.0, d.k_stick,
             params.inverse if d.hysteretic else "memoryless",
         )  # fmt: skip
-        G = torque_per_ctrl(rigid, j)
+        G = built.ctrl_gain(j)
         gains.append(
             RobotJointGains(d.kp, d.kd, d.L, d.J, d.B, G, inverse, params.torsion_feedback, g0)
         )
@@ -491,9 +533,7 @@ def robot_targets(
     reference q_r,j(t) [rad], each component of a ``framepos`` sensor (the end effector) its
     position [m] on the rigid model at the reference (the other joints at the start)."""
     q_ref, _, _ = reference(built, params, traj.time, kind)
-    out = {
-        ("plant/sensors", f"link_angle_{n}"): q_ref[:, i] for i, n in enumerate(built.names)
-    }
+    out = {("plant/sensors", f"link_angle_{n}"): q_ref[:, i] for i, n in enumerate(built.names)}
     rigid = built.robot.rigid
     frames = [
         i for i in range(rigid.nsensor)
@@ -538,7 +578,7 @@ def joint_sensing(params: RobotParams, built: BuiltRobot) -> tuple[SensingParams
     for name, joint in zip(built.names, built.robot.joints, strict=True):
         p = replace(params.sensing_params, **built.sensing.get(name, {}))
         p.validate_sensing()
-        G = abs(torque_per_ctrl(built.robot.rigid, joint))
+        G = abs(built.ctrl_gain(joint))
         out.append(replace(p, u_max=p.u_max / G, u_rate=p.u_rate / G))
     return tuple(out)
 
@@ -551,9 +591,7 @@ def robot_limits(
     the torque at the gear output per unit ``ctrl`` (gear · gain)."""
     acts = [j.actuator for j in built.robot.joints]
     caps = {a: p.u_max for a, p in zip(acts, joint_sensing(params, built), strict=True)}
-    per_ctrl = {
-        j.actuator: abs(torque_per_ctrl(built.robot.rigid, j)) for j in built.robot.joints
-    }
+    per_ctrl = {j.actuator: abs(built.ctrl_gain(j)) for j in built.robot.joints}
     return command_limits(built.robot.model, None, caps), per_ctrl
 
 

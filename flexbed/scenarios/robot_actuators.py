@@ -17,6 +17,7 @@ identified = "runs/identify/identified.json"   # a law fitted by `flexbed identi
 
 [joint.shoulder]
 actuator = "actuators/tree_orange_80.toml"     # an actuator file (docs/actuators.md)
+electrics = true          # simulate its electrics (the default with actuator =)
 ```
 
 ``actuator = FILE`` (a path, or a shipped name such as ``tree_orange_80``) gives the joint an
@@ -25,8 +26,12 @@ actuator file's mechanics as the keys above (:func:`actuator_keys`): ``rotor_ine
 viscous friction N² b_m, ``torque_limit`` = the peak torque N k_t i_peak (if the file gives a
 peak current), and the law of the gearbox and bar lumped into the one torsion hinge
 (:func:`flexbed.sim.actuator.lumped_keys`). Keys written in the same table override the
-file's. The electrics and the motor's dry friction are not simulated in the robot scenarios
-(the arm scenarios run the electrics: docs/actuators.md).
+file's. The joint's motor is then driven by the file's **electrics**
+(:class:`flexbed.sim.actuator.ElectricDrive`, torque mode: the actuator's ``ctrl`` becomes the
+output torque wanted [N m], i* = ctrl/(N k_t), the current loop, the bus voltage and the back
+EMF between it and the torque delivered); ``electrics = false`` keeps the ideal torque motor of
+the model with the mechanics alone. The motor's dry friction (the exact stick) is not
+simulated on a robot joint: it needs the single-joint topology (docs/actuators.md).
 
 A key not given falls back to ``[default]``, then to the scenario's rule scaled to the robot
 (:mod:`flexbed.scenarios.robot`). Relative paths are relative to the file (an actuator file
@@ -86,6 +91,8 @@ class JointActuator:
     motor_friction: float | None = None
     torque_limit: float | None = None
     sensing: dict[str, Any] = field(default_factory=dict)
+    #: the actuator file whose electrics drive the joint's motor (None: an ideal torque motor)
+    drive: str | None = None
 
     @property
     def reflected_inertia(self) -> float | None:
@@ -160,6 +167,7 @@ def actuator_keys(where: str, name: str, base: Path) -> dict[str, Any]:
     keys |= {
         "rotor_inertia": spec.motor.inertia, "gear_ratio": spec.gear.ratio,
         "motor_friction": spec.reflected_friction().B,
+        "drive": str(local) if local.is_file() else name,
     }  # fmt: skip
     if spec.peak_torque > 0:
         keys["torque_limit"] = spec.peak_torque
@@ -190,6 +198,10 @@ def _table(where: str, table: Any, base: Path) -> dict[str, Any]:
         elif key == "identified":
             path = Path(str(value))
             out.update(_identified(where, path if path.is_absolute() else base / path))
+        elif key == "electrics":
+            if not isinstance(value, bool):
+                raise ActuatorFileError(f"{where}: electrics = {value!r}; give true or false")
+            out["electrics"] = value
         elif key == "law":
             if value not in LAWS:
                 raise ActuatorFileError(
@@ -201,7 +213,7 @@ def _table(where: str, table: Any, base: Path) -> dict[str, Any]:
         else:
             raise ActuatorFileError(
                 f"{where}: unknown key '{key}'; keys: "
-                f"{', '.join((*_KEYS, 'actuator', 'sensing'))}"
+                f"{', '.join((*_KEYS, 'actuator', 'electrics', 'sensing'))}"
             )
     return out
 
@@ -252,6 +264,13 @@ def load_actuators(path: str | Path, joints: Sequence[str]) -> dict[str, JointAc
         own = _table(f"{path} [joint.{name}]", per_joint.get(name, {}), base)
         merged = {**default, **own}
         merged["sensing"] = {**default.get("sensing", {}), **own.get("sensing", {})}
+        if not merged.pop("electrics", True):
+            merged.pop("drive", None)
+        elif "electrics" in own and "drive" not in merged:
+            raise ActuatorFileError(
+                f"{path} [joint.{name}]: electrics = true needs an actuator file "
+                "(actuator = FILE) whose electrics drive the motor"
+            )
         _check_motor(f"{path} [joint.{name}]", merged)
         out[name] = JointActuator(**merged)
     return out
