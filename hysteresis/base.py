@@ -53,6 +53,12 @@ class HysteresisOperator(abc.ABC):
     def state_size(self) -> int:
         """Length of the memory vector."""
 
+    @property
+    def memory_names(self) -> tuple[str, ...]:
+        """The memory entries' names, in order (the trace's channels ``owner.name``); an
+        operator without its own names has them by position, ``"0"``, ``"1"``, …"""
+        return tuple(str(i) for i in range(self.state_size))
+
     @abc.abstractmethod
     def initial_state(self, u0: float = 0.0) -> np.ndarray:
         """Memory of a virgin operator whose input rests at ``u0``."""

@@ -78,6 +78,10 @@ class BoucWen(HysteresisOperator):
     def state_size(self) -> int:
         return len(K.BOUC_WEN_MEMORY)
 
+    @property
+    def memory_names(self) -> tuple[str, ...]:
+        return K.BOUC_WEN_MEMORY
+
     def initial_state(self, u0: float = 0.0) -> np.ndarray:
         return np.array(record(K.BOUC_WEN_MEMORY, x=u0, z=0.0))
 

@@ -43,6 +43,10 @@ class Parallel(HysteresisOperator):
     def state_size(self) -> int:
         return sum(p.state_size for p in self.parts)
 
+    @property
+    def memory_names(self) -> tuple[str, ...]:
+        return part_memory_names(self.parts)
+
     def _slices(self) -> tuple[slice, ...]:
         return self._slice_cache  # computed once, at construction
 
@@ -99,3 +103,25 @@ def _part_output(parts, i, u):
 def _part_output_batch(parts, i, u):
     ops, slices, states = parts
     return ops[i].output_batch(u, states[:, slices[i]])
+
+
+def _snake(name: str) -> str:
+    return "".join(f"_{c.lower()}" if c.isupper() and i else c.lower() for i, c in enumerate(name))
+
+
+def part_memory_names(parts) -> tuple[str, ...]:
+    """The memory names of ``parts`` side by side, each prefixed by its part's kind
+    (``stop.x``), numbered when two parts with memory share a kind (``stop0.x``, ``stop1.x``)."""
+    kinds = [_snake(type(p).__name__) for p in parts]
+    memoried = [k for k, p in zip(kinds, parts, strict=True) if p.state_size]
+    out: list[str] = []
+    seen: dict[str, int] = {}
+    for kind, p in zip(kinds, parts, strict=True):
+        if not p.state_size:
+            continue
+        tag = kind
+        if memoried.count(kind) > 1:
+            tag = f"{kind}{seen.get(kind, 0)}"
+            seen[kind] = seen.get(kind, 0) + 1
+        out += [f"{tag}.{n}" for n in p.memory_names]
+    return tuple(out)

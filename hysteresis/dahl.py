@@ -48,6 +48,10 @@ class Dahl(HysteresisOperator):
     def state_size(self) -> int:
         return len(K.DAHL_MEMORY)
 
+    @property
+    def memory_names(self) -> tuple[str, ...]:
+        return K.DAHL_MEMORY
+
     def initial_state(self, u0: float = 0.0) -> np.ndarray:
         return np.array(record(K.DAHL_MEMORY, x=u0, f=0.0))
 

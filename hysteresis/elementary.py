@@ -104,6 +104,10 @@ class Stop(HysteresisOperator):
     def state_size(self) -> int:
         return len(K.STOP_MEMORY)
 
+    @property
+    def memory_names(self) -> tuple[str, ...]:
+        return K.STOP_MEMORY
+
     def initial_state(self, u0: float = 0.0) -> np.ndarray:
         return np.array(record(K.STOP_MEMORY, x=u0, y=0.0))
 
@@ -139,6 +143,10 @@ class Play(HysteresisOperator):
     @property
     def state_size(self) -> int:
         return len(K.PLAY_MEMORY)
+
+    @property
+    def memory_names(self) -> tuple[str, ...]:
+        return K.PLAY_MEMORY
 
     def initial_state(self, u0: float = 0.0) -> np.ndarray:
         return np.array(record(K.PLAY_MEMORY, y=u0))

@@ -401,6 +401,10 @@ class ExtendedHysteresis(HysteresisOperator):
     def state_size(self) -> int:
         return len(K.EXTENDED_MEMORY)
 
+    @property
+    def memory_names(self) -> tuple[str, ...]:
+        return K.EXTENDED_MEMORY
+
     def initial_state(self, u0: float = 0.0) -> np.ndarray:
         """Virgin memory at input ``v = u0``: on s or i outside ``[v4, v3]``, else the midpoint of
         A's vertical extent at ``v`` (``(0, 0)`` for the default parameters)."""

@@ -69,6 +69,10 @@ class JointTorqueLaw:
     def state_size(self) -> int:
         return self.torsion_map.state_size
 
+    @property
+    def memory_names(self) -> tuple[str, ...]:
+        return self.torsion_map.memory_names
+
     def initial_state(self, x0: float = 0.0) -> np.ndarray:
         return self.torsion_map.initial_state(x0)
 

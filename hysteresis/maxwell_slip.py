@@ -70,6 +70,11 @@ class MaxwellSlip(HysteresisOperator):
     def state_size(self) -> int:
         return K.MS_MEM_FORCES + len(self.stiffness)  # the forces run to the end
 
+    @property
+    def memory_names(self) -> tuple[str, ...]:
+        x, forces = K.MAXWELL_SLIP_MEMORY  # x, then one force per element
+        return (x, *(f"{forces}[{i}]" for i in range(len(self.stiffness))))
+
     def initial_state(self, u0: float = 0.0) -> np.ndarray:
         """Input at ``u0`` with every element unloaded."""
         out = np.zeros(self.state_size)

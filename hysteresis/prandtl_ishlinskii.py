@@ -74,6 +74,10 @@ class PrandtlIshlinskii(HysteresisOperator):
     def state_size(self) -> int:
         return len(self.radii)
 
+    @property
+    def memory_names(self) -> tuple[str, ...]:
+        return tuple(f"play[{i}]" for i in range(len(self.radii)))  # each play's output
+
     def initial_state(self, u0: float = 0.0) -> np.ndarray:
         """Every play at rest at ``u0`` (a demagnetised virgin state)."""
         return np.full(len(self.radii), float(u0))

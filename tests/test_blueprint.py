@@ -276,12 +276,12 @@ def test_no_empty_grid_cells():
 
 def test_memory_of_different_units_never_shares_an_axis():
     layout = plan(
-        {"hysteresis/memory": ("torsion[0]", "torsion[1]", "actuator[0]", "actuator[1]")}
+        {"hysteresis/memory": ("torsion.stop.x", "torsion.stop.y", "actuator.v", "actuator.u")}
     )
     titles = {p.title: p.entities for p in layout.plots}
     assert titles["hysteresis memory [N·m]"] == ("hysteresis/memory/memory_N_m",)
     assert len(layout.entities["hysteresis/memory/memory_N_m"][1]) == 2  # v and u, both N·m
-    alone = [t for t in titles if "torsion[" in t]
+    alone = [t for t in titles if "torsion.stop" in t]
     assert len(alone) == 2  # unknown units: one plot each
 
 

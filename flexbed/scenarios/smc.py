@@ -60,7 +60,7 @@ from flexbed.sim.plant import ForcedPlant, GeneralizedForce, HystereticActuator
 from flexbed.sim.sensing import SensingLayer, SensingParams, SensorRoles
 from flexbed.sim.simulation import ClosedLoop
 from flexbed.sim.timing import LoopTiming
-from flexbed.traces.channels import COMMAND_GROUP
+from flexbed.traces.channels import ACTUATOR_OPERATING_POINT, COMMAND_GROUP
 from flexbed.traces.recording import Loop2D, Trajectory
 from hysteresis import ExtendedHysteresis, Segment, require
 
@@ -299,7 +299,7 @@ def reached_segments(traj: Trajectory, actual: ExtendedHysteresis) -> np.ndarray
         return traj.values["hysteresis/segment"][1:, col].astype(int)
     mem = traj.values["hysteresis/memory"]
     names = traj.groups["hysteresis/memory"]
-    iv, iu = names.index("actuator[0]"), names.index("actuator[1]")
+    iv, iu = (names.index(n) for n in ACTUATOR_OPERATING_POINT)
     return actual.segments(np.column_stack([mem[1:, iv], mem[1:, iu]]))
 
 
@@ -432,8 +432,8 @@ SMC_ROLES = SensorRoles(encoders=(("angle", "motor"),), velocities=(("velocity",
 SMC_LOOPS = (
     Loop2D(
         "actuator_characteristic",
-        ("hysteresis/memory", "actuator[0]"),
-        ("hysteresis/memory", "actuator[1]"),
+        ("hysteresis/memory", ACTUATOR_OPERATING_POINT[0]),
+        ("hysteresis/memory", ACTUATOR_OPERATING_POINT[1]),
         start=1,  # row 0: the virgin memory (0, 0), before the first command
     ),
     Loop2D("phase_portrait", ("plant/sensors", "angle"), ("plant/sensors", "velocity")),

@@ -159,12 +159,9 @@ class ClosedLoop:
                 for c in ("x", "y", "z", "qw", "qx", "qy", "qz")
             ),
         }
-        mem = [f"{cj.joint}[{i}]" for cj in self.plant.joints for i in range(cj.law.state_size)]
-        mem += [
-            f"{ha.actuator}[{i}]"
-            for ha in self.plant.actuators
-            for i in range(ha.operator.state_size)
-        ]
+        owners = [(cj.joint, cj.law) for cj in self.plant.joints]
+        owners += [(ha.actuator, ha.operator) for ha in self.plant.actuators]
+        mem = [f"{owner}.{n}" for owner, op in owners for n in op.memory_names]
         if mem:
             groups["hysteresis/memory"] = tuple(mem)
         if self.controller.internal_names:
@@ -190,7 +187,7 @@ class ClosedLoop:
         owners += [(ha.actuator, ha.operator) for ha in self.plant.actuators]
         for owner, op in owners:
             if hasattr(op, "segments") and op.state_size:
-                cols = [names.index(f"{owner}[{i}]") for i in range(op.state_size)]
+                cols = [names.index(f"{owner}.{n}") for n in op.memory_names]
                 seg_names.append(owner)
                 fns.append((op, cols))
         if seg_names:

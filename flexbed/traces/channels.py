@@ -19,6 +19,8 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from hysteresis.kernels import EXTENDED_MEMORY
+
 __all__ = [
     "COMMAND_GROUP",
     "MAX_SERIES",
@@ -132,10 +134,14 @@ _RAW_GROUPS: dict[str, tuple[str, str]] = {
     "hysteresis/segment": ("segment of", "segments"),
 }
 
+#: The SMC plant's actuator memory channels: its operating point (v, u) of the extended
+#: hysteresis, ``actuator.v`` and ``actuator.u`` (channels are ``owner.name``).
+ACTUATOR_OPERATING_POINT = tuple(f"actuator.{n}" for n in EXTENDED_MEMORY)
+
 # memory channels with a physical meaning: (group, name) -> (label, unit)
 _MEMORY: dict[tuple[str, str], tuple[str, str]] = {
-    ("hysteresis/memory", "actuator[0]"): ("actuator operating point v", "N·m"),
-    ("hysteresis/memory", "actuator[1]"): ("actuator operating point u", "N·m"),
+    ("hysteresis/memory", ACTUATOR_OPERATING_POINT[0]): ("actuator operating point v", "N·m"),
+    ("hysteresis/memory", ACTUATOR_OPERATING_POINT[1]): ("actuator operating point u", "N·m"),
 }
 
 #: Groups whose descriptions are the plain ones; channels of any other group get ``(group)``.

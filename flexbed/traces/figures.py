@@ -16,7 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from flexbed.traces.channels import COMMAND_GROUP, axis_label, describe
+from flexbed.traces.channels import (
+    ACTUATOR_OPERATING_POINT,
+    COMMAND_GROUP,
+    axis_label,
+    describe,
+)
 from flexbed.traces.recording import Trajectory
 
 __all__ = ["figure", "smc_overview", "vts_figures"]
@@ -130,8 +135,8 @@ def smc_overview(
     t = traj.time
     v = traj.channel(COMMAND_GROUP, "actuator")
     u = traj.channel(_S, "u")
-    vv = traj.channel("hysteresis/memory", "actuator[0]")[1:]
-    uu = traj.channel("hysteresis/memory", "actuator[1]")[1:]
+    vv = traj.channel("hysteresis/memory", ACTUATOR_OPERATING_POINT[0])[1:]
+    uu = traj.channel("hysteresis/memory", ACTUATOR_OPERATING_POINT[1])[1:]
     path = Path(out_dir) / "smc_overview.png"
     with figure(path, (11.5, 8.0), title) as fig:
         grid = fig.add_gridspec(3, 2, width_ratios=[1.15, 1])
