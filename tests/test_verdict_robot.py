@@ -88,3 +88,44 @@ def test_settled_line_and_the_motor_pd_reason():
     # joint.pd is a motor PD without torsion feedback: the sticking joint's torsion stays
     pd = not_settled("joint.pd", {"law": "hysteretic"}, {"settling_time_q": None}, 2.0)
     assert "without torsion feedback the motor PD leaves the link" in pd
+
+
+def test_a_robot_that_stalls_names_the_joints_and_the_stall_bound(tmp_path):
+    """coulomb_torsion = 5e-3: every joint's stall bound c/k (5e-3 rad) exceeds the settle band
+    (1e-3 rad). The note names the joints that did not settle (not "every joint"), where they
+    ended and why: each stopped within its bound, which the VTS estimate cannot see; the advice
+    it gives, torsion feedback from the encoder, settles every joint (checked here too)."""
+    from flexbed.analysis.diagnosis import unsettled_joints
+
+    sets = {"coulomb_torsion": "5e-3"}
+    r = run_scenario("robot.posture", sets, out=tmp_path / "vts")
+    m = r.metrics
+    stuck = unsettled_joints(m)
+    assert stuck and set(stuck) < set(JOINTS)  # some joints settle, some do not
+    (line,) = [n for n in json.loads((tmp_path / "vts" / "run.json").read_text())["notes"]
+               if "did not settle" in n]  # fmt: skip
+    assert line.startswith("the link angle of " + ", ".join(stuck) + " did not settle")
+    for j in stuck:
+        assert abs(m[f"q_error_final_{j}"]) <= m[f"stall_bound_{j}"]
+        assert f"{j} {abs(m[f'q_error_final_{j}']):.3g} ≤ {m[f'stall_bound_{j}']:.3g}" in line
+    assert "VTS estimate cannot see" in line and "torsion_feedback=encoder" in line
+    fixed = run_scenario("robot.posture", {**sets, "torsion_feedback": "encoder"},
+                         out=tmp_path / "enc")  # fmt: skip
+    assert fixed.metrics["settling_time_max"] is not None
+
+
+def test_a_robot_reason_needs_a_stall_it_can_explain():
+    """No stall bound covers the error and nothing saturated: no reason is made up."""
+    from flexbed.analysis.diagnosis import not_settled
+
+    m = {"settling_time_max": None, "q_error_final_max": 0.02, "settling_time_a": None,
+         "q_error_final_a": 0.02, "stall_bound_a": 2e-4, "settling_time_b": 0.3,
+         "q_error_final_b": 1e-5, "stall_bound_b": 2e-4, "saturated_fraction": 0.0}  # fmt: skip
+    line = not_settled("robot.posture", {"torsion_feedback": "vts", "settle_band": 1e-3}, m, 3.0)
+    assert line == (
+        "the link angle of a did not settle within settle_band = 0.001 rad of its reference "
+        "in 3 s (ends 0.02 rad from it)"
+    )
+    m["saturated_fraction"] = 0.2
+    line = not_settled("robot.posture", {"torsion_feedback": "vts", "settle_band": 1e-3}, m, 3.0)
+    assert line.endswith("likely reason: the command was clamped for 20 % of the run (below)")

@@ -22,10 +22,12 @@ from typing import Any
 __all__ = [
     "OPEN_LOOP_TAG",
     "SATURATION_NOTE_FRACTION",
+    "STALL_MARGIN",
     "not_settled",
     "run_notes",
     "saturated",
     "settled_line",
+    "unsettled_joints",
 ]
 
 #: settling metric -> (what did not settle, final-value metric, band); ``{settle_band}`` is
@@ -73,6 +75,49 @@ def _reason(scenario: str, params: Mapping[str, Any]) -> str | None:
     return None
 
 
+#: A joint stopped within its stall bound when |e| ≤ this factor × c/k (the bound is the
+#: torsion a stuck Coulomb element can hide; the link stops inside it, up to rounding).
+STALL_MARGIN = 1.05
+
+
+def unsettled_joints(metrics: Mapping[str, Any]) -> list[str]:
+    """The joints of a robot run (metrics ``settling_time_<joint>`` beside
+    ``settling_time_max``) that did not settle; none for any other run."""
+    if "settling_time_max" not in metrics:
+        return []
+    return [
+        k.removeprefix("settling_time_")
+        for k, v in metrics.items()
+        if k.startswith("settling_time_") and k != "settling_time_max" and v is None
+    ]
+
+
+def _robot_reason(params: Mapping[str, Any], metrics: Mapping[str, Any]) -> str | None:
+    """The likely cause for the robot family: a joint that stopped within its stall bound
+    c/k with a feedback that cannot see a stuck Coulomb element, or a clamped command."""
+    feedback = params.get("torsion_feedback")
+    reasons, stalled = [], []
+    for j in unsettled_joints(metrics):
+        e, bound = metrics.get(f"q_error_final_{j}"), metrics.get(f"stall_bound_{j}")
+        if (
+            feedback != "encoder" and isinstance(e, float) and isinstance(bound, float)
+            and 0 < abs(e) <= STALL_MARGIN * bound
+        ):  # fmt: skip
+            stalled.append(f"{j} {abs(e):.3g} ≤ {bound:.3g}")
+    if stalled:
+        seer = "VTS estimate" if feedback == "vts" else "motor PD"
+        reasons.append(
+            f"{'each joint' if len(stalled) > 1 else 'the joint'} stopped within its stall "
+            f"bound c/k ({', '.join(stalled)} rad): the sticking Coulomb term holds torque at "
+            f"rest that the {seer} cannot see (docs/vts-claims.md); "
+            "--set torsion_feedback=encoder reaches the target"
+        )
+    f = metrics.get("saturated_fraction")
+    if not reasons and isinstance(f, float) and f > SATURATION_NOTE_FRACTION:
+        reasons.append(f"the command was clamped for {100 * f:.3g} % of the run (below)")
+    return "; ".join(reasons) or None
+
+
 def not_settled(
     scenario: str,
     params: Mapping[str, Any],
@@ -81,16 +126,24 @@ def not_settled(
     tags: tuple[str, ...] = (),
 ) -> str | None:
     """The line to print when the run did not settle, else None (always None for a scenario
-    tagged :data:`OPEN_LOOP_TAG`)."""
+    tagged :data:`OPEN_LOOP_TAG`). A robot run names the joints that did not settle."""
     if OPEN_LOOP_TAG in tags:
         return None
     for key, (what, final, band) in SETTLING.items():
         if key in metrics and metrics[key] is None:
             end = metrics.get(final)
             at = f" (ends at {final} = {end:.4g})" if isinstance(end, float) else ""
+            joints = unsettled_joints(metrics)
+            if joints:
+                what = "the link angle of " + ", ".join(joints)
+                ends = [(j, metrics.get(f"q_error_final_{j}")) for j in joints]
+                at = " (ends " + ", ".join(
+                    f"{e:.3g} rad from it" if len(ends) == 1 else f"{j} {e:.3g} rad"
+                    for j, e in ends if isinstance(e, float)
+                ) + ")"  # fmt: skip
             band = band.format(settle_band=params.get("settle_band"))
             line = f"{what} did not settle within {band} in {duration:g} s{at}"
-            reason = _reason(scenario, params)
+            reason = _robot_reason(params, metrics) if joints else _reason(scenario, params)
             return line + (f"; likely reason: {reason}" if reason else "")
     return None
 
