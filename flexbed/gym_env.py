@@ -241,9 +241,7 @@ class FlexbedEnv(gym.Env):
         self._episode += 1
         with self.loop.callback_installed():
             self.plant.restore(self._initial)
-            for w in self.plant.data.warning:  # a new episode starts with no warning counted
-                w.number = 0
-            self.plant.warnings.clear()
+            self.plant.clear_warnings()  # a new episode starts with no warning counted
             if self.init_noise > 0:
                 d = self.plant.data
                 for adr in self._motor_qpos:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 
+import numpy as np
 import pytest
 
 from flexbed.studies.bench import (
@@ -78,3 +79,17 @@ def test_the_compiled_column_splits_into_the_loop_and_the_plants_laws(report):
     )
     assert "smc.fig3: compiled ×" in format_table(report)
     assert "the loop without the plant's laws ×" in format_table(report)
+
+
+def test_the_loop_without_laws_evaluates_no_law():
+    """The split's no-laws run really has no plant callback: the joint torque (−qfrc_passive
+    on the torsion dof, the law's alone) is 0 throughout, and the run with the laws has it."""
+    from flexbed.studies.bench import bench_params
+    from flexbed.studies.bench_timing import run_timed
+
+    params = bench_params("vts.hyst_grav", 200)
+    torques = {}
+    for laws in (False, True):
+        _, rec = run_timed("vts.hyst_grav", params, 200, "compiled", True, laws)
+        torques[laws] = rec.trajectory().values["plant/joint_torque"]
+    assert np.all(torques[False] == 0.0) and np.max(np.abs(torques[True])) > 1.0

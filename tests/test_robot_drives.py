@@ -119,3 +119,68 @@ def test_a_driven_robot_is_bit_identical_on_every_backend(tmp_path):
 
     runs = [_trajectory(make(), backend, 500) for backend in BACKENDS]
     _assert_same(runs)
+
+
+def test_a_torque_limit_below_the_peak_is_the_drives_clamp(tmp_path):
+    """torque_limit = 20 N m (the peak is 187 N m): the drive clamps ctrl to ctrlrange = ±20
+    before its electrics, as MuJoCo clamps a torque motor, so a huge command delivers 20 N m."""
+    text = DRIVEN + "torque_limit = 20\n"
+    built = build_robot(RobotParams(actuators=_file(tmp_path, text), gravity="9.81"))
+    plant = make_plant(built)
+    _ctrl_holding(built, plant)
+    shoulder = next(j for j in built.robot.joints if j.name == "shoulder")
+    assert shoulder.ctrlrange == (-20.0, 20.0) and shoulder.gear == 1.0  # N m, like the model
+    aid = mujoco.mj_name2id(plant.model, mujoco.mjtObj.mjOBJ_ACTUATOR, shoulder.actuator)
+    sensor = plant.model.sensor("motor_torque_shoulder").adr[0]
+    plant.data.ctrl[aid] = 1e6
+    torques = []
+    with plant.callback_installed():
+        for _ in range(300):
+            plant.step()
+            torques.append(plant.data.sensordata[sensor])
+    assert torques[-1] == pytest.approx(20.0, rel=5e-3)
+    assert np.max(np.abs(torques)) <= 1.02 * 20.0
+
+
+def test_a_forcerange_is_rescaled_with_the_gear(tmp_path):
+    """A motor-side forcerange of ±1.5 (150 N m at the joint through gear 100) stays 150 N m
+    once the drive's gear is 1: the start posture is still held open loop."""
+    from mjcf import model_path
+
+    xml = model_path("arm3", "arm3.xml").read_text().replace(
+        'name="motor_shoulder" joint="shoulder" gear="100"',
+        'name="motor_shoulder" joint="shoulder" gear="100" forcelimited="true" '
+        'forcerange="-1.5 1.5"',
+    )
+    (tmp_path / "arm3.xml").write_text(xml)
+    (tmp_path / "scene.xml").write_text(model_path("arm3").read_text())
+    params = RobotParams(model=str(tmp_path / "scene.xml"), actuators=_file(tmp_path, DRIVEN),
+                         gravity="9.81")  # fmt: skip
+    built = build_robot(params)
+    plant = make_plant(built)
+    aid = mujoco.mj_name2id(plant.model, mujoco.mjtObj.mjOBJ_ACTUATOR, "motor_shoulder")
+    assert tuple(plant.model.actuator_forcerange[aid]) == (-150.0, 150.0)
+    q0 = plant.data.qpos.copy()
+    _ctrl_holding(built, plant)
+    with plant.callback_installed():
+        for _ in range(2000):
+            plant.step()
+    assert np.max(np.abs(plant.data.qpos - q0)) < 1e-9
+
+
+def test_the_drives_motor_keys_come_from_the_file_alone(tmp_path):
+    with pytest.raises(ActuatorFileError, match=r"gear_ratio = 50\.0 differs from the actuator"):
+        load_actuators(_file(tmp_path, DRIVEN + "gear_ratio = 50\n"), ("shoulder",))
+    ok = load_actuators(_file(tmp_path, DRIVEN + "gear_ratio = 50\nelectrics = false\n"),
+                        ("shoulder",))  # fmt: skip
+    assert ok["shoulder"].gear_ratio == 50 and ok["shoulder"].drive is None
+
+
+def test_holding_beyond_the_current_limit_holds_the_limit(tmp_path):
+    built = build_robot(RobotParams(actuators=_file(tmp_path, DRIVEN)))
+    plant = make_plant(built)
+    (_, _, _, slot, _, _, _), = plant.drive_addresses()
+    plant.hold([1e9])
+    assert plant.data.userdata[slot] == I_PEAK
+    plant.hold([-1e9])
+    assert plant.data.userdata[slot] == -I_PEAK

@@ -129,3 +129,12 @@ def test_a_robot_reason_needs_a_stall_it_can_explain():
     m["saturated_fraction"] = 0.2
     line = not_settled("robot.posture", {"torsion_feedback": "vts", "settle_band": 1e-3}, m, 3.0)
     assert line.endswith("likely reason: the command was clamped for 20 % of the run (below)")
+    # inside its stall bound but still moving (0.5 rad/s): not a stall
+    m |= {"q_error_final_a": 1e-4, "q_velocity_final_a": 0.5, "saturated_fraction": 0.0}
+    line = not_settled("robot.posture", {"torsion_feedback": "vts", "settle_band": 1e-3}, m, 3.0)
+    assert "likely reason" not in line
+    m["q_velocity_final_a"] = 1e-6  # at rest: now it is
+    line = not_settled("robot.posture", {"torsion_feedback": "vts", "settle_band": 1e-3}, m, 3.0)
+    assert "a stopped at rest within the stall bound c/k (a 0.0001 ≤ 0.0002 rad)" in line
+    encoder = {"torsion_feedback": "encoder", "settle_band": 1e-3}
+    assert "likely reason" not in not_settled("robot.posture", encoder, m, 3.0)

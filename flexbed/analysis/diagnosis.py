@@ -20,6 +20,7 @@ from collections.abc import Mapping
 from typing import Any
 
 __all__ = [
+    "AT_REST_S",
     "OPEN_LOOP_TAG",
     "SATURATION_NOTE_FRACTION",
     "STALL_MARGIN",
@@ -78,6 +79,9 @@ def _reason(scenario: str, params: Mapping[str, Any]) -> str | None:
 #: A joint stopped within its stall bound when |e| ≤ this factor × c/k (the bound is the
 #: torsion a stuck Coulomb element can hide; the link stops inside it, up to rounding).
 STALL_MARGIN = 1.05
+#: A joint is at rest at the end when at its final link velocity it would move less than the
+#: settle band in this long [s] (a joint still moving or ringing has not stalled).
+AT_REST_S = 0.1
 
 
 def unsettled_joints(metrics: Mapping[str, Any]) -> list[str]:
@@ -93,24 +97,28 @@ def unsettled_joints(metrics: Mapping[str, Any]) -> list[str]:
 
 
 def _robot_reason(params: Mapping[str, Any], metrics: Mapping[str, Any]) -> str | None:
-    """The likely cause for the robot family: a joint that stopped within its stall bound
-    c/k with a feedback that cannot see a stuck Coulomb element, or a clamped command."""
-    feedback = params.get("torsion_feedback")
-    reasons, stalled = [], []
+    """The likely cause for the robot family: joints at rest within their stall bound c/k with
+    a feedback that cannot see a stuck Coulomb element; else a clamped command (its own note
+    says how much in either case)."""
+    feedback, band = params.get("torsion_feedback"), params.get("settle_band")
+    stalled = []
     for j in unsettled_joints(metrics):
         e, bound = metrics.get(f"q_error_final_{j}"), metrics.get(f"stall_bound_{j}")
+        v = metrics.get(f"q_velocity_final_{j}")
+        at_rest = isinstance(v, float) and isinstance(band, float) and abs(v) * AT_REST_S < band
         if (
-            feedback != "encoder" and isinstance(e, float) and isinstance(bound, float)
-            and 0 < abs(e) <= STALL_MARGIN * bound
+            feedback != "encoder" and at_rest and isinstance(e, float)
+            and isinstance(bound, float) and 0 < abs(e) <= STALL_MARGIN * bound
         ):  # fmt: skip
             stalled.append(f"{j} {abs(e):.3g} ≤ {bound:.3g}")
+    reasons = []
     if stalled:
+        names = ", ".join(s.split()[0] for s in stalled)
         seer = "VTS estimate" if feedback == "vts" else "motor PD"
         reasons.append(
-            f"{'each joint' if len(stalled) > 1 else 'the joint'} stopped within its stall "
-            f"bound c/k ({', '.join(stalled)} rad): the sticking Coulomb term holds torque at "
-            f"rest that the {seer} cannot see (docs/vts-claims.md); "
-            "--set torsion_feedback=encoder reaches the target"
+            f"{names} stopped at rest within the stall bound c/k ({', '.join(stalled)} rad): "
+            f"the sticking Coulomb term holds torque at rest that the {seer} cannot see "
+            "(docs/vts-claims.md); --set torsion_feedback=encoder reaches the target"
         )
     f = metrics.get("saturated_fraction")
     if not reasons and isinstance(f, float) and f > SATURATION_NOTE_FRACTION:

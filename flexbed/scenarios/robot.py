@@ -32,7 +32,8 @@ from the start to that posture in ``move_time``, then holds.
 Metrics per joint: ``q_error_final_<joint>`` (link angle − reference at the end),
 ``peak_abs_x_<joint>``, ``x_final_<joint>``, ``settling_time_<joint>`` (``settle_band``), and
 ``stall_bound_<joint>`` = c_j / k_j (the torsion a stuck Coulomb element can hide from the
-memoryless VTS inverse: the predicted stall); ``q_error_final_max`` and ``settling_time_max``
+memoryless VTS inverse: the predicted stall), ``q_velocity_final_<joint>`` (link velocity at
+the end); ``q_error_final_max`` and ``settling_time_max``
 (None if a joint did not settle) over the joints; ``saturated_fraction``.
 
 Units of the limits: the controller writes ``ctrl = τ_m / (gear · gain)`` (for mjcf/arm3 the
@@ -338,7 +339,7 @@ def torque_per_ctrl(rigid: mujoco.MjModel, joint: FlexibleJoint) -> float:
             "activation dynamics, a non-fixed gain or a bias, e.g. a position servo); the robot "
             "scenarios' controller writes torques: give the joint a <motor> actuator"
         )
-    G = joint.gear * float(rigid.actuator_gainprm[a, 0])
+    G = float(rigid.actuator_gear[a, 0]) * float(rigid.actuator_gainprm[a, 0])
     if not G > 0:
         raise RobotModelError(
             f"actuator '{joint.actuator}' of joint '{joint.name}' has gear × gain = {G:g}; the "
@@ -411,18 +412,26 @@ def build_robot(params: RobotParams) -> BuiltRobot:
 
 def _driven(spec: mujoco.MjSpec, robot: RobotModel, driven: set[str], what: str) -> RobotModel:
     """``robot`` with the actuators of the ``driven`` joints made electric drives (torque
-    mode): gainprm 0, bias user (the drive's torque), gear 1, and ``ctrlrange`` the same
-    torques as before, in N m (× gear · gain)."""
+    mode): gainprm 0, bias user (the drive's torque), gear 1, and the same torques on θ as
+    before in N m: ``ctrlrange`` × gear · gain, ``forcerange`` (the actuator force before the
+    gear) × gear; the joints' records say so too."""
+    joints = []
     for j in robot.joints:
         if j.name not in driven:
+            joints.append(j)
             continue
         G = torque_per_ctrl(robot.rigid, j)
         act = spec.actuator(j.actuator)
+        gear = float(act.gear[0])
         act.gainprm[0] = 0.0
         act.biastype = mujoco.mjtBias.mjBIAS_USER
         act.gear = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]
         act.ctrlrange = [G * float(v) for v in act.ctrlrange]
-    return replace(robot, model=compile_spec(spec, f"{what} (electric drives)"))
+        act.forcerange = sorted(gear * float(v) for v in act.forcerange)
+        ctrlrange = None if j.ctrlrange is None else (G * j.ctrlrange[0], G * j.ctrlrange[1])
+        joints.append(replace(j, gear=1.0, ctrlrange=ctrlrange))
+    model = compile_spec(spec, f"{what} (electric drives)")
+    return replace(robot, model=model, joints=tuple(joints))
 
 
 def make_plant(built: BuiltRobot, stiffness_scale: float = 1.0) -> Plant:
@@ -518,6 +527,8 @@ def robot_metrics(
         out[f"x_final_{d.name}"] = float(x[-1])
         out[f"settling_time_{d.name}"] = time_to_band(t, err, params.settle_band)
         out[f"stall_bound_{d.name}"] = d.c / d.k if d.hysteretic else 0.0
+        v = traj.channel("plant/sensors", f"link_velocity_{d.name}")
+        out[f"q_velocity_final_{d.name}"] = float(v[-1])
         finals.append(abs(float(err[-1])))
         settled.append(out[f"settling_time_{d.name}"])
     out["q_error_final_max"] = max(finals)

@@ -7,7 +7,8 @@ k = 2.0e4                 # N m/rad;   p [N m/rad³], c [N m], k_stick [N m/rad]
 rotor_inertia = 5e-5      # J_m [kg m²]; with gear_ratio N the motor side gets J = N² J_m
 gear_ratio = 100
 motor_friction = 0.5      # B [N m s/rad] on the motor side (replaces the joint's damping)
-torque_limit = 150        # N m on the motor side: ctrlrange = ±limit/(gear·gain) (0 = none)
+torque_limit = 150        # N m on the motor side: ctrlrange = ±limit/(gear·gain), ±limit
+                          # in N m for a joint its electrics drive (0 = none)
 
 [default.sensing]         # the sensing/actuation layer (flexbed.sim.sensing.SensingParams)
 counts_motor = 4096
@@ -70,6 +71,8 @@ _KEYS = (
     "torque_limit",
 )  # fmt: skip
 _SENSING_KEYS = {f.name: f.type for f in fields(SensingParams)}
+#: Keys a driven joint takes from its actuator file alone: its electrics use the same values.
+_DRIVE_MOTOR = ("gear_ratio", "rotor_inertia")
 
 
 class ActuatorFileError(FlexbedError, ValueError):
@@ -183,6 +186,7 @@ def _table(where: str, table: Any, base: Path) -> dict[str, Any]:
         if not isinstance(name, str):
             raise ActuatorFileError(f"{where}: actuator = {name!r} is not a file name")
         out.update(actuator_keys(where, name, base))
+        out["_drive_motor"] = {k: out[k] for k in _DRIVE_MOTOR}  # what its electrics assume
     for key, value in table.items():
         if key == "actuator":
             continue
@@ -264,8 +268,18 @@ def load_actuators(path: str | Path, joints: Sequence[str]) -> dict[str, JointAc
         own = _table(f"{path} [joint.{name}]", per_joint.get(name, {}), base)
         merged = {**default, **own}
         merged["sensing"] = {**default.get("sensing", {}), **own.get("sensing", {})}
+        file_motor = merged.pop("_drive_motor", {})
         if not merged.pop("electrics", True):
             merged.pop("drive", None)
+        elif "drive" in merged:
+            for key, value in file_motor.items():
+                if merged.get(key) != value:
+                    raise ActuatorFileError(
+                        f"{path} [joint.{name}]: {key} = {merged.get(key)} differs from the "
+                        f"actuator file's {value}, whose electrics drive this joint with the "
+                        "file's motor; drop the key, or set electrics = false for the "
+                        "mechanics alone"
+                    )
         elif "electrics" in own and "drive" not in merged:
             raise ActuatorFileError(
                 f"{path} [joint.{name}]: electrics = true needs an actuator file "

@@ -299,8 +299,8 @@ def reached_segments(traj: Trajectory, actual: ExtendedHysteresis) -> np.ndarray
         return traj.values["hysteresis/segment"][1:, col].astype(int)
     mem = traj.values["hysteresis/memory"]
     names = traj.groups["hysteresis/memory"]
-    iv, iu = (names.index(n) for n in ACTUATOR_OPERATING_POINT)
-    return actual.segments(np.column_stack([mem[1:, iv], mem[1:, iu]]))
+    cols = [names.index(f"actuator.{n}") for n in actual.memory_names]  # in memory order
+    return actual.segments(mem[1:, cols])
 
 
 def smc_metrics(

@@ -292,6 +292,16 @@ class _WithActuatorBias:
         return both()
 
 
+def ctrl_range(model: mujoco.MjModel, aid: int) -> tuple[float, float]:
+    """Where MuJoCo clamps actuator ``aid``'s ``ctrl``: its ``ctrlrange`` if limited (and
+    clamping is not disabled), else ``(-inf, inf)``."""
+    clamp = not model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CLAMPCTRL
+    if clamp and model.actuator_ctrllimited[aid]:
+        lo, hi = model.actuator_ctrlrange[aid]
+        return float(lo), float(hi)
+    return -math.inf, math.inf
+
+
 class ActuatorPlant(_WithActuatorBias, StickingMotorPlant):
     """The chain of :class:`ActuatorSpec` with electrics: ``ctrl[motor]`` is the current
     reference [A] (or the voltage [V] with ``current_bandwidth = 0``); the actuator delivers
@@ -311,6 +321,7 @@ class ActuatorPlant(_WithActuatorBias, StickingMotorPlant):
             raise InvalidParameterError("the actuator model needs more userdata; raise nuserdata")
         self._evec = self.electrics.vector(float(model.opt.timestep))
         super().__init__(model, joints, spec.reflected_friction())
+        self._range = ctrl_range(model, self._aid)
 
     def current(self) -> float:
         """The committed armature current i [A]."""
@@ -331,11 +342,16 @@ class ActuatorPlant(_WithActuatorBias, StickingMotorPlant):
         """The drive, as :meth:`DrivenPlant.drive_addresses`."""
         return [(self._aid, self._mq, self._md, self._eslot, self._N, self._scale, self._evec)]
 
+    def drive_ctrl_ranges(self) -> list[tuple[float, float]]:
+        """Where the drive's ``ctrl`` is clamped (:func:`ctrl_range`)."""
+        return [self._range]
+
     def advance_drive(self) -> None:
         e, mem = self._eslot, self._userdata
+        lo, hi = self._range
         K.electrics_advance(
-            self._evec, self._ctrl[self._aid] * self._scale, self._N * mem[e + K.SPEED],
-            mem[e : e + ELECTRIC_SLOTS],
+            self._evec, K.drive_command(self._ctrl[self._aid], lo, hi, self._scale),
+            self._N * mem[e + K.SPEED], mem[e : e + ELECTRIC_SLOTS],
         )  # fmt: skip
 
     def reset(self, keyframe: str | None = None, qpos: np.ndarray | None = None) -> None:
@@ -471,6 +487,7 @@ class DrivenPlant(_WithActuatorBias, Plant):
         )
         self.drives = tuple(drives)
         self._drives = tuple(bound)
+        self._ranges = tuple(ctrl_range(model, b[0]) for b in bound)
         self._by_aid = {b[0]: b for b in bound}
         super().__init__(model, joints)
 
@@ -478,6 +495,10 @@ class DrivenPlant(_WithActuatorBias, Plant):
         """Per drive: actuator id, the rotor's qpos and dof addresses, its userdata slot, the
         ratio N, the command scale and the electrics vector (the compiled program's fields)."""
         return list(self._drives)
+
+    def drive_ctrl_ranges(self) -> list[tuple[float, float]]:
+        """Per drive, where its ``ctrl`` is clamped (:func:`ctrl_range`)."""
+        return list(self._ranges)
 
     def actuator_bias(self, m: mujoco.MjModel, d: mujoco.MjData, aid: int) -> float:
         _, qadr, _, slot, N, _, vec = self._by_aid[aid]
@@ -494,16 +515,22 @@ class DrivenPlant(_WithActuatorBias, Plant):
             return
         super().commit()
         mem, ctrl = self._userdata, self._ctrl
-        for aid, _, _, slot, N, scale, vec in self._drives:
+        for (aid, _, _, slot, N, scale, vec), (lo, hi) in zip(
+            self._drives, self._ranges, strict=True
+        ):
             K.electrics_advance(
-                vec, ctrl[aid] * scale, N * mem[slot + K.SPEED], mem[slot : slot + ELECTRIC_SLOTS]
-            )
+                vec, K.drive_command(ctrl[aid], lo, hi, scale), N * mem[slot + K.SPEED],
+                mem[slot : slot + ELECTRIC_SLOTS],
+            )  # fmt: skip
 
     def hold(self, torques) -> None:
         """Electric state in the steady state that delivers output ``torques`` at rest
-        (i = τ/(N k_t); the PI integral at the voltage R i)."""
+        (i = τ/(N k_t), at most the current limit: beyond it the drive holds i_peak; the PI
+        integral at the voltage R i)."""
         for (_, _, _, slot, N, _, vec), tau in zip(self._drives, torques, strict=True):
             i = float(tau) / (N * vec[K.KT])
+            if vec[K.CURRENT_LIMIT] > 0:
+                i = min(max(i, -vec[K.CURRENT_LIMIT]), vec[K.CURRENT_LIMIT])
             ki = vec[K.KI]
             self._userdata[slot : slot + 2] = (i, vec[K.RES] * i / ki if ki > 0 else 0.0)
 

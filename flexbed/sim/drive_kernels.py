@@ -31,6 +31,7 @@ __all__ = [
     "ELECTRICS_LAYOUT",
     "ELECTRIC_SLOTS",
     "FRICTION_LAYOUT",
+    "drive_command",
     "drive_torque",
     "electrics_advance",
     "electrics_voltage",
@@ -92,6 +93,14 @@ def _clip(value, limit):
     if limit <= 0.0:
         return value
     return min(max(value, -limit), limit)
+
+
+def drive_command(ctrl, lo, hi, scale):
+    """The electrics' command from the actuator's ``ctrl``: clamped to ``[lo, hi]`` as MuJoCo
+    clamps a limited ``ctrl`` (±inf when it does not), then times ``scale`` (1/(N k_t) in
+    torque mode). The drive reads ``ctrl`` itself, so MuJoCo's own clamp, which acts on the
+    actuator's gain term only, would not reach it."""
+    return min(max(ctrl, lo), hi) * scale
 
 
 def electrics_voltage(p, command, i, z):

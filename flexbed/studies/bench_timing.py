@@ -46,14 +46,12 @@ def time_bare(model: mujoco.MjModel, n: int, clock: bool = True) -> float:
         return (time.perf_counter() - t0) / n
 
 
-def time_loop(
-    name: str, params, n: int, backend: str, record: bool, laws: bool = True
-) -> float:
-    """Per-step wall time of ``name``'s closed loop on ``backend``. ``laws=False`` (for
-    timing only) runs it without the plant's callbacks: the same MuJoCo pipeline, controller,
-    recording and stepping, with no joint law, generalized force or actuator hysteresis
-    evaluated (the model's own forces only), so that the loop's cost and the laws' cost can be
-    told apart."""
+def run_timed(name: str, params, n: int, backend: str, record: bool, laws: bool = True):
+    """``(per-step wall time, recorder or None)`` of ``n`` steps of ``name``'s closed loop on
+    ``backend``. ``laws=False`` (for timing only) runs it without the plant's callbacks: the
+    same MuJoCo pipeline, controller, recording and stepping, with no joint law, generalized
+    force or actuator hysteresis evaluated (the model's own forces only; the memory commit
+    still runs), so that the loop's cost and the laws' cost can be told apart."""
     from flexbed.runner import active_loop
     from flexbed.sim.callbacks import profiling_timers_off
 
@@ -64,4 +62,11 @@ def time_loop(
         loop.start()
         t0 = time.perf_counter()
         loop.run(n, rec)
-        return (time.perf_counter() - t0) / n
+        return (time.perf_counter() - t0) / n, rec
+
+
+def time_loop(
+    name: str, params, n: int, backend: str, record: bool, laws: bool = True
+) -> float:
+    """Per-step wall time of :func:`run_timed`."""
+    return run_timed(name, params, n, backend, record, laws)[0]

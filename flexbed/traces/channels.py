@@ -135,8 +135,10 @@ _RAW_GROUPS: dict[str, tuple[str, str]] = {
 }
 
 #: The SMC plant's actuator memory channels: its operating point (v, u) of the extended
-#: hysteresis, ``actuator.v`` and ``actuator.u`` (channels are ``owner.name``).
-ACTUATOR_OPERATING_POINT = tuple(f"actuator.{n}" for n in EXTENDED_MEMORY)
+#: hysteresis, ``actuator.v`` and ``actuator.u`` (channels are ``owner.name``), by name.
+ACTUATOR_OPERATING_POINT = ("actuator.v", "actuator.u")
+if set(EXTENDED_MEMORY) != {"v", "u"}:
+    raise RuntimeError(f"the extended hysteresis' memory is {EXTENDED_MEMORY}, not (v, u)")
 
 # memory channels with a physical meaning: (group, name) -> (label, unit)
 _MEMORY: dict[tuple[str, str], tuple[str, str]] = {

@@ -52,11 +52,14 @@ def drive_records(plant, par: list[float], drive_at: int) -> DriveRecords:
     kind = type(plant)
     n_drives = 0
     if kind in (ActuatorPlant, DrivenPlant):
-        for aid, qadr, dadr, slot, N, scale, vec in plant.drive_addresses():
+        ranges = plant.drive_ctrl_ranges()
+        for (aid, qadr, dadr, slot, N, scale, vec), (lo, hi) in zip(
+            plant.drive_addresses(), ranges, strict=True
+        ):
             ps, pl = vector(vec)
             drives += record(
                 W.DRIVE_RECORD, id=aid, qadr=qadr, dadr=dadr, slot=slot, ratio=N, scale=scale,
-                par_start=ps, par_len=pl,
+                ctrl_lo=lo, ctrl_hi=hi, par_start=ps, par_len=pl,
             )  # fmt: skip
             n_drives += 1
     if kind in (StickingMotorPlant, ActuatorPlant):

@@ -35,6 +35,7 @@ from controllers.zoo_kernels import ZOO_TORSION_PD, zoo_control
 from flexbed.sim.drive_kernels import (
     ELECTRIC_SLOTS,
     SPEED,
+    drive_command,
     drive_torque,
     electrics_advance,
     motor_drive,
@@ -57,7 +58,9 @@ ACTUATOR_HEAD = ("id",)
 ACTUATOR_RECORD = (*ACTUATOR_HEAD, *PART_RECORD)
 #: An electric drive: its actuator, rotor hinge, electric state ``[i, ∫e, ω_m]`` at ``slot``,
 #: ratio N, command scale, electrics vector in ``par``.
-DRIVE_RECORD = ("id", "qadr", "dadr", "slot", "ratio", "scale", "par_start", "par_len")
+DRIVE_RECORD = (
+    "id", "qadr", "dadr", "slot", "ratio", "scale", "ctrl_lo", "ctrl_hi", "par_start", "par_len",
+)  # fmt: skip
 #: The exact stick on a rotor: its hinge, the torsion hinge, mode and stick angle at ``slot``,
 #: the torsion joint's record (offset in ``cfg``), the motor torque — the electric drive's
 #: record (offset, ``drive`` >= 0) or ``gear · ctrl[actuator]`` — and the friction vector.
@@ -80,9 +83,8 @@ P_KIND, P_PAR_START, P_PAR_LEN, P_MEM_START, P_MEM_LEN = offsets(
 )
 F_QADR, F_DADR, F_GAIN, F_PHI = offsets(FORCE_RECORD, "qadr", "dadr", "gain", "phi")
 (A_ID,) = offsets(ACTUATOR_RECORD, "id")
-D_ID, D_QADR, D_DADR, D_SLOT, D_RATIO, D_SCALE, D_PAR_START, D_PAR_LEN = offsets(
-    DRIVE_RECORD, "id", "qadr", "dadr", "slot", "ratio", "scale", "par_start", "par_len"
-)
+(D_ID, D_QADR, D_DADR, D_SLOT, D_RATIO, D_SCALE, D_CTRL_LO, D_CTRL_HI, D_PAR_START,
+ D_PAR_LEN) = offsets(DRIVE_RECORD, *DRIVE_RECORD)  # fmt: skip
 (S_MOTOR_Q, S_MOTOR_D, S_TORSION_Q, S_TORSION_D, S_SLOT, S_JOINT, S_ACTUATOR, S_GEAR, S_DRIVE,
  S_PAR_START, S_PAR_LEN) = offsets(STICK_RECORD, *STICK_RECORD)  # fmt: skip
 A_PART = len(ACTUATOR_HEAD)  # the actuator's operator: a part record
@@ -235,7 +237,9 @@ def plant_commit(cfg, par, qpos, qvel, ctrl, mem):
     for _ in range(int(cfg[H_DRIVES])):
         p = _vector(cfg, b + D_PAR_START, b + D_PAR_LEN, par)
         slot = int(cfg[b + D_SLOT])
-        command = ctrl[int(cfg[b + D_ID])] * cfg[b + D_SCALE]
+        command = drive_command(
+            ctrl[int(cfg[b + D_ID])], cfg[b + D_CTRL_LO], cfg[b + D_CTRL_HI], cfg[b + D_SCALE]
+        )
         speed = cfg[b + D_RATIO] * mem[slot + SPEED]
         electrics_advance(p, command, speed, mem[slot : slot + ELECTRIC_SLOTS])
         b += DRIVE
