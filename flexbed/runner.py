@@ -68,6 +68,7 @@ from flexbed.traces.recording import Trajectory
 from flexbed.traces.rundir import (
     claim_run_dir,
     make_dir,
+    refuse_used,
     remove_if_empty,
     write_atomic,
     write_json_atomic,
@@ -297,13 +298,25 @@ def run_scenario(
     if keep > 1:  # a trace with a record period: its rows, not its steps, bound the file
         check_work(setup.duration, dt * keep, width, max_steps=None,
                    max_trace_bytes=max_trace_bytes)  # fmt: skip
-    # an unsupported part is bad input: no files
-    active, backend = select_loop(loop, backend, steps=n_steps)
+    # An unwritable or used --out fails here, before a first compile (minutes) could: the
+    # directory is made (and removed again on any error before the run), nothing in it is
+    # touched yet (--overwrite replaces the earlier run only once the run is sure to start).
+    refuse_used(out, overwrite, "run")
+    made = make_dir(out)
+    try:  # an unsupported part is bad input: no files
+        active, backend = select_loop(loop, backend, steps=n_steps)
+    except BaseException:
+        if made:
+            remove_if_empty(out)
+        raise
     release = signals.hold()  # a signal from here on is raised once the trace can be closed
     try:
         held, created = claim_run_dir(out, overwrite)
+        created = created or made
     except BaseException:
         release()
+        if made:
+            remove_if_empty(out)
         raise
     try:
         result = _run_in(release, out, name, scenario, plugin, params, seed, setup, active,

@@ -237,7 +237,7 @@ def test_targets_and_limits_are_drawn_in_the_views_of_their_channels(family):
         verdict = columns["run/verdict#text"]
         assert "motor_base_yaw: ctrl ∈ [-1.5, 1.5] = [-150, 150] N·m at the gear output" in verdict
         assert "motor_elbow: ctrl ∈ [-0.8, 0.8] = [-80, 80] N·m" in verdict
-        assert "every joint's link angle" in verdict  # settling over the joints
+        assert "the link angle of base_yaw, shoulder, elbow did not settle" in verdict  # by joint
         # and the same limits as torques at the gear output, where the delivered torque is
         for j, lim in (("base_yaw", 150.0), ("elbow", 80.0)):
             entity = f"limits/motor_{j}_torque"

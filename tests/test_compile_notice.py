@@ -97,3 +97,25 @@ def test_a_cold_cache_announces_the_compile_and_a_warm_one_does_not(tmp_path):
         ran, err = _select(cache, name, backend, steps, mode="background")
         assert ran == want
         assert "compiling kernels" not in err, err
+
+
+@pytest.mark.parametrize(
+    ("out", "needle"),
+    [("/proc/forbidden", "cannot write to output directory"), ("used", "already holds files")],
+)
+def test_a_bad_out_fails_before_a_cold_compile(tmp_path, out, needle):
+    """An unwritable or used --out is refused in one line before the first compile would start
+    (a cold cache, foreground: it would otherwise compile for minutes and then refuse)."""
+    if out == "used":
+        (tmp_path / "used").mkdir()
+        (tmp_path / "used" / "run.json").write_text("{}")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cold"), "FLEXBED_COMPILE": "foreground"}
+    proc = subprocess.run(
+        [sys.executable, "-m", "flexbed.cli", "run", "joint.pd", "--out", out],
+        capture_output=True, text=True, env=env, cwd=tmp_path, timeout=60, check=False,
+    )  # fmt: skip
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and needle in lines[0], proc.stderr
+    assert not (tmp_path / "cold").exists() or not any((tmp_path / "cold").rglob("*.nbi"))
+    if out == "used":
+        assert (tmp_path / "used" / "run.json").read_text() == "{}"  # nothing lost

@@ -27,6 +27,7 @@ __all__ = [
     "claim_run_dir",
     "lock",
     "make_dir",
+    "refuse_used",
     "write_atomic",
     "write_json_atomic",
 ]
@@ -94,6 +95,22 @@ def _earlier_run_files(out: Path) -> set[str]:
     return names
 
 
+def refuse_used(
+    out: Path, overwrite: bool, what: str, resumable: Callable[[Path], bool] | None = None
+) -> list[str]:
+    """The names ``out`` holds (none if it does not exist); :class:`OutputBusyError` if it
+    holds any and neither ``overwrite`` nor ``resumable(out)`` allows using it. Touches
+    nothing: a command can call it before its slow set-up, and again once ``out`` is locked."""
+    present = sorted(p.name for p in out.iterdir()) if out.is_dir() else []
+    if present and not overwrite and not (resumable is not None and resumable(out)):
+        raise OutputBusyError(
+            f"{out} already holds files ({', '.join(present[:4])}"
+            f"{', ...' if len(present) > 4 else ''}); pass --overwrite to replace the "
+            f"earlier {what}, or choose another --out"
+        )
+    return present
+
+
 def claim_run_dir(out: Path, overwrite: bool) -> tuple[DirLock, bool]:
     """Create (or, with ``overwrite``, empty) and lock ``out`` for one run.
 
@@ -121,13 +138,7 @@ def claim_output_dir(
     created = make_dir(out)
     held = lock(out, what)
     try:
-        present = sorted(p.name for p in out.iterdir())
-        if present and not overwrite and not (resumable is not None and resumable(out)):
-            raise OutputBusyError(
-                f"{out} already holds files ({', '.join(present[:4])}"
-                f"{', ...' if len(present) > 4 else ''}); pass --overwrite to replace the "
-                f"earlier {what}, or choose another --out"
-            )
+        present = refuse_used(out, overwrite, what, resumable)
         if present and overwrite:
             known = ours(out)
             foreign = [n for n in present if n not in known]
