@@ -119,3 +119,17 @@ def test_a_bad_out_fails_before_a_cold_compile(tmp_path, out, needle):
     assert not (tmp_path / "cold").exists() or not any((tmp_path / "cold").rglob("*.nbi"))
     if out == "used":
         assert (tmp_path / "used" / "run.json").read_text() == "{}"  # nothing lost
+
+
+def test_the_warm_up_child_runs_this_flexbed_not_one_in_its_working_directory(tmp_path):
+    """A source tree in the working directory (CI runs the installed package from its checkout)
+    must not be what the warm-up child imports: it would warm that tree's cache, not this one's."""
+    from flexbed.sim.kernel_cache import module_command
+
+    decoy = tmp_path / "flexbed"
+    decoy.mkdir()
+    (decoy / "__init__.py").write_text("")
+    (decoy / "cli.py").write_text("import sys\nprint('decoy')\nsys.exit(3)\n")
+    proc = subprocess.run(module_command("flexbed.cli", "list"), capture_output=True, text=True,
+                          cwd=tmp_path, timeout=120, check=False)  # fmt: skip
+    assert proc.returncode == 0 and "vts.hyst_grav" in proc.stdout, proc.stdout + proc.stderr

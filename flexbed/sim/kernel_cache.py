@@ -151,13 +151,37 @@ def announce_compile() -> None:
     )
 
 
+def module_command(module: str, *args: str) -> list[str]:
+    """``python -m module args`` on *this* process's flexbed: ``-P`` keeps the working
+    directory off the child's path (a source checkout there would otherwise be imported instead
+    of the installed package, and the wrong kernel cache warmed), and this package's root goes
+    first when the child would not find it by itself."""
+    import flexbed
+
+    root = str(Path(flexbed.__file__).resolve().parent.parent)
+    code = (
+        "import runpy, sys\n"
+        f"root = {root!r}\n"
+        "if root not in sys.path:\n"
+        "    sys.path.insert(0, root)\n"
+        f"sys.argv = [{module!r}, *{list(args)!r}]\n"
+        f"runpy.run_module({module!r}, run_name='__main__', alter_sys=True)\n"
+    )
+    return [sys.executable, "-P", "-c", code]
+
+
+def warm_up_command(*args: str) -> list[str]:
+    """The command of the warm-up (:mod:`flexbed.studies.kernel_warmup`) for this flexbed."""
+    return module_command("flexbed.studies.kernel_warmup", *args)
+
+
 def compile_now() -> None:
     """Announce the compile, then run the warm-up in a child process and wait for it (this
     process then loads the kernels from the cache; if the warm-up fails, it compiles what it
     needs itself)."""
     announce_compile()
     subprocess.run(
-        [sys.executable, "-m", "flexbed.studies.kernel_warmup"],
+        warm_up_command(),
         stdin=subprocess.DEVNULL,
         stdout=subprocess.DEVNULL,
         check=False,
@@ -192,7 +216,7 @@ def start_warm_up() -> bool:
     if fd is not None:
         try:
             proc = subprocess.Popen(
-                [sys.executable, "-m", "flexbed.studies.kernel_warmup", str(lock)],
+                warm_up_command(str(lock)),
                 stdin=subprocess.DEVNULL,
                 stdout=subprocess.DEVNULL,
                 stderr=subprocess.DEVNULL,
