@@ -222,7 +222,7 @@ def test_targets_and_limits_are_drawn_in_the_views_of_their_channels(family):
     drawn = {e for ents in overview.values() for e in ents if e.startswith(("targets/", "limits/"))}
     assert bool(drawn) == bool(expected)
     if name == "arm.regulate":
-        assert columns["limits/motor_1#names"] == ["motor_1 limit (max)", "motor_1 limit (min)"]
+        assert columns["limits/motor_1#names"] == ["motor_1 limit ±300"] * 2  # one legend entry
         assert "motor_1 ∈ [-300, 300] N·m" in columns["run/verdict#text"]
     if name == "joint.sine":
         assert "open-loop excitation" in columns["run/verdict#text"]
@@ -243,9 +243,7 @@ def test_targets_and_limits_are_drawn_in_the_views_of_their_channels(family):
             entity = f"limits/motor_{j}_torque"
             views = [v for v, ents in overview.items() if entity in ents]
             assert views and all(v.startswith("torques [N·m]") for v in views), views
-            assert columns[f"{entity}#names"] == [
-                f"motor_{j} limit × gear·gain (max)", f"motor_{j} limit × gear·gain (min)"
-            ]
+            assert columns[f"{entity}#names"] == [f"motor_{j} limit × gear·gain ±{lim:g}"] * 2
             _, values = _series_values(result.out / "trace.rrd", entity)
             assert values.tolist() == [[lim, -lim]] * 2
         assert "| `peak_abs_x_shoulder` | " in verdict and "| rad |" in verdict
@@ -261,8 +259,11 @@ def test_series_draw_true_peaks_and_labels_render(family):
         assert columns.get(f"{entity}#aggregation") == [5], entity  # AggregationPolicy.MinMax
         for label in columns[f"{entity}#names"]:
             assert "\u0307" not in label, label
-    labels = [n for e in series for n in columns[f"{e}#names"]]
+    # one name per entity's series (a limit's two lines share one, and one legend entry)
+    labels = [n for e in series for n in dict.fromkeys(columns[f"{e}#names"])]
     assert len(labels) == len(set(labels)), sorted(labels)
+    shared = [e for e in series if len(set(columns[f"{e}#names"])) < len(columns[f"{e}#names"])]
+    assert all(e.startswith("limits/") for e in shared), shared
 
 
 def test_no_empty_grid_cells():
@@ -407,3 +408,11 @@ def test_a_robot_with_a_sensing_layer_gets_measured_minus_true_views(sensed_robo
         assert np.array_equal(values[:, c], expected)
     half_count = np.pi / 16384  # the quantisation alone, before the motion within a period
     assert np.all(np.abs(values[0]) <= half_count + 1e-15)
+
+
+def test_a_limit_has_one_legend_name_for_its_lines():
+    from flexbed.traces.writer import limit_name
+
+    assert limit_name("m limit", [(1.5, "max"), (-1.5, "min")]) == "m limit ±1.5"
+    assert limit_name("m limit", [(2.0, "max"), (-1.0, "min")]) == "m limit [-1, 2]"
+    assert limit_name("m limit", [(2.0, "max")]) == "m limit (max) 2"

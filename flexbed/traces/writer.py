@@ -300,11 +300,12 @@ class TraceWriter:
         self, entity: str, shown: str, label: str, sides: list, t: np.ndarray, step: np.ndarray
     ) -> None:
         """Constant limit lines ``sides`` = [(value, "max"|"min")] over ``t``, overlaid on the
-        view of entity ``shown``."""
+        view of entity ``shown``, under one name (one legend entry): ``label ±v`` for a
+        symmetric pair, ``label [lo, hi]`` otherwise, ``label (max) v`` for one side."""
         self.rec.log(
             entity,
             rr.SeriesLines(
-                names=[f"{label} ({s})" for _, s in sides],
+                names=[limit_name(label, sides)] * len(sides),
                 colors=[LIMIT_COLOR] * len(sides),
                 widths=[1.5] * len(sides),
                 aggregation_policy=AGGREGATION,
@@ -379,3 +380,13 @@ class TraceWriter:
             self.log_static(BLUEPRINT_ENTITY, json.dumps(spec, indent=1))
             self.rec.send_blueprint(self.blueprint())
             self.rec.close()
+
+
+def limit_name(label: str, sides: list[tuple[float, str]]) -> str:
+    """The legend name of a limit's lines (Rerun shows one entry for lines of one name)."""
+    values = dict((s, v) for v, s in sides)
+    if set(values) == {"max", "min"}:
+        lo, hi = values["min"], values["max"]
+        return f"{label} ±{hi:.4g}" if lo == -hi else f"{label} [{lo:.4g}, {hi:.4g}]"
+    (v, s), = sides
+    return f"{label} ({s}) {v:.4g}"
