@@ -303,18 +303,15 @@ def run_scenario(
     # touched yet (--overwrite replaces the earlier run only once the run is sure to start).
     refuse_used(out, overwrite, "run")
     made = make_dir(out)
-    try:  # an unsupported part is bad input: no files
-        active, backend = select_loop(loop, backend, steps=n_steps)
-    except BaseException:
-        if made:
-            remove_if_empty(out)
-        raise
-    release = signals.hold()  # a signal from here on is raised once the trace can be closed
+    release = None
     try:
+        active, backend = select_loop(loop, backend, steps=n_steps)  # unsupported: bad input
+        release = signals.hold()  # a signal from here on is raised once the trace can be closed
         held, created = claim_run_dir(out, overwrite)
         created = created or made
     except BaseException:
-        release()
+        if release is not None:
+            release()
         if made:
             remove_if_empty(out)
         raise

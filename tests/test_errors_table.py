@@ -47,6 +47,15 @@ def _prior_run(scenario: str = "joint.sine", *extra: str) -> Callable[[Path], No
     return setup
 
 
+def _actuators(text: str) -> Callable[[Path], None]:
+    """A robot's per-joint actuators file ``{tmp}/act.toml``."""
+
+    def setup(tmp: Path) -> None:
+        (tmp / "act.toml").write_text(text)
+
+    return setup
+
+
 def _foreign_file(tmp: Path) -> None:
     _prior_run()(tmp)
     (tmp / "r" / "notes.txt").write_text("mine")
@@ -693,6 +702,20 @@ CASES = [
          "control (mjWARN_BADCTRL)"),
     Case("pytest-plugin-rtol-nan", call=_regression_rtol_nan, code=2,
          fragment="need a finite rtol >= 0, got nan"),
+    # --- a robot joint's electric drive (actuator = FILE, electrics) -------------------------
+    *(
+        Case(f"robot-electrics-{key}", ("run", "robot.posture", "--set",
+                                        "actuators={tmp}/act.toml", *RUN), code=2,
+             fragment=fragment, setup=_actuators(text), files={"r": False})
+        for key, text, fragment in (
+            ("not-bool", '[joint.shoulder]\nactuator = "tree_orange_80"\nelectrics = "yes"\n',
+             "electrics = 'yes'; give true or false"),
+            ("no-file", "[joint.shoulder]\nelectrics = true\n",
+             "electrics = true needs an actuator file"),
+            ("motor-override", '[joint.shoulder]\nactuator = "tree_orange_80"\ngear_ratio = 50\n',
+             "gear_ratio = 50.0 differs from the actuator file's 80"),
+        )
+    ),
 ]
 
 

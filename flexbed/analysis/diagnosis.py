@@ -110,13 +110,14 @@ def _robot_reason(params: Mapping[str, Any], metrics: Mapping[str, Any]) -> str 
             feedback != "encoder" and at_rest and isinstance(e, float)
             and isinstance(bound, float) and 0 < abs(e) <= STALL_MARGIN * bound
         ):  # fmt: skip
-            stalled.append(f"{j} {abs(e):.3g} ≤ {bound:.3g}")
+            stalled.append((j, abs(e), bound))
     reasons = []
     if stalled:
-        names = ", ".join(s.split()[0] for s in stalled)
+        names = ", ".join(j for j, _, _ in stalled)
+        within = ", ".join(f"{j} {e:.3g} ≤ {b:.3g}" for j, e, b in stalled)
         seer = "VTS estimate" if feedback == "vts" else "motor PD"
         reasons.append(
-            f"{names} stopped at rest within the stall bound c/k ({', '.join(stalled)} rad): "
+            f"{names} stopped at rest within the stall bound c/k ({within} rad): "
             f"the sticking Coulomb term holds torque at rest that the {seer} cannot see "
             "(docs/vts-claims.md); --set torsion_feedback=encoder reaches the target"
         )

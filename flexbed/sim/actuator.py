@@ -528,9 +528,7 @@ class DrivenPlant(_WithActuatorBias, Plant):
         (i = τ/(N k_t), at most the current limit: beyond it the drive holds i_peak; the PI
         integral at the voltage R i)."""
         for (_, _, _, slot, N, _, vec), tau in zip(self._drives, torques, strict=True):
-            i = float(tau) / (N * vec[K.KT])
-            if vec[K.CURRENT_LIMIT] > 0:
-                i = min(max(i, -vec[K.CURRENT_LIMIT]), vec[K.CURRENT_LIMIT])
+            i = K.current_reference(vec, float(tau) / (N * vec[K.KT]))
             ki = vec[K.KI]
             self._userdata[slot : slot + 2] = (i, vec[K.RES] * i / ki if ki > 0 else 0.0)
 

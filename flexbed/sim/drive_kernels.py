@@ -31,6 +31,7 @@ __all__ = [
     "ELECTRICS_LAYOUT",
     "ELECTRIC_SLOTS",
     "FRICTION_LAYOUT",
+    "current_reference",
     "drive_command",
     "drive_torque",
     "electrics_advance",
@@ -95,6 +96,11 @@ def _clip(value, limit):
     return min(max(value, -limit), limit)
 
 
+def current_reference(p, command):
+    """The current loop's reference i*: ``command`` clipped to the current limit (none if 0)."""
+    return _clip(command, p[CURRENT_LIMIT])
+
+
 def drive_command(ctrl, lo, hi, scale):
     """The electrics' command from the actuator's ``ctrl``: clamped to ``[lo, hi]`` as MuJoCo
     clamps a limited ``ctrl`` (±inf when it does not), then times ``scale`` (1/(N k_t) in
@@ -108,7 +114,7 @@ def electrics_voltage(p, command, i, z):
     without a current loop, else ``K_p (i* − i) + K_i ∫e`` with i* clipped to the limit."""
     if p[BANDWIDTH] == 0.0:
         return _clip(command, p[BUS])
-    ref = _clip(command, p[CURRENT_LIMIT])
+    ref = current_reference(p, command)
     return _clip(p[KP] * (ref - i) + p[KI] * z, p[BUS])
 
 
@@ -119,7 +125,7 @@ def electrics_advance(p, command, speed, state):
     i, z = state[CURRENT], state[INTEGRAL]
     emf = p[KT] * speed
     if p[BANDWIDTH] > 0.0:
-        ref = _clip(command, p[CURRENT_LIMIT])
+        ref = current_reference(p, command)
         v = p[KP] * (ref - i) + p[KI] * z
         if p[BUS] <= 0.0 or abs(v) <= p[BUS]:
             b0, b1 = (p[KP] * ref - emf) / p[IND], ref

@@ -24,6 +24,7 @@ from flexbed.sim.sensing import SensingLayer
 from flexbed.sim.timing import check_timing
 from flexbed.traces.channels import COMMAND_GROUP
 from flexbed.traces.recording import Derivation, Recorder
+from hysteresis import HysteresisOperator
 
 __all__ = ["ClosedLoop", "LoopResult", "LoopState"]
 
@@ -159,9 +160,7 @@ class ClosedLoop:
                 for c in ("x", "y", "z", "qw", "qx", "qy", "qz")
             ),
         }
-        owners = [(cj.joint, cj.law) for cj in self.plant.joints]
-        owners += [(ha.actuator, ha.operator) for ha in self.plant.actuators]
-        mem = [f"{owner}.{n}" for owner, op in owners for n in op.memory_names]
+        mem = [f"{owner}.{n}" for owner, op in self.memory_owners() for n in op.memory_names]
         if mem:
             groups["hysteresis/memory"] = tuple(mem)
         if self.controller.internal_names:
@@ -178,14 +177,18 @@ class ClosedLoop:
             for b in range(1, m.nbody)
         )
 
+    def memory_owners(self) -> list[tuple[str, HysteresisOperator]]:
+        """``(owner, operator)`` of the plant's memory in userdata order: each compliant joint
+        with its torsion map, then each hysteretic actuator with its operator."""
+        owners = [(cj.joint, cj.law.torsion_map) for cj in self.plant.joints]
+        return owners + [(ha.actuator, ha.operator) for ha in self.plant.actuators]
+
     def derived_groups(self) -> dict[str, Derivation]:
         """Per-chunk derived channels: the segment of every segmented hysteresis operator."""
         out: dict[str, Derivation] = {}
         names = self.channel_groups().get("hysteresis/memory", ())
         seg_names, fns = [], []
-        owners = [(cj.joint, cj.law.torsion_map) for cj in self.plant.joints]
-        owners += [(ha.actuator, ha.operator) for ha in self.plant.actuators]
-        for owner, op in owners:
+        for owner, op in self.memory_owners():
             if hasattr(op, "segments") and op.state_size:
                 cols = [names.index(f"{owner}.{n}") for n in op.memory_names]
                 seg_names.append(owner)
